@@ -1,0 +1,36 @@
+# rovnav: `make up` runs the whole system on the simulator, `make test` runs every test.
+PYTHON ?= python3
+VENV   ?= .venv
+BIN    := $(VENV)/bin
+PACKAGES := libs/rovnav services/sim services/sensor-gateway services/estimator services/pilot \
+            services/video services/console services/recorder services/launcher lab
+STAMP  := $(VENV)/.bootstrapped
+PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt
+
+.PHONY: bootstrap up test test-fast bench firmware firmware-budget clean
+
+bootstrap: $(STAMP)
+
+$(STAMP): $(PYPROJECTS)
+	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet $(addprefix -e ,$(PACKAGES)) -r requirements-dev.txt
+	touch $@
+
+up: bootstrap
+	$(BIN)/rovnav up
+
+test: bootstrap
+	$(BIN)/python -m pytest
+
+test-fast: bootstrap
+	$(BIN)/python -m pytest -m "not slow"
+
+bench: bootstrap
+	$(BIN)/python -m rovnav_lab.bench
+
+firmware:
+	$(MAKE) -C firmware
+
+clean:
+	rm -rf $(VENV) .pytest_cache

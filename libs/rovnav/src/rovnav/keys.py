@@ -1,0 +1,116 @@
+"""Key expressions: the public address space of a rovnav system.
+
+Every key lives under ``rov/<vehicle>/``. RPCs and liveliness tokens sit under ``@``-chunks
+(``@rpc``, ``@alive``), which Zenoh's ``*`` and ``**`` never match, so a recorder on
+``rov/**`` sees samples only. ``docs/api.md`` documents each key; keep the two in step.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+DEFAULT_VEHICLE = "videoray"
+ROOT = "rov"
+
+# Service names used in liveliness tokens and RPC keys.
+SERVICES = ("sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder")
+
+_CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")
+
+
+def check_chunk(value: str, what: str) -> str:
+    """Return ``value`` if it is usable as one key chunk, else raise ``ValueError``."""
+    if not isinstance(value, str) or not _CHUNK.match(value):
+        raise ValueError(f"{what} must be letters, digits, '-' or '_', got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class VehicleKeys:
+    """All key expressions of one vehicle."""
+
+    vehicle: str = DEFAULT_VEHICLE
+
+    def __post_init__(self) -> None:
+        check_chunk(self.vehicle, "vehicle id")
+
+    @property
+    def prefix(self) -> str:
+        return f"{ROOT}/{self.vehicle}"
+
+    # --- samples -------------------------------------------------------------------------
+    @property
+    def navmodule(self) -> str:
+        return f"{self.prefix}/gateway/navmodule"
+
+    @property
+    def navmodule_ack(self) -> str:
+        return f"{self.prefix}/gateway/navmodule_ack"
+
+    @property
+    def icb(self) -> str:
+        return f"{self.prefix}/gateway/icb"
+
+    @property
+    def gateway_thrusters(self) -> str:
+        return f"{self.prefix}/gateway/thrusters"
+
+    @property
+    def estimator_state(self) -> str:
+        return f"{self.prefix}/estimator/state"
+
+    @property
+    def pilot_status(self) -> str:
+        return f"{self.prefix}/pilot/status"
+
+    @property
+    def pilot_thrusters(self) -> str:
+        return f"{self.prefix}/pilot/thrusters"
+
+    @property
+    def sim_truth(self) -> str:
+        return f"{self.prefix}/sim/truth"
+
+    def video_jpeg(self, camera: str = "front") -> str:
+        return f"{self.prefix}/video/{check_chunk(camera, 'camera')}/jpeg"
+
+    @property
+    def video_status(self) -> str:
+        return f"{self.prefix}/video/status"
+
+    @property
+    def all_samples(self) -> str:
+        """Every sample of this vehicle (never RPCs or tokens)."""
+        return f"{self.prefix}/**"
+
+    # --- RPC and liveliness --------------------------------------------------------------
+    def rpc(self, service: str, name: str) -> str:
+        return f"{self.prefix}/@rpc/{check_chunk(service, 'service')}/{check_chunk(name, 'rpc name')}"
+
+    def alive(self, service: str) -> str:
+        return f"{self.prefix}/@alive/{check_chunk(service, 'service')}"
+
+    @property
+    def alive_all(self) -> str:
+        return f"{self.prefix}/@alive/*"
+
+
+ALL_VEHICLES_ALIVE = f"{ROOT}/*/@alive/*"
+ALL_SAMPLES = f"{ROOT}/**"
+
+
+def parse_alive(key: str) -> tuple[str, str]:
+    """Split ``rov/<vehicle>/@alive/<service>`` into ``(vehicle, service)``."""
+    parts = str(key).split("/")
+    if len(parts) != 4 or parts[0] != ROOT or parts[2] != "@alive":
+        raise ValueError(f"not a liveliness key: {key!r}")
+    return parts[1], parts[3]
+
+
+def vehicle_of(key: str) -> str:
+    """The vehicle id of any ``rov/<vehicle>/...`` key."""
+    parts = str(key).split("/")
+    if len(parts) < 2 or parts[0] != ROOT:
+        raise ValueError(f"not a rovnav key: {key!r}")
+    return parts[1]

@@ -1,0 +1,337 @@
+"""Payload schemas and the msgpack codec.
+
+Every sample is a msgpack map with ``t`` (seconds, clock of the source) and ``seq`` (counter of
+the publisher, from 0). Field names carry their unit (``depth_m``, ``yaw_rad``); vectors name their
+frame (``accel_body_m_s2`` is [x, y, z] in BODY). Positions are in the T frame: x north, y east,
+z down, metres from the mission origin. Extra fields are allowed on the wire and are kept in
+``extra`` when decoding, so a newer publisher never breaks an older subscriber.
+
+``encode(msg)`` gives bytes; ``decode(cls, data)`` checks the schema and raises
+:class:`rovnav.errors.MessageError` for anything malformed (never a bare KeyError/TypeError).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import typing
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import msgpack
+
+from rovnav.errors import MessageError
+
+T = TypeVar("T")
+
+MODES = ("idle", "manual", "auto", "hold")
+
+
+def pack(obj: Any) -> bytes:
+    """msgpack-encode a plain value (maps, lists, numbers, str, bytes)."""
+    return msgpack.packb(obj, use_bin_type=True)
+
+
+def unpack(data: bytes | bytearray | memoryview) -> Any:
+    """msgpack-decode bytes; raises MessageError for anything that is not one msgpack value."""
+    try:
+        return msgpack.unpackb(bytes(data), raw=False, strict_map_key=False)
+    except (msgpack.ExtraData, msgpack.FormatError, msgpack.StackError, ValueError, TypeError) as err:
+        raise MessageError(f"payload is not valid msgpack: {err}") from err
+
+
+# ------------------------------------------------------------------------------------------
+# Schemas
+# ------------------------------------------------------------------------------------------
+
+
+@dataclass
+class NavModuleSample:
+    """One navigation-module triplet (accel + gyro + aux frames), scaled to SI in BODY."""
+
+    t: float
+    seq: int
+    accel_body_m_s2: list[float]
+    gyro_body_rad_s: list[float]
+    heading_deg: float
+    temperature_c: float
+    pressure_adc: int
+    pressure_pa: float
+    depth_m: float
+    module_seq: int = 0  # the 4-bit sequence counter carried in the CAN frames
+    accel_counts: list[int] = field(default_factory=lambda: [0, 0, 0])  # S frame, raw 14-bit
+    gyro_counts: list[int] = field(default_factory=lambda: [0, 0, 0])  # S frame, raw 14-bit
+    gyro_range_deg_s: int = 300
+    imu_new_data: bool = True
+    imu_alarm: bool = False
+    compass_fresh: bool = False
+    compass_valid: bool = False
+    triplets_dropped: int = 0  # whole samples lost, from sequence gaps
+    frames_corrupt: int = 0  # wrong id/length or undecodable
+    frames_orphaned: int = 0  # frames of incomplete triplets
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class NavModuleAck:
+    """The module's answer to a command frame."""
+
+    t: float
+    seq: int
+    command: str  # reset | config_compass | config_imu | config_sampling
+    token: int
+    accepted: bool
+    result: str  # accepted | out_of_range | bad_length | unknown_action | busy
+    value: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class IcbStatus:
+    """VideoRay's own 7-byte reply and the health of the RS-232 link."""
+
+    t: float
+    seq: int
+    heading_deg: float
+    depth_raw: int
+    depth_m: float
+    link_ok: bool
+    exchanges: int = 0
+    exchange_rate_hz: float = 0.0
+    bad_replies: int = 0  # replies with a wrong header, counted and resynchronised past
+    timeouts: int = 0
+    bytes_discarded: int = 0
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class ThrusterDemand:
+    """Normalized thruster demand, the pilot's output.
+
+    port/starboard: [-1, 1], positive = forward force. vertical: [-1, 1], positive = downward
+    force. lights: [0, 1].
+    """
+
+    t: float
+    seq: int
+    port: float
+    starboard: float
+    vertical: float
+    lights: float = 0.0
+    mode: str = "idle"
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class ThrustersWritten:
+    """What the gateway actually wrote on the RS-232 link."""
+
+    t: float
+    seq: int
+    port: float
+    starboard: float
+    vertical: float
+    lights: float
+    raw: bytes
+    reason: str  # demand | stale | startup | shutdown
+    demand_age_s: float = 0.0
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class EstimatorState:
+    """The estimated vehicle state in the T frame (x north, y east, z down)."""
+
+    t: float
+    seq: int
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float  # unwrapped: continuous, not limited to (-pi, pi]
+    x_m: float
+    y_m: float
+    z_m: float
+    roll_unfiltered_rad: float = 0.0  # accelerometer roll, eq. 2.5
+    pitch_unfiltered_rad: float = 0.0  # accelerometer pitch, eq. 2.6
+    yaw_unfiltered_rad: float = 0.0  # compass heading, unwrapped
+    gyro_bias_rad_s: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    covariance_diag: list[float] = field(default_factory=lambda: [0.0] * 6)
+    position_sigma_m: float = 0.0  # 1-sigma horizontal uncertainty; grows without a fix
+    time_since_fix_s: float = 0.0
+    speed_m_s: float = 0.0  # the surge speed the position estimate assumed
+    calibrated: bool = False
+    source_t: float = 0.0  # t of the navmodule sample this state came from
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class PilotStatus:
+    t: float
+    seq: int
+    mode: str  # idle | manual | auto | hold
+    mission_name: str
+    waypoint_index: int
+    waypoints_total: int
+    mission_complete: bool
+    yaw_setpoint_rad: float = 0.0
+    depth_setpoint_m: float = 0.0
+    yaw_error_rad: float = 0.0
+    depth_error_m: float = 0.0
+    state_age_s: float = math.inf
+    state_stale: bool = True
+    reason: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class SimTruth:
+    """The simulator's true state (T frame) and what the ICB received on the wire."""
+
+    t: float
+    seq: int
+    roll_rad: float
+    pitch_rad: float
+    yaw_rad: float
+    x_m: float
+    y_m: float
+    z_m: float
+    thrusters: dict  # {port, starboard, vertical} decoded from the RS-232 bytes
+    u_m_s: float = 0.0  # surge speed through the water, BODY
+    v_m_s: float = 0.0
+    w_m_s: float = 0.0
+    r_rad_s: float = 0.0
+    current_north_m_s: float = 0.0
+    current_east_m_s: float = 0.0
+    tether_length_m: float = 0.0
+    tether_force_n: list[float] = field(default_factory=lambda: [0.0, 0.0])  # T frame, N and E
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class VideoFrame:
+    t: float
+    seq: int
+    camera: str
+    width: int
+    height: int
+    jpeg: bytes
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class VideoStatus:
+    t: float
+    seq: int
+    camera: str
+    source: str
+    online: bool
+    fps: float
+    quality: int
+    rate_hz: float
+    subscribers: bool
+    error: str = ""
+    extra: dict = field(default_factory=dict)
+
+
+SCHEMAS = (
+    NavModuleSample,
+    NavModuleAck,
+    IcbStatus,
+    ThrusterDemand,
+    ThrustersWritten,
+    EstimatorState,
+    PilotStatus,
+    SimTruth,
+    VideoFrame,
+    VideoStatus,
+)
+
+# ------------------------------------------------------------------------------------------
+# Codec
+# ------------------------------------------------------------------------------------------
+
+_HINTS: dict[type, dict[str, Any]] = {}
+
+
+def _hints(cls: type) -> dict[str, Any]:
+    hints = _HINTS.get(cls)
+    if hints is None:
+        hints = typing.get_type_hints(cls)
+        _HINTS[cls] = hints
+    return hints
+
+
+def to_dict(msg: Any) -> dict:
+    """A schema instance as a plain map, with its ``extra`` fields merged in."""
+    out = {f.name: getattr(msg, f.name) for f in dataclasses.fields(msg) if f.name != "extra"}
+    extra = getattr(msg, "extra", None)
+    if extra:
+        for k, v in extra.items():
+            out.setdefault(k, v)
+    return out
+
+
+def encode(msg: Any) -> bytes:
+    """msgpack bytes of a schema instance (or of a plain dict)."""
+    if isinstance(msg, dict):
+        return pack(msg)
+    return pack(to_dict(msg))
+
+
+def _coerce(name: str, value: Any, hint: Any) -> Any:
+    origin = typing.get_origin(hint)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise MessageError(f"field {name!r} must be a number, got {type(value).__name__}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise MessageError(f"field {name!r} must be an integer, got {type(value).__name__}")
+        return value
+    if hint is bool:
+        if not isinstance(value, bool):
+            raise MessageError(f"field {name!r} must be a boolean, got {type(value).__name__}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise MessageError(f"field {name!r} must be a string, got {type(value).__name__}")
+        return value
+    if hint is bytes:
+        if not isinstance(value, (bytes, bytearray)):
+            raise MessageError(f"field {name!r} must be bytes, got {type(value).__name__}")
+        return bytes(value)
+    if hint is dict or origin is dict:
+        if not isinstance(value, dict):
+            raise MessageError(f"field {name!r} must be a map, got {type(value).__name__}")
+        return value
+    if origin is list:
+        if not isinstance(value, (list, tuple)):
+            raise MessageError(f"field {name!r} must be a list, got {type(value).__name__}")
+        (item,) = typing.get_args(hint) or (Any,)
+        if item is Any:
+            return list(value)
+        return [_coerce(f"{name}[{i}]", v, item) for i, v in enumerate(value)]
+    return value
+
+
+def from_dict(cls: type[T], data: Any) -> T:
+    """Build a schema instance from a decoded map, checking every field."""
+    if not isinstance(data, dict):
+        raise MessageError(f"{cls.__name__} payload must be a map, got {type(data).__name__}")
+    hints = _hints(cls)
+    kwargs: dict[str, Any] = {}
+    for f in dataclasses.fields(cls):
+        if f.name == "extra":
+            continue
+        if f.name in data:
+            kwargs[f.name] = _coerce(f.name, data[f.name], hints[f.name])
+        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
+            raise MessageError(f"{cls.__name__} payload lacks field {f.name!r}")
+    if "extra" in {f.name for f in dataclasses.fields(cls)}:
+        known = set(kwargs) | {f.name for f in dataclasses.fields(cls)}
+        kwargs["extra"] = {k: v for k, v in data.items() if k not in known}
+    return cls(**kwargs)
+
+
+def decode(cls: type[T], data: bytes | bytearray | memoryview) -> T:
+    """Decode msgpack bytes into a schema instance; MessageError if malformed."""
+    return from_dict(cls, unpack(data))

@@ -1,0 +1,269 @@
+"""Navigation-module CAN frames, defined in ``navmodule.dbc`` and coded with cantools.
+
+One sample is a triplet of 6-byte frames (NAV_ACCEL, NAV_GYRO, NAV_AUX) that share a 4-bit
+``SEQ``. Six data bytes keep each frame at the thesis's 92 bits, so 250 kbit/s still carries
+905 samples/s: the 14-bit IMU values leave room for the counter and status bits. Commands
+(MSG_RESET, MSG_CONFIG_*) are answered by MSG_ACK; MSG_HELLO announces a (re)boot.
+
+:class:`TripletAssembler` reassembles triplets by sequence number and counts what it drops;
+:func:`scale_triplet` turns one into SI units in BODY.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import cantools
+import numpy as np
+
+from rovnav.errors import ProtocolError
+from rovnav.protocol import adis16354, pressure
+from rovnav.protocol.frames import r_body_from_sensor
+
+DBC_PATH = Path(__file__).with_name("navmodule.dbc")
+
+MSG_RESET, MSG_CONFIG_COMPASS, MSG_CONFIG_IMU, MSG_CONFIG_SAMPLING = 0x010, 0x011, 0x012, 0x013
+MSG_ACK, MSG_HELLO = 0x020, 0x021
+NAV_ACCEL, NAV_GYRO, NAV_AUX = 0x101, 0x102, 0x103
+TRIPLET_IDS = (NAV_ACCEL, NAV_GYRO, NAV_AUX)
+COMMAND_IDS = {MSG_RESET: "reset", MSG_CONFIG_COMPASS: "config_compass",
+               MSG_CONFIG_IMU: "config_imu", MSG_CONFIG_SAMPLING: "config_sampling"}
+COMMAND_BY_NAME = {v: k for k, v in COMMAND_IDS.items()}
+
+RESET_MAGIC = 0xA5
+SEQ_MODULO = 16
+SAMPLING_RATE_MIN_HZ, SAMPLING_RATE_MAX_HZ = 1, 905
+COMPASS_ACTIONS = {1: "cal_start", 2: "cal_stop", 3: "set_rate", 4: "set_declination"}
+COMPASS_RATE_HZ_RANGE = (1, 40)
+DECLINATION_TENTHS_RANGE = (-1800, 1800)
+ACK_RESULTS = {0: "accepted", 1: "out_of_range", 2: "bad_length", 3: "unknown_action",
+               4: "busy", 5: "bad_magic"}
+ACK_RESULT_CODES = {v: k for k, v in ACK_RESULTS.items()}
+
+
+@functools.lru_cache(maxsize=1)
+def database() -> cantools.database.can.Database:
+    return cantools.database.load_file(str(DBC_PATH))
+
+
+@functools.lru_cache(maxsize=None)
+def _message(frame_id: int):
+    return database().get_message_by_frame_id(frame_id)
+
+
+def encode(frame_id: int, signals: dict) -> bytes:
+    """Encode raw (unscaled, integer) signal values of one frame."""
+    try:
+        return bytes(_message(frame_id).encode(signals, scaling=False, strict=True))
+    except (KeyError, cantools.database.errors.EncodeError, ValueError) as err:
+        raise ProtocolError(f"cannot encode frame 0x{frame_id:03x}: {err}") from err
+
+
+def decode(frame_id: int, data: bytes | bytearray) -> dict:
+    """Raw (unscaled) signals of one frame; ProtocolError for unknown id or wrong length."""
+    try:
+        msg = _message(frame_id)
+    except KeyError as err:
+        raise ProtocolError(f"unknown frame id 0x{frame_id:03x}") from err
+    if len(data) != msg.length:
+        raise ProtocolError(f"frame 0x{frame_id:03x} must have {msg.length} bytes, got {len(data)}")
+    try:
+        return msg.decode(bytes(data), scaling=False, decode_choices=False)
+    except cantools.database.errors.DecodeError as err:
+        raise ProtocolError(f"cannot decode frame 0x{frame_id:03x}: {err}") from err
+
+
+@dataclass
+class RawTriplet:
+    """One sample as the module measured it, in integer units and the S frame."""
+
+    seq: int
+    accel_counts: list[int]  # S frame
+    gyro_counts: list[int]  # S frame
+    imu_new_data: bool
+    imu_alarm: bool
+    heading_tenths: int
+    temperature_tenths: int
+    pressure_adc: int
+    compass_fresh: bool
+    compass_valid: bool
+    gyro_range_code: int
+    t: float = 0.0  # receipt time of the frame that completed it
+
+
+def encode_triplet(tr: RawTriplet) -> list[tuple[int, bytes]]:
+    """The three frames (id, data) of a triplet, in transmission order."""
+    nd, ea, seq = int(tr.imu_new_data), int(tr.imu_alarm), tr.seq % SEQ_MODULO
+    ax, ay, az = tr.accel_counts
+    gx, gy, gz = tr.gyro_counts
+    return [
+        (NAV_ACCEL, encode(NAV_ACCEL, {"ACCEL_XS": ax, "ACCEL_YS": ay, "ACCEL_ZS": az,
+                                       "SEQ": seq, "IMU_ND": nd, "IMU_EA": ea})),
+        (NAV_GYRO, encode(NAV_GYRO, {"GYRO_XS": gx, "GYRO_YS": gy, "GYRO_ZS": gz,
+                                     "SEQ": seq, "IMU_ND": nd, "IMU_EA": ea})),
+        (NAV_AUX, encode(NAV_AUX, {"HEADING": tr.heading_tenths, "TEMPERATURE": tr.temperature_tenths,
+                                   "PRESSURE_ADC": tr.pressure_adc, "SEQ": seq,
+                                   "COMPASS_FRESH": int(tr.compass_fresh),
+                                   "COMPASS_VALID": int(tr.compass_valid),
+                                   "GYRO_RANGE": tr.gyro_range_code})),
+    ]
+
+
+@dataclass
+class TripletAssembler:
+    """Reassembles triplets from frames in any order within one sequence number.
+
+    Counters: ``completed``; ``triplets_dropped`` (samples missing between completed ones, from
+    the 4-bit counter, widened with the arrival-time gap so that 16 lost samples are not 0);
+    ``frames_orphaned`` (frames of a triplet that never completed); ``frames_corrupt`` (wrong
+    length, undecodable) and ``frames_other`` (ids that are not triplet frames).
+    """
+
+    completed: int = 0
+    triplets_dropped: int = 0
+    frames_orphaned: int = 0
+    frames_corrupt: int = 0
+    frames_other: int = 0
+    _seq: int | None = None
+    _parts: dict = field(default_factory=dict)
+    _last_seq: int | None = None
+    _last_t: float | None = None
+    _period_s: float | None = None
+
+    def feed(self, frame_id: int, data: bytes | bytearray, t: float = 0.0) -> RawTriplet | None:
+        if frame_id not in TRIPLET_IDS:
+            self.frames_other += 1
+            return None
+        try:
+            sig = decode(frame_id, data)
+        except ProtocolError:
+            self.frames_corrupt += 1
+            return None
+        seq = sig["SEQ"]
+        if self._seq is not None and (seq != self._seq or frame_id in self._parts):
+            self.frames_orphaned += len(self._parts)
+            self._parts = {}
+        self._seq = seq
+        self._parts[frame_id] = sig
+        if len(self._parts) < 3:
+            return None
+        parts, self._parts, self._seq = self._parts, {}, None
+        self._count_gap(seq, t)
+        a, g, x = parts[NAV_ACCEL], parts[NAV_GYRO], parts[NAV_AUX]
+        self.completed += 1
+        return RawTriplet(
+            seq=seq,
+            accel_counts=[a["ACCEL_XS"], a["ACCEL_YS"], a["ACCEL_ZS"]],
+            gyro_counts=[g["GYRO_XS"], g["GYRO_YS"], g["GYRO_ZS"]],
+            imu_new_data=bool(a["IMU_ND"] and g["IMU_ND"]),
+            imu_alarm=bool(a["IMU_EA"] or g["IMU_EA"]),
+            heading_tenths=x["HEADING"], temperature_tenths=x["TEMPERATURE"],
+            pressure_adc=x["PRESSURE_ADC"], compass_fresh=bool(x["COMPASS_FRESH"]),
+            compass_valid=bool(x["COMPASS_VALID"]), gyro_range_code=x["GYRO_RANGE"], t=t,
+        )
+
+    def _count_gap(self, seq: int, t: float) -> None:
+        if self._last_seq is not None:
+            gap = (seq - self._last_seq - 1) % SEQ_MODULO
+            dt = t - self._last_t if self._last_t is not None else 0.0
+            if self._period_s and dt > 0:
+                # the counter wraps every 16 samples: let the clock say how many wraps were lost
+                wraps = math.floor((dt / self._period_s - 1 - gap) / SEQ_MODULO + 0.5)
+                gap += SEQ_MODULO * max(0, wraps)
+            self.triplets_dropped += gap
+            if dt > 0:
+                per_sample = dt / (gap + 1)
+                self._period_s = per_sample if self._period_s is None else \
+                    0.95 * self._period_s + 0.05 * per_sample
+        self._last_seq, self._last_t = seq, t
+
+    def counters(self) -> dict:
+        return {"completed": self.completed, "triplets_dropped": self.triplets_dropped,
+                "frames_orphaned": self.frames_orphaned, "frames_corrupt": self.frames_corrupt,
+                "frames_other": self.frames_other}
+
+
+@dataclass(frozen=True)
+class Scaling:
+    """How counts become SI: IMU mounting (S in BODY) and the surface pressure."""
+
+    r_body_from_sensor: np.ndarray = field(default_factory=r_body_from_sensor)
+    surface_pa: float = pressure.STANDARD_ATMOSPHERE_PA
+    gamma_n_m3: float = pressure.SEAWATER_GAMMA_N_M3
+
+
+def scale_triplet(tr: RawTriplet, scaling: Scaling) -> dict:
+    """SI fields of a :class:`rovnav.messages.NavModuleSample` for one triplet."""
+    accel_s = np.asarray(tr.accel_counts, dtype=float) * adis16354.ACCEL_M_S2_PER_LSB
+    gyro_s = np.asarray(tr.gyro_counts, dtype=float) * adis16354.gyro_scale_rad_s(tr.gyro_range_code)
+    R = scaling.r_body_from_sensor
+    p_pa = pressure.adc_to_pa(tr.pressure_adc)
+    return {
+        # The IMU senses specific force f = a - g; at rest, level, it reads -g along z_b (up).
+        "accel_body_m_s2": (R @ accel_s).tolist(),
+        "gyro_body_rad_s": (R @ gyro_s).tolist(),
+        "heading_deg": tr.heading_tenths / 10.0,
+        "temperature_c": tr.temperature_tenths / 10.0,
+        "pressure_adc": tr.pressure_adc,
+        "pressure_pa": p_pa,
+        "depth_m": (p_pa - scaling.surface_pa) / scaling.gamma_n_m3,
+        "module_seq": tr.seq,
+        "accel_counts": list(tr.accel_counts),
+        "gyro_counts": list(tr.gyro_counts),
+        "gyro_range_deg_s": adis16354.gyro_range_deg_s(tr.gyro_range_code),
+        "imu_new_data": tr.imu_new_data,
+        "imu_alarm": tr.imu_alarm,
+        "compass_fresh": tr.compass_fresh,
+        "compass_valid": tr.compass_valid,
+    }
+
+
+# --- commands ---------------------------------------------------------------------------------
+
+def encode_reset(token: int) -> tuple[int, bytes]:
+    return MSG_RESET, encode(MSG_RESET, {"TOKEN": token & 0xFF, "MAGIC": RESET_MAGIC})
+
+
+def encode_config_sampling(token: int, rate_hz: int) -> tuple[int, bytes]:
+    return MSG_CONFIG_SAMPLING, encode(MSG_CONFIG_SAMPLING, {"TOKEN": token & 0xFF, "RATE_HZ": rate_hz})
+
+
+def encode_config_imu(token: int, gyro_range_code: int, filter_taps_log2: int = 0,
+                      bias_null: bool = False, smpl_prd: int = 1) -> tuple[int, bytes]:
+    return MSG_CONFIG_IMU, encode(MSG_CONFIG_IMU, {
+        "TOKEN": token & 0xFF, "GYRO_RANGE": gyro_range_code, "FILTER_TAPS_LOG2": filter_taps_log2,
+        "BIAS_NULL": int(bias_null), "SMPL_PRD": smpl_prd})
+
+
+def encode_config_compass(token: int, action: int, arg: int = 0) -> tuple[int, bytes]:
+    return MSG_CONFIG_COMPASS, encode(MSG_CONFIG_COMPASS, {"TOKEN": token & 0xFF, "ACTION": action, "ARG": arg})
+
+
+@dataclass(frozen=True)
+class Ack:
+    token: int
+    command_id: int
+    result: str
+    value: int
+
+    @property
+    def command(self) -> str:
+        return COMMAND_IDS.get(self.command_id, f"0x{self.command_id:03x}")
+
+    @property
+    def accepted(self) -> bool:
+        return self.result == "accepted"
+
+
+def encode_ack(token: int, command_id: int, result: str, value: int = 0) -> tuple[int, bytes]:
+    return MSG_ACK, encode(MSG_ACK, {"TOKEN": token & 0xFF, "COMMAND": command_id,
+                                     "RESULT": ACK_RESULT_CODES[result], "VALUE": value & 0xFFFF})
+
+
+def decode_ack(data: bytes) -> Ack:
+    s = decode(MSG_ACK, data)
+    return Ack(token=s["TOKEN"], command_id=s["COMMAND"],
+               result=ACK_RESULTS.get(s["RESULT"], f"code_{s['RESULT']}"), value=s["VALUE"])

@@ -1,0 +1,104 @@
+"""Request/reply over Zenoh queryables under ``rov/<v>/@rpc/<service>/<name>``.
+
+A request is a msgpack map (or a UTF-8 JSON object, for hand-written clients), or no payload at
+all (a read of the current value). The reply is always a map with ``ok``: ``{"ok": true, ...}``
+or ``{"ok": false, "error": "why"}``; it is encoded like the request (JSON for JSON). A handler
+raises :class:`rovnav.errors.RequestError` to refuse; any other exception becomes an
+``internal error`` reply and is logged, so a caller never waits on silence.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+from typing import Any, Callable
+
+import zenoh
+
+from rovnav.errors import LinkError, MessageError, RequestError
+from rovnav.messages import pack, unpack
+
+log = logging.getLogger(__name__)
+
+Handler = Callable[[dict | None], dict]
+
+
+def parse_request(raw: bytes | None) -> tuple[dict | None, bool]:
+    """Decode a request payload; returns ``(request, is_json)``."""
+    if not raw:
+        return None, False
+    if raw[:1] == b"{":
+        try:
+            value = json.loads(raw.decode("utf-8"))
+        except (UnicodeDecodeError, json.JSONDecodeError) as err:
+            raise RequestError(f"request is not valid JSON: {err}") from err
+        is_json = True
+    else:
+        try:
+            value = unpack(raw)
+        except MessageError as err:
+            raise RequestError(str(err)) from err
+        is_json = False
+    if not isinstance(value, dict):
+        raise RequestError(f"request must be a map, got {type(value).__name__}")
+    return value, is_json
+
+
+def encode_reply(reply: dict, as_json: bool) -> bytes:
+    if as_json:
+        return json.dumps(reply, default=_json_default).encode("utf-8")
+    return pack(reply)
+
+
+def _json_default(value: Any) -> Any:
+    if isinstance(value, (bytes, bytearray)):
+        return value.hex()
+    raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def handle(handler: Handler, raw: bytes | None) -> tuple[dict, bool]:
+    """Run one request through ``handler``; never raises."""
+    is_json = bool(raw) and raw[:1] == b"{"
+    try:
+        request, is_json = parse_request(raw)
+        result = handler(request) or {}
+        reply = {"ok": True, **result}
+    except RequestError as err:
+        reply = {"ok": False, "error": str(err)}
+    except Exception as err:  # noqa: BLE001 - an RPC must always answer
+        log.exception("rpc handler failed")
+        reply = {"ok": False, "error": f"internal error: {type(err).__name__}: {err}"}
+    return reply, is_json
+
+
+def serve(session: zenoh.Session, key: str, handler: Handler) -> Any:
+    """Declare a queryable on ``key`` that answers with ``handler``; returns the queryable."""
+
+    def on_query(query: zenoh.Query) -> None:
+        raw = query.payload.to_bytes() if query.payload is not None else None
+        reply, is_json = handle(handler, raw)
+        try:
+            query.reply(key, encode_reply(reply, is_json))
+        except zenoh.ZError as err:
+            log.warning("could not reply on %s: %s", key, err)
+
+    return session.declare_queryable(key, on_query)
+
+
+def call(session: zenoh.Session, key: str, request: dict | None = None,
+         timeout_s: float = 3.0) -> dict:
+    """Send one request and return the first reply map; LinkError if nobody answers."""
+    payload = pack(request) if request is not None else None
+    kwargs = {"timeout": timeout_s}
+    if payload is not None:
+        kwargs["payload"] = payload
+    for reply in session.get(key, **kwargs):
+        if reply.ok is None:
+            continue
+        try:
+            value = unpack(reply.ok.payload.to_bytes())
+        except MessageError as err:
+            raise LinkError(f"unreadable reply from {key}: {err}") from err
+        if isinstance(value, dict):
+            return value
+    raise LinkError(f"no reply from {key} within {timeout_s} s")

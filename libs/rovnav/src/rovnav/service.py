@@ -1,0 +1,146 @@
+"""The shell every rovnav service shares: session, liveliness, typed pub/sub, RPCs, shutdown.
+
+A service's ``main()`` builds its pure core, then lets a :class:`ServiceShell` own the I/O::
+
+    with ServiceShell("estimator", opts) as shell:
+        pub = shell.publisher(shell.keys.estimator_state)
+        shell.subscribe(shell.keys.navmodule, NavModuleSample, on_sample)
+        shell.rpc("params", core.handle_params)
+        shell.run_until_stopped()
+
+Malformed samples are counted per key in ``shell.dropped`` and logged (rate-limited), never
+raised into Zenoh's callback thread.
+"""
+
+from __future__ import annotations
+
+import logging
+import signal
+import threading
+import time
+from collections import Counter
+from typing import Any, Callable, TypeVar
+
+import zenoh
+
+from rovnav import rpc
+from rovnav.errors import MessageError
+from rovnav.keys import VehicleKeys
+from rovnav.messages import decode, encode
+from rovnav.session import SessionOptions, open_session
+
+T = TypeVar("T")
+
+
+class Publisher:
+    """A Zenoh publisher that stamps ``seq`` and encodes schema instances."""
+
+    def __init__(self, session: zenoh.Session, key: str):
+        self.key = key
+        self._pub = session.declare_publisher(key)
+        self.seq = 0
+
+    def put(self, msg: Any) -> None:
+        """Publish ``msg`` (schema instance or dict); its ``seq`` is set here."""
+        if isinstance(msg, dict):
+            msg["seq"] = self.seq
+        else:
+            msg.seq = self.seq
+        self.seq += 1
+        self._pub.put(encode(msg))
+
+    def undeclare(self) -> None:
+        self._pub.undeclare()
+
+
+class ServiceShell:
+    def __init__(self, name: str, opts: SessionOptions, session: zenoh.Session | None = None):
+        self.name = name
+        self.opts = opts
+        self.keys = VehicleKeys(opts.vehicle)
+        self.log = logging.getLogger(f"rovnav.{name}")
+        self.stop_event = threading.Event()
+        self.dropped: Counter[str] = Counter()
+        self._last_drop_log = 0.0
+        self._owns_session = session is None
+        self.session = session if session is not None else open_session(opts)
+        self._declared: list[Any] = []
+        self._token = self.session.liveliness().declare_token(self.keys.alive(name))
+
+    # --- declarations --------------------------------------------------------------------
+    def publisher(self, key: str) -> Publisher:
+        pub = Publisher(self.session, key)
+        self._declared.append(pub)
+        return pub
+
+    def subscribe(self, key: str, cls: type[T] | None, callback: Callable[..., None]) -> Any:
+        """Subscribe to ``key``; ``callback(msg, key)`` gets a decoded ``cls`` (or raw bytes
+        when ``cls`` is None). Decode errors and callback errors are counted and logged."""
+
+        def on_sample(sample: zenoh.Sample) -> None:
+            key_str = str(sample.key_expr)
+            try:
+                raw = sample.payload.to_bytes()
+                msg = raw if cls is None else decode(cls, raw)
+            except MessageError as err:
+                self._count_drop(key_str, err)
+                return
+            try:
+                callback(msg, key_str)
+            except Exception as err:  # noqa: BLE001 - never kill Zenoh's callback thread
+                self.log.exception("handler for %s failed", key_str)
+                self._count_drop(key_str, err)
+
+        sub = self.session.declare_subscriber(key, on_sample)
+        self._declared.append(sub)
+        return sub
+
+    def rpc(self, name: str, handler: rpc.Handler) -> Any:
+        q = rpc.serve(self.session, self.keys.rpc(self.name, name), handler)
+        self._declared.append(q)
+        return q
+
+    def _count_drop(self, key: str, err: Exception) -> None:
+        self.dropped[key] += 1
+        now = time.monotonic()
+        if now - self._last_drop_log > 5.0:
+            self._last_drop_log = now
+            self.log.warning("dropped malformed sample on %s (%d so far): %s",
+                             key, self.dropped[key], err)
+
+    # --- lifetime ------------------------------------------------------------------------
+    def install_signal_handlers(self) -> None:
+        """SIGINT/SIGTERM set the stop event (only possible from the main thread)."""
+        if threading.current_thread() is not threading.main_thread():
+            return
+        for sig in (signal.SIGINT, signal.SIGTERM):
+            signal.signal(sig, lambda *_: self.stop_event.set())
+
+    def run_until_stopped(self, tick: Callable[[], None] | None = None,
+                          period_s: float = 0.1) -> None:
+        """Block until a stop signal, calling ``tick()`` every ``period_s`` if given."""
+        self.install_signal_handlers()
+        while not self.stop_event.is_set():
+            if tick is not None:
+                tick()
+            self.stop_event.wait(period_s)
+
+    def close(self) -> None:
+        for item in reversed(self._declared):
+            try:
+                item.undeclare()
+            except Exception:  # noqa: BLE001 - closing must finish
+                pass
+        self._declared.clear()
+        try:
+            self._token.undeclare()
+        except Exception:  # noqa: BLE001
+            pass
+        if self._owns_session:
+            self.session.close()
+
+    def __enter__(self) -> "ServiceShell":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        self.close()
