@@ -121,7 +121,7 @@ def load(cls: type[C], *, file: str | Path | None = None, section: str | None = 
         try:
             with open(file, "rb") as fh:
                 data = tomllib.load(fh)
-        except (OSError, tomllib.TOMLDecodeError) as err:
+        except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
             raise ConfigError(f"cannot read config file {file}: {err}") from err
         if section:
             data = data.get(section, {})

@@ -54,7 +54,11 @@ class Publisher:
 
 
 class ServiceShell:
-    def __init__(self, name: str, opts: SessionOptions, session: zenoh.Session | None = None):
+    def __init__(self, name: str, opts: SessionOptions, session: zenoh.Session | None = None,
+                 announce: bool = True):
+        """``announce=False`` defers the liveliness token to :meth:`announce` (or
+        :meth:`run_until_stopped`), so a service can declare its RPCs before it says it is alive.
+        Signal handlers go in first, so a SIGTERM during start-up is a clean stop."""
         self.name = name
         self.opts = opts
         self.keys = VehicleKeys(opts.vehicle)
@@ -65,7 +69,15 @@ class ServiceShell:
         self._owns_session = session is None
         self.session = session if session is not None else open_session(opts)
         self._declared: list[Any] = []
-        self._token = self.session.liveliness().declare_token(self.keys.alive(name))
+        self._token: Any = None
+        self.install_signal_handlers()
+        if announce:
+            self.announce()
+
+    def announce(self) -> None:
+        """Declare the liveliness token ``rov/<v>/@alive/<name>`` (once)."""
+        if self._token is None:
+            self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
 
     # --- declarations --------------------------------------------------------------------
     def publisher(self, key: str) -> Publisher:
@@ -120,6 +132,7 @@ class ServiceShell:
                           period_s: float = 0.1) -> None:
         """Block until a stop signal, calling ``tick()`` every ``period_s`` if given."""
         self.install_signal_handlers()
+        self.announce()
         while not self.stop_event.is_set():
             if tick is not None:
                 tick()
@@ -132,10 +145,12 @@ class ServiceShell:
             except Exception:  # noqa: BLE001 - closing must finish
                 pass
         self._declared.clear()
-        try:
-            self._token.undeclare()
-        except Exception:  # noqa: BLE001
-            pass
+        if self._token is not None:
+            try:
+                self._token.undeclare()
+            except Exception:  # noqa: BLE001
+                pass
+            self._token = None
         if self._owns_session:
             self.session.close()
 

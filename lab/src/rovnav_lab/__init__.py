@@ -1,0 +1,1 @@
+"""rovnav lab: deterministic lockstep mission runs, reports and benchmarks."""

@@ -1,0 +1,83 @@
+"""Gains and the PI controllers of thesis 5.5 (eqs. 5.7-5.11) in rovnav's force convention.
+
+Force convention (``rovnav.protocol.rovcom``): port/starboard positive = forward force, vertical
+positive = downward force. With yaw positive clockwise seen from above, a positive yaw error
+needs more port than starboard thrust, so
+
+    u_psi = Kp e_psi + Ki int(e_psi)          port = surge + u_psi,  starboard = surge - u_psi
+    u_z   = Kpz e_z  + Kiz int(e_z)           vertical = u_z  (e_z = z_d - z, positive = go deeper)
+
+The thesis's minus signs and +/-Kpx come from its propeller-rotation convention; they cancel here.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from rovnav.config import param
+
+
+@dataclass(frozen=True)
+class Gains:
+    """Pilot gains; every field is checked by ``rovnav.config`` against the range beside it."""
+
+    yaw_kp: float = param(0.30, unit="1/rad", min=0.0, max=5.0,
+                          help="yaw proportional gain (thesis chapter 7: 0.30)")
+    # Thesis chapter 7: Ki 0.10 removed the tether's 32 deg offset but was marginally stable and
+    # 0.25 oscillated; 0.02 keeps the integral's zero (Ki/Kp = 0.07 rad/s) far below the yaw loop.
+    yaw_ki: float = param(0.02, unit="1/(rad s)", min=0.0, max=2.0, help="yaw integral gain")
+    # Heave time constant about 1.1 s (reference/models.md). Kpz 1.0 gives full thrust at 1 m
+    # error while one pressure count (6.87 cm) moves the thruster by only 7 %, so quantization
+    # does not make the vertical thruster chatter.
+    depth_kp: float = param(1.0, unit="1/m", min=0.0, max=10.0, help="depth proportional gain")
+    # Trims the buoyancy bias (delta in the LABUST heave model); zero at Kiz/Kpz = 0.1 rad/s.
+    depth_ki: float = param(0.1, unit="1/(m s)", min=0.0, max=5.0, help="depth integral gain")
+    surge: float = param(0.4, unit="normalized", min=0.0, max=0.9,
+                         help="forward thrust in AUTO (Kpx); < 1 leaves headroom for yaw")
+    yaw_gate_deg: float = param(45.0, unit="deg", min=1.0, max=180.0,
+                                help="surge is zero after a waypoint switch until |yaw error| < this")
+    # The thesis's tether offset needed a stationary differential of about 0.2; 0.3 covers it.
+    integral_limit: float = param(0.3, unit="normalized", min=0.0, max=1.0,
+                                  help="clamp on each integrator's contribution (anti-windup)")
+
+
+def clamp(value: float, low: float, high: float) -> float:
+    return low if value < low else high if value > high else value
+
+
+class PI:
+    """A PI controller with conditional-integration anti-windup.
+
+    ``integral`` holds the integral *contribution* (Ki times the integrated error, normalized
+    thrust), so changing Ki does not bump the output, and it is clamped to +-``limit``.
+    """
+
+    def __init__(self) -> None:
+        self.integral = 0.0
+
+    def reset(self) -> None:
+        self.integral = 0.0
+
+    def update(self, error: float, dt_s: float, kp: float, ki: float, limit: float,
+               u_max: float = 1.0) -> float:
+        """The output for ``error`` after ``dt_s`` seconds; ``u_max`` is the output magnitude at
+        which the actuator downstream saturates (integration stops there if the error pushes
+        further the same way)."""
+        p = kp * error
+        candidate = clamp(self.integral + ki * error * dt_s, -limit, limit)
+        u = p + candidate
+        pushing_out = (u > u_max and error > 0.0) or (u < -u_max and error < 0.0)
+        if not pushing_out:
+            self.integral = candidate
+        return p + self.integral
+
+
+def mix(surge: float, u_yaw: float, u_vertical: float) -> tuple[float, float, float]:
+    """(port, starboard, vertical), each saturated to [-1, 1]."""
+    return (clamp(surge + u_yaw, -1.0, 1.0), clamp(surge - u_yaw, -1.0, 1.0),
+            clamp(u_vertical, -1.0, 1.0))
+
+
+def yaw_headroom(surge: float) -> float:
+    """Largest |u_yaw| for which neither port nor starboard saturates at this surge."""
+    return max(0.0, 1.0 - abs(surge))

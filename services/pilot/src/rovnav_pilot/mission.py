@@ -1,0 +1,150 @@
+"""Waypoint missions: the validated data the guidance follows.
+
+A waypoint is a point in the T frame (x north, y east, z down, metres from the mission origin)
+with an acceptance radius (m, horizontal). A :class:`Mission` is immutable and always valid:
+its constructor applies the rules of docs/api.md (1 to 1000 waypoints, finite numbers,
+0 < radius_m <= 50, 0 <= z_m <= 58.5, the pressure sensor's range) and raises
+:class:`rovnav.errors.RequestError` naming the waypoint and field, so a refused mission can never
+reach the pilot and the current one stays in force.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Mapping
+
+from rovnav.errors import ConfigError, RequestError
+
+MAX_WAYPOINTS = 1000
+MAX_RADIUS_M = 50.0
+# 19C100PA4K range through the INA155/10-bit chain of thesis 5.1.6 (reference/models.md).
+MAX_DEPTH_M = 58.5
+MAX_NAME_LEN = 100
+WAYPOINT_FIELDS = ("x_m", "y_m", "z_m", "radius_m")
+
+
+@dataclass(frozen=True)
+class Waypoint:
+    """One waypoint: position in the T frame (m) and horizontal acceptance radius (m)."""
+
+    x_m: float
+    y_m: float
+    z_m: float
+    radius_m: float
+
+    def as_dict(self) -> dict:
+        return {"x_m": self.x_m, "y_m": self.y_m, "z_m": self.z_m, "radius_m": self.radius_m}
+
+
+def _check_waypoint(index: int, wp: Waypoint) -> None:
+    for name in WAYPOINT_FIELDS:
+        value = getattr(wp, name)
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise RequestError(f"waypoint {index}: {name} must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise RequestError(f"waypoint {index}: {name} must be finite, got {value!r}")
+    if not 0.0 < wp.radius_m <= MAX_RADIUS_M:
+        raise RequestError(f"waypoint {index}: radius_m must be > 0 and <= {MAX_RADIUS_M:g} m, "
+                           f"got {wp.radius_m!r}")
+    if not 0.0 <= wp.z_m <= MAX_DEPTH_M:
+        raise RequestError(f"waypoint {index}: z_m must be between 0 and {MAX_DEPTH_M:g} m "
+                           f"(pressure sensor range), got {wp.z_m!r}")
+
+
+@dataclass(frozen=True)
+class Mission:
+    """A named, validated list of waypoints (tuple, in the order they are flown)."""
+
+    name: str
+    waypoints: tuple[Waypoint, ...]
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.name, str) or not self.name.strip():
+            raise RequestError(f"mission name must be a non-empty string, got {self.name!r}")
+        if len(self.name) > MAX_NAME_LEN:
+            raise RequestError(f"mission name is longer than {MAX_NAME_LEN} characters")
+        if not isinstance(self.waypoints, tuple):
+            object.__setattr__(self, "waypoints", tuple(self.waypoints))
+        count = len(self.waypoints)
+        if not 1 <= count <= MAX_WAYPOINTS:
+            raise RequestError(f"a mission needs 1 to {MAX_WAYPOINTS} waypoints, got {count}")
+        for index, wp in enumerate(self.waypoints):
+            if not isinstance(wp, Waypoint):
+                raise RequestError(f"waypoint {index}: not a Waypoint ({type(wp).__name__})")
+            _check_waypoint(index, wp)
+
+    def as_dict(self) -> dict:
+        """The RPC/TOML shape: ``{"name", "waypoints": [{x_m, y_m, z_m, radius_m}, ...]}``."""
+        return {"name": self.name, "waypoints": [wp.as_dict() for wp in self.waypoints]}
+
+
+def _number(index: int, raw: Mapping[str, Any], name: str) -> float:
+    if name not in raw:
+        raise RequestError(f"waypoint {index}: missing {name}")
+    value = raw[name]
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise RequestError(f"waypoint {index}: {name} must be a number, got {value!r}")
+    if not math.isfinite(value):
+        raise RequestError(f"waypoint {index}: {name} must be finite, got {value!r}")
+    return float(value)
+
+
+def waypoints_from_list(items: Any) -> tuple[Waypoint, ...]:
+    """Waypoints from a list of ``{x_m, y_m, z_m, radius_m}`` maps; RequestError if malformed."""
+    if not isinstance(items, (list, tuple)):
+        raise RequestError(f"waypoints must be a list, got {type(items).__name__}")
+    if not 1 <= len(items) <= MAX_WAYPOINTS:
+        raise RequestError(f"a mission needs 1 to {MAX_WAYPOINTS} waypoints, got {len(items)}")
+    out = []
+    for index, raw in enumerate(items):
+        if not isinstance(raw, Mapping):
+            raise RequestError(f"waypoint {index}: must be a map with {', '.join(WAYPOINT_FIELDS)}")
+        out.append(Waypoint(*(_number(index, raw, name) for name in WAYPOINT_FIELDS)))
+    return tuple(out)
+
+
+def mission_from_request(request: Any) -> Mission:
+    """A Mission from the ``mission`` RPC map ``{"name": str, "waypoints": [...]}``."""
+    if not isinstance(request, Mapping):
+        raise RequestError(f"mission must be a map, got {type(request).__name__}")
+    if "waypoints" not in request:
+        raise RequestError("mission lacks 'waypoints'")
+    name = request.get("name", "mission")
+    return Mission(name, waypoints_from_list(request["waypoints"]))
+
+
+def mission_from_table(data: Mapping[str, Any], default_name: str = "mission") -> Mission:
+    """A Mission from a parsed TOML document: ``[mission] name`` plus either ``[[waypoints]]``
+    or a ``[pattern]`` table (the ``pattern`` RPC's fields, see :mod:`rovnav_pilot.patterns`)."""
+    from rovnav_pilot.patterns import pattern_from_request  # patterns builds on this module
+
+    header = data.get("mission", {})
+    if not isinstance(header, Mapping):
+        raise RequestError("[mission] must be a table")
+    name = header.get("name", default_name)
+    has_wps, has_pattern = "waypoints" in data, "pattern" in data
+    if has_wps == has_pattern:
+        raise RequestError("a mission file needs exactly one of [[waypoints]] or [pattern]")
+    if has_wps:
+        return Mission(name, waypoints_from_list(data["waypoints"]))
+    pattern = data["pattern"]
+    if not isinstance(pattern, Mapping):
+        raise RequestError("[pattern] must be a table")
+    return pattern_from_request({"name": name, **pattern})
+
+
+def load_mission_file(path: str | Path) -> Mission:
+    """Read a TOML mission file; ConfigError naming the file (and waypoint) if it is bad."""
+    path = Path(path)
+    try:
+        with path.open("rb") as fh:
+            data = tomllib.load(fh)
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"cannot read mission file {path}: {err}") from err
+    try:
+        return mission_from_table(data, default_name=path.stem)
+    except RequestError as err:
+        raise ConfigError(f"mission file {path}: {err}") from err

@@ -1,0 +1,210 @@
+"""The pilot core: modes, guidance, PI control and the stale-state safety, with no I/O.
+
+Time is injected: every call takes ``now_s`` (seconds on one monotonic clock: the shell's
+receipt clock live, simulation time in lockstep runs). Staleness is judged on when a state was
+*received* (``on_state``'s ``now_s``), not on the sender's ``t``, so a frozen or skewed sender
+clock cannot keep the vehicle moving.
+
+Modes: ``idle`` neutral; ``manual`` joystick surge/yaw/heave mixed onto the thrusters, neutral
+without input for 0.5 s; ``auto`` fly the mission, then ``hold``; ``hold`` keep depth and
+heading with zero surge. AUTO and HOLD go neutral while the state is stale (older than 0.5 s)
+and resume when fresh states return. MANUAL does not need the estimator (the operator flies by
+camera, e.g. to recover the vehicle when the estimator is down): its safety is the joystick
+timeout.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any, Mapping
+
+from rovnav import config
+from rovnav.errors import ConfigError, RequestError
+from rovnav.messages import MODES, EstimatorState, PilotStatus, ThrusterDemand
+from rovnav_pilot.control import PI, Gains, clamp, mix, yaw_headroom
+from rovnav_pilot.guidance import Guidance, wrap_pi
+from rovnav_pilot.mission import Mission
+
+STATE_TIMEOUT_S = 0.5
+MANUAL_TIMEOUT_S = 0.5
+# A longer gap between steps (a paused process, a stale spell) must not dump a big chunk into
+# the integrators at once.
+MAX_DT_S = 0.2
+
+
+def _finite_in(name: str, value: Any, low: float, high: float) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise RequestError(f"{name} must be a finite number, got {value!r}")
+    if not low <= value <= high:
+        raise RequestError(f"{name} must be in [{low:g}, {high:g}], got {value!r}")
+    return float(value)
+
+
+class Pilot:
+    """Maps estimator states, operator requests and time to thruster demands and a status."""
+
+    def __init__(self, gains: Gains | None = None):
+        self.gains = gains if gains is not None else Gains()
+        self.mode = "idle"
+        self.mission: Mission | None = None
+        self._guidance: Guidance | None = None
+        self._yaw_pi, self._depth_pi = PI(), PI()
+        self._state: EstimatorState | None = None
+        self._state_rx_s = -math.inf
+        self._manual = (0.0, 0.0, 0.0)  # surge, yaw, heave
+        self._manual_rx_s = -math.inf
+        self.lights = 0.0
+        self._hold: tuple[float, float] | None = None  # (yaw_rad unwrapped, depth_m)
+        self._last_step_s: float | None = None
+        self.states_rejected = 0
+
+    # --- inputs --------------------------------------------------------------------------
+    def set_mission(self, mission: Mission) -> None:
+        """Replace the mission (already validated by :class:`Mission`); flying restarts at
+        waypoint 0 with the surge gate closed."""
+        if not isinstance(mission, Mission):
+            raise RequestError(f"set_mission needs a Mission, got {type(mission).__name__}")
+        self.mission = mission
+        self._guidance = Guidance(mission)
+
+    def set_mode(self, mode: str, now_s: float) -> None:
+        """Switch mode; RequestError (and nothing changed) if refused."""
+        if mode not in MODES:
+            raise RequestError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if mode == "auto":
+            if self._guidance is None:
+                raise RequestError("auto needs a mission: upload one first")
+            age = self.state_age_s(now_s)
+            if age > STATE_TIMEOUT_S:
+                raise RequestError(f"auto needs a fresh estimator state (last one {age:.2f} s old)")
+        if mode == self.mode:
+            return
+        self._yaw_pi.reset()
+        self._depth_pi.reset()
+        if mode == "auto":
+            if self._guidance.complete:
+                self._guidance.restart()
+            self._guidance.regate()
+        elif mode == "hold":
+            self._hold = None  # captured from the next fresh state
+        elif mode == "manual":
+            self._manual_rx_s = -math.inf  # old joystick input must not move the vehicle
+        self.mode = mode
+
+    def set_gains(self, changes: Mapping[str, Any]) -> Gains:
+        """Apply ``changes`` all-or-nothing; ConfigError names the bad key and its range."""
+        if not isinstance(changes, Mapping):
+            raise ConfigError(f"gains must be a map, got {type(changes).__name__}")
+        self.gains = config.updated(self.gains, dict(changes))
+        limit = self.gains.integral_limit
+        for pi in (self._yaw_pi, self._depth_pi):
+            pi.integral = clamp(pi.integral, -limit, limit)
+        return self.gains
+
+    def manual_input(self, surge: float, yaw: float, heave: float, now_s: float,
+                     lights: float | None = None) -> None:
+        """Joystick axes in [-1, 1] (yaw positive = turn clockwise, heave positive = down),
+        optional lights in [0, 1]; RequestError if out of range (nothing changed)."""
+        values = (_finite_in("surge", surge, -1.0, 1.0), _finite_in("yaw", yaw, -1.0, 1.0),
+                  _finite_in("heave", heave, -1.0, 1.0))
+        new_lights = self.lights if lights is None else _finite_in("lights", lights, 0.0, 1.0)
+        self._manual, self._manual_rx_s, self.lights = values, now_s, new_lights
+
+    def on_state(self, state: EstimatorState, now_s: float) -> bool:
+        """Take an estimator state received at ``now_s``; a non-finite pose is counted in
+        ``states_rejected`` and dropped (it does not refresh the state). True if accepted."""
+        pose = (getattr(state, "x_m", None), getattr(state, "y_m", None),
+                getattr(state, "z_m", None), getattr(state, "yaw_rad", None))
+        if not isinstance(state, EstimatorState) or not all(
+                isinstance(v, (int, float)) and math.isfinite(v) for v in pose):
+            self.states_rejected += 1
+            return False
+        self._state, self._state_rx_s = state, now_s
+        return True
+
+    def state_age_s(self, now_s: float) -> float:
+        return now_s - self._state_rx_s
+
+    # --- the step ------------------------------------------------------------------------
+    def step(self, now_s: float) -> tuple[ThrusterDemand, PilotStatus]:
+        """One control step at ``now_s``: the demand to publish and the status to report."""
+        dt_s = 0.0 if self._last_step_s is None else clamp(now_s - self._last_step_s, 0.0, MAX_DT_S)
+        self._last_step_s = now_s
+        age = self.state_age_s(now_s)
+        stale = age > STATE_TIMEOUT_S
+        report: dict[str, Any] = {"reason": self.mode}
+        thrust = (0.0, 0.0, 0.0)
+        if self.mode == "manual":
+            if now_s - self._manual_rx_s > MANUAL_TIMEOUT_S:
+                report["reason"] = "no joystick input: neutral"
+            else:
+                surge, yaw, heave = self._manual
+                thrust = mix(surge, yaw, heave)
+        elif self.mode in ("auto", "hold") and stale:
+            report["reason"] = "state stale: neutral"
+        elif self.mode == "auto":
+            thrust = self._auto(dt_s, report)
+        elif self.mode == "hold":
+            thrust = self._hold_step(dt_s, report)
+        return self._outputs(now_s, thrust, age, stale, report)
+
+    def _auto(self, dt_s: float, report: dict) -> tuple[float, float, float]:
+        state, g = self._state, self.gains
+        out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, math.radians(g.yaw_gate_deg))
+        if out is None:
+            # Mission complete: keep the last waypoint's depth and the present heading.
+            self.mode = "hold"
+            self._hold = (state.yaw_rad, self.mission.waypoints[-1].z_m)
+            thrust = self._hold_step(dt_s, report)
+            report["reason"] = "mission complete: holding depth and heading"
+            return thrust
+        surge = g.surge if out.surge_allowed else 0.0
+        report.update(yaw_setpoint_rad=out.yaw_setpoint_rad, yaw_error_rad=out.yaw_error_rad,
+                      depth_setpoint_m=out.depth_setpoint_m, distance_to_waypoint_m=out.distance_m,
+                      surge=surge)
+        verb = "heading to" if out.surge_allowed else "turning to"
+        report["reason"] = f"{verb} waypoint {self._guidance.index}"
+        return self._control(surge, out.yaw_error_rad, out.depth_setpoint_m - state.z_m, dt_s, report)
+
+    def _hold_step(self, dt_s: float, report: dict) -> tuple[float, float, float]:
+        state = self._state
+        if self._hold is None:
+            self._hold = (state.yaw_rad, state.z_m)
+        yaw_sp, depth_sp = self._hold
+        error = wrap_pi(yaw_sp - state.yaw_rad)
+        report.update(yaw_setpoint_rad=state.yaw_rad + error, yaw_error_rad=error,
+                      depth_setpoint_m=depth_sp, surge=0.0, reason="holding depth and heading")
+        return self._control(0.0, error, depth_sp - state.z_m, dt_s, report)
+
+    def _control(self, surge: float, yaw_error_rad: float, depth_error_m: float, dt_s: float,
+                 report: dict) -> tuple[float, float, float]:
+        g = self.gains
+        u_yaw = self._yaw_pi.update(yaw_error_rad, dt_s, g.yaw_kp, g.yaw_ki, g.integral_limit,
+                                    yaw_headroom(surge))
+        u_z = self._depth_pi.update(depth_error_m, dt_s, g.depth_kp, g.depth_ki, g.integral_limit)
+        report["depth_error_m"] = depth_error_m
+        return mix(surge, u_yaw, u_z)
+
+    def _outputs(self, now_s: float, thrust: tuple[float, float, float], age: float, stale: bool,
+                 report: dict) -> tuple[ThrusterDemand, PilotStatus]:
+        port, starboard, vertical = thrust
+        demand = ThrusterDemand(t=now_s, seq=0, port=port, starboard=starboard, vertical=vertical,
+                                lights=self.lights, mode=self.mode)
+        g = self._guidance
+        status = PilotStatus(
+            t=now_s, seq=0, mode=self.mode,
+            mission_name=self.mission.name if self.mission else "",
+            waypoint_index=g.index if g else 0,
+            waypoints_total=len(self.mission.waypoints) if self.mission else 0,
+            mission_complete=g.complete if g else False,
+            yaw_setpoint_rad=report.get("yaw_setpoint_rad", 0.0),
+            depth_setpoint_m=report.get("depth_setpoint_m", 0.0),
+            yaw_error_rad=report.get("yaw_error_rad", 0.0),
+            depth_error_m=report.get("depth_error_m", 0.0),
+            state_age_s=age, state_stale=stale, reason=report["reason"],
+            extra={"surge": report.get("surge", 0.0),
+                   "distance_to_waypoint_m": report.get("distance_to_waypoint_m", 0.0),
+                   "yaw_integral": self._yaw_pi.integral, "depth_integral": self._depth_pi.integral,
+                   "states_rejected": self.states_rejected},
+        )
+        return demand, status

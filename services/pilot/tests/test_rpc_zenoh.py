@@ -1,0 +1,203 @@
+"""The pilot's shell on a real Zenoh router: RPC round trips with the exact reply shapes,
+state in, thrusters and status out, and the stale-state stop on the wire."""
+
+from __future__ import annotations
+
+import json
+import queue
+import threading
+import time
+
+import pytest
+
+from rovnav import rpc
+from rovnav.keys import VehicleKeys
+from rovnav.messages import EstimatorState, PilotStatus, ThrusterDemand, decode, encode
+from rovnav.service import ServiceShell
+from rovnav.session import SessionOptions
+from rovnav_pilot.node import PilotNode
+from rovnav_pilot.pilot import Pilot
+
+KEYS = VehicleKeys()
+WP = {"x_m": 5.0, "y_m": 0.0, "z_m": 1.0, "radius_m": 0.5}
+
+
+@pytest.fixture
+def pilot_node(zenoh_router, session_factory):
+    """A PilotNode running its 20 Hz loop on a thread, on its own client session."""
+    shell = ServiceShell("pilot", SessionOptions(connect=[zenoh_router]), session=session_factory())
+    node = PilotNode(shell, Pilot())
+    thread = threading.Thread(target=node.run, daemon=True)
+    thread.start()
+    yield node
+    shell.stop_event.set()
+    thread.join(timeout=5)
+    shell.close()
+
+
+@pytest.fixture
+def client(session_factory, pilot_node):
+    session = session_factory()
+    deadline = time.monotonic() + 5
+    while time.monotonic() < deadline:  # wait until the queryables are reachable
+        try:
+            rpc.call(session, KEYS.rpc("pilot", "mode"), timeout_s=0.2)
+            return session
+        except Exception:  # noqa: BLE001 - retried until the deadline
+            time.sleep(0.05)
+    pytest.fail("pilot RPCs never became reachable")
+
+
+def call(session, name, request=None):
+    return rpc.call(session, KEYS.rpc("pilot", name), request, timeout_s=3.0)
+
+
+def test_mission_round_trip_and_query(client):
+    assert call(client, "mission") == {"ok": True, "name": "", "waypoints": []}
+    reply = call(client, "mission", {"name": "one", "waypoints": [WP, {**WP, "y_m": 3.0}]})
+    assert reply == {"ok": True, "name": "one", "waypoints_total": 2}
+    reply = call(client, "mission")
+    assert reply == {"ok": True, "name": "one", "waypoints": [WP, {**WP, "y_m": 3.0}]}
+
+
+def test_refused_mission_replies_error_and_keeps_current(client):
+    call(client, "mission", {"name": "keep", "waypoints": [WP]})
+    reply = call(client, "mission", {"name": "bad", "waypoints": [WP, {**WP, "z_m": 99.0}]})
+    assert reply["ok"] is False and set(reply) == {"ok", "error"}
+    assert "waypoint 1" in reply["error"] and "z_m" in reply["error"]
+    assert call(client, "mission")["name"] == "keep"
+
+
+def test_pattern_preview_and_upload(client):
+    req = {"type": "square", "start": {"x_m": 0.0, "y_m": 0.0}, "z_m": 0.5, "radius_m": 0.4,
+           "heading_deg": 0.0, "side_m": 2.5}
+    reply = call(client, "pattern", req)
+    assert reply["ok"] is True and reply["name"] == "square" and len(reply["waypoints"]) == 4
+    assert reply["waypoints"][1] == {"x_m": 2.5, "y_m": 2.5, "z_m": 0.5, "radius_m": 0.4}
+    assert call(client, "mission")["waypoints"] == []  # preview only
+    reply = call(client, "pattern", {**req, "upload": True})
+    assert reply["ok"] and reply["uploaded"] is True
+    assert call(client, "mission")["name"] == "square"
+    bad = call(client, "pattern", {**req, "side_m": -1, "upload": True})
+    assert bad["ok"] is False and "side_m" in bad["error"]
+
+
+def test_mode_rpc_refusals_and_reads(client):
+    assert call(client, "mode") == {"ok": True, "mode": "idle"}
+    reply = call(client, "mode", {"mode": "auto"})
+    assert reply["ok"] is False and "mission" in reply["error"]
+    call(client, "mission", {"name": "m", "waypoints": [WP]})
+    reply = call(client, "mode", {"mode": "auto"})
+    assert reply["ok"] is False and "fresh" in reply["error"]
+    assert call(client, "mode", {"mode": "flying"})["ok"] is False
+    assert call(client, "mode", {"mode": "manual"}) == {"ok": True, "mode": "manual"}
+    assert call(client, "mode") == {"ok": True, "mode": "manual"}
+
+
+def test_gains_rpc_all_or_nothing(client):
+    reply = call(client, "gains")
+    assert reply["ok"] and reply["gains"]["yaw_kp"] == 0.30
+    assert set(reply["gains"]) == {"yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge",
+                                   "yaw_gate_deg", "integral_limit"}
+    reply = call(client, "gains", {"yaw_kp": 0.5, "depth_kp": 2.0})
+    assert reply["ok"] and reply["gains"]["yaw_kp"] == 0.5 and reply["gains"]["depth_kp"] == 2.0
+    reply = call(client, "gains", {"yaw_kp": float("nan"), "depth_kp": 3.0})
+    assert reply["ok"] is False and "yaw_kp" in reply["error"]
+    reply = call(client, "gains", {"surge": 5.0})
+    assert reply["ok"] is False and "surge" in reply["error"]
+    assert call(client, "gains")["gains"]["depth_kp"] == 2.0
+
+
+def test_json_request_gets_json_reply(client):
+    replies = list(client.get(KEYS.rpc("pilot", "mode"), payload=json.dumps({"mode": "hold"}).encode(),
+                              timeout=3.0))
+    assert json.loads(replies[0].ok.payload.to_bytes()) == {"ok": True, "mode": "hold"}
+
+
+def test_garbage_request_gets_an_error_reply(client):
+    replies = list(client.get(KEYS.rpc("pilot", "gains"), payload=b"\xc1\xc1garbage", timeout=3.0))
+    reply = decode_map(replies[0].ok.payload.to_bytes())
+    assert reply["ok"] is False and reply["error"]
+
+
+def decode_map(raw):
+    from rovnav.messages import unpack
+    return unpack(raw)
+
+
+def subscribe(session, key, cls):
+    q: queue.Queue = queue.Queue()
+    sub = session.declare_subscriber(key, lambda s: q.put(decode(cls, s.payload.to_bytes())))
+    return sub, q
+
+
+def wait_for(q, predicate, timeout_s=3.0):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        try:
+            msg = q.get(timeout=max(0.0, deadline - time.monotonic()))
+        except queue.Empty:
+            break
+        if predicate(msg):
+            return msg
+    pytest.fail("no matching sample in time")
+
+
+def test_manual_over_the_wire_then_joystick_timeout(client):
+    sub, q = subscribe(client, KEYS.pilot_thrusters, ThrusterDemand)
+    call(client, "mode", {"mode": "manual"})
+    assert call(client, "manual", {"surge": 0.5, "yaw": 0.1, "heave": 0.2, "lights": 0.3}) == {"ok": True}
+    d = wait_for(q, lambda d: d.port > 0)
+    assert d.port == pytest.approx(0.6) and d.starboard == pytest.approx(0.4)
+    assert d.vertical == pytest.approx(0.2) and d.mode == "manual"
+    wait_for(q, lambda d: d.port == 0.0 and d.lights == pytest.approx(0.3))  # after 0.5 s
+    bad = call(client, "manual", {"surge": 2.0, "yaw": 0.0, "heave": 0.0})
+    assert bad["ok"] is False and "surge" in bad["error"]
+    assert call(client, "manual", {"surge": 0.1})["ok"] is False
+    sub.undeclare()
+
+
+def test_auto_with_live_states_then_stale_stop(client, pilot_node):
+    thrusters, tq = subscribe(client, KEYS.pilot_thrusters, ThrusterDemand)
+    status_sub, sq = subscribe(client, KEYS.pilot_status, PilotStatus)
+    pub = client.declare_publisher(KEYS.estimator_state)
+    state = EstimatorState(t=0.0, seq=0, roll_rad=0, pitch_rad=0, yaw_rad=0, x_m=0, y_m=0, z_m=0.2)
+    call(client, "mission", {"name": "live", "waypoints": [WP]})
+    stop = threading.Event()
+
+    def feed():
+        while not stop.is_set():
+            pub.put(encode(state))
+            stop.wait(0.02)
+
+    feeder = threading.Thread(target=feed, daemon=True)
+    feeder.start()
+    try:
+        wait_for(sq, lambda s: not s.state_stale)
+        assert call(client, "mode", {"mode": "auto"}) == {"ok": True, "mode": "auto"}
+        d = wait_for(tq, lambda d: d.mode == "auto" and d.vertical > 0)
+        assert d.port == pytest.approx(0.4) and d.starboard == pytest.approx(0.4)
+        s = wait_for(sq, lambda s: s.mode == "auto")
+        assert s.mission_name == "live" and s.waypoints_total == 1 and s.depth_setpoint_m == 1.0
+        pub.put(b"\x93garbage")  # malformed sample: counted, not fatal
+    finally:
+        stop.set()
+        feeder.join()
+    t_stop = time.monotonic()
+    d = wait_for(tq, lambda d: d.port == 0.0 and d.vertical == 0.0)
+    assert time.monotonic() - t_stop < 0.5 + 0.5  # 0.5 s staleness plus loop and delivery slack
+    s = wait_for(sq, lambda s: s.state_stale)
+    assert s.mode == "auto" and "stale" in s.reason
+    assert pilot_node.shell.dropped[KEYS.estimator_state] >= 1
+    thrusters.undeclare()
+    status_sub.undeclare()
+
+
+def test_status_and_thruster_rates(client):
+    tsub, tq = subscribe(client, KEYS.pilot_thrusters, ThrusterDemand)
+    ssub, sq = subscribe(client, KEYS.pilot_status, PilotStatus)
+    time.sleep(1.0)
+    tsub.undeclare()
+    ssub.undeclare()
+    assert 15 <= tq.qsize() <= 25
+    assert 3 <= sq.qsize() <= 7
