@@ -1,0 +1,158 @@
+"""Deterministic lockstep mission runs: the live system's cores, wired as the services wire them,
+advanced by one simulated clock instead of wall time and Zenoh.
+
+    World (plant, sensors, navigation module) --CAN frames--> NavModuleDecoder (gateway core)
+      --NavModuleSample--> Estimator --EstimatorState--> Pilot (20 Hz) --ThrusterDemand-->
+      ThrustLink (gateway policy) --8 RS-232 bytes every 15.6 ms--> World's ICB
+
+The bytes on both wires go through the real codecs (DBC frames, ROVCOM), so a run exercises the
+same code as ``rovnav up``. Runs are seeded and reproducible, and much faster than real time.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from rovnav.messages import NavModuleSample
+from rovnav.protocol import rovcom
+from rovnav_estimator.core import Estimator
+from rovnav_estimator.params import EstimatorParams
+from rovnav_gateway.navmodule_core import NavModuleDecoder
+from rovnav_gateway.thrust_link import ThrustLink
+from rovnav_pilot.mission import Mission
+from rovnav_pilot.pilot import Pilot
+from rovnav_sim.config import SimConfig
+from rovnav_sim.world import World
+
+TICK_S = 0.005  # lockstep resolution: finer than every period below
+PILOT_PERIOD_S = 1.0 / 20.0  # the pilot service's control loop
+EXCHANGE_PERIOD_S = rovcom.EXCHANGE_S  # one 8+7 byte RS-232 exchange at 9600 baud
+LOG_PERIOD_S = 0.1
+
+
+@dataclass
+class RunOptions:
+    seed: int = 0
+    calibrate_s: float = 3.0  # at rest at the surface before AUTO, as an operator would
+    max_duration_s: float | None = None  # default: from the mission's length
+    sim_overrides: dict = field(default_factory=dict)  # SimConfig fields
+    estimator_overrides: dict = field(default_factory=dict)  # EstimatorParams changes
+    gains: dict = field(default_factory=dict)  # pilot gains changes
+
+
+@dataclass
+class RunResult:
+    mission: Mission
+    log: dict  # name -> np.ndarray, sampled every LOG_PERIOD_S
+    planned_xy: np.ndarray  # start point, then the waypoints (N+1, 2)
+    waypoints_reached: int
+    mission_complete: bool
+    duration_s: float  # from AUTO to completion (or to the time limit)
+    counters: dict
+
+
+def default_time_limit_s(mission: Mission, start_xy=(0.0, 0.0)) -> float:
+    """Generous: path length at 0.15 m/s plus 20 s per waypoint."""
+    pts = [start_xy] + [(w.x_m, w.y_m) for w in mission.waypoints]
+    length = sum(math.dist(a, b) for a, b in zip(pts[:-1], pts[1:]))
+    return 60.0 + length / 0.15 + 20.0 * len(mission.waypoints)
+
+
+class _Log:
+    NAMES = ("t_s", "true_x_m", "true_y_m", "true_z_m", "true_roll_rad", "true_pitch_rad",
+             "true_yaw_rad", "est_x_m", "est_y_m", "est_z_m", "est_roll_rad", "est_pitch_rad",
+             "est_yaw_rad", "raw_roll_rad", "raw_pitch_rad", "raw_yaw_rad", "est_sigma_m",
+             "setpoint_z_m", "setpoint_yaw_rad", "waypoint_index", "thr_port", "thr_starboard",
+             "thr_vertical")
+
+    def __init__(self) -> None:
+        self.rows: list[tuple] = []
+
+    def add(self, t, truth, state, status, cmd) -> None:
+        self.rows.append((
+            t, truth["x_m"], truth["y_m"], truth["z_m"], truth["roll_rad"], truth["pitch_rad"],
+            truth["yaw_rad"], state.x_m, state.y_m, state.z_m, state.roll_rad, state.pitch_rad,
+            state.yaw_rad, state.roll_unfiltered_rad, state.pitch_unfiltered_rad,
+            state.yaw_unfiltered_rad, state.position_sigma_m, status.depth_setpoint_m,
+            status.yaw_setpoint_rad, status.waypoint_index, cmd.port, cmd.starboard, cmd.vertical))
+
+    def arrays(self) -> dict:
+        cols = list(zip(*self.rows)) if self.rows else [[] for _ in self.NAMES]
+        return {name: np.asarray(col, dtype=float) for name, col in zip(self.NAMES, cols)}
+
+
+def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResult:
+    """Fly ``mission`` from the origin and return the log and outcome (no files written)."""
+    opts = options or RunOptions()
+    world = World(SimConfig(**{"seed": opts.seed, **opts.sim_overrides}), seed=opts.seed)
+    decoder = NavModuleDecoder()
+    link = ThrustLink()
+    estimator = Estimator(EstimatorParams())
+    if opts.estimator_overrides:
+        estimator.set_params(opts.estimator_overrides)
+    pilot = Pilot()
+    if opts.gains:
+        pilot.set_gains(opts.gains)
+    pilot.set_mission(mission)
+    start_xy = (world.truth()["x_m"], world.truth()["y_m"])
+    limit_s = opts.max_duration_s or default_time_limit_s(mission, start_xy)
+
+    log = _Log()
+    calib: list[NavModuleSample] = []
+    state = None
+    status = None
+    written = rovcom.NEUTRAL
+    auto_t: float | None = None
+    complete_t: float | None = None
+    next_pilot = next_exchange = next_log = 0.0
+    t = 0.0
+    end_t = opts.calibrate_s + limit_s
+    while t < end_t:
+        for frame_t, frame_id, data in world.step(TICK_S):
+            msg = decoder.feed(frame_id, data, frame_t)
+            if not isinstance(msg, NavModuleSample):
+                continue
+            if auto_t is None and frame_t < opts.calibrate_s:
+                calib.append(msg)
+            state = estimator.update(msg)
+            pilot.on_state(state, frame_t)
+        t = world.t
+        if auto_t is None and t >= opts.calibrate_s:
+            estimator.calibrate(calib)
+            decoder.set_surface_pa(estimator.params.surface_pa)
+            pilot.set_mode("auto", t)
+            auto_t = t
+        if t >= next_pilot:
+            demand, status = pilot.step(t)
+            link.on_demand(demand, t)
+            next_pilot += PILOT_PERIOD_S
+        if t >= next_exchange:
+            raw = rovcom.encode_command(link.decide(t).command)
+            world.icb_exchange(raw)
+            written = rovcom.decode_command(raw)  # quantized, as the gateway reports it
+            estimator.set_thrusters(written.port, written.starboard)
+            next_exchange += EXCHANGE_PERIOD_S
+        if t >= next_log and state is not None and status is not None:
+            log.add(t, world.truth(), state, status, written)
+            next_log += LOG_PERIOD_S
+        if status is not None and status.mission_complete and complete_t is None:
+            complete_t = t
+            break
+
+    planned = np.array([start_xy] + [(w.x_m, w.y_m) for w in mission.waypoints])
+    finished_at = complete_t if complete_t is not None else t
+    return RunResult(
+        mission=mission, log=log.arrays(), planned_xy=planned,
+        waypoints_reached=int(status.waypoint_index) if status else 0,
+        mission_complete=complete_t is not None,
+        duration_s=finished_at - (auto_t if auto_t is not None else 0.0),
+        counters={"gateway": decoder.counters(), "thrust_link": link.counters(),
+                  "estimator_dropped": dict(estimator.dropped)},
+    )
+
+
+def with_seed(options: RunOptions, seed: int) -> RunOptions:
+    return replace(options, seed=seed)

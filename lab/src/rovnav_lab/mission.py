@@ -1,0 +1,75 @@
+"""``rovnav mission run FILE --report DIR``: a headless lockstep run with metrics and plots."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+from rovnav.errors import RovnavError
+from rovnav_lab import report
+from rovnav_lab.lockstep import RunOptions, run_mission
+from rovnav_lab.metrics import mission_metrics
+from rovnav_pilot.mission import load_mission_file
+
+
+def _pair(text: str) -> tuple[float, float]:
+    north, _, east = text.partition(",")
+    return float(north), float(east)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rovnav mission", description=__doc__)
+    sub = p.add_subparsers(dest="command", required=True)
+    run = sub.add_parser("run", help="fly a mission file in deterministic lockstep")
+    run.add_argument("file", type=Path, help="mission TOML file")
+    run.add_argument("--report", type=Path, required=True, help="folder for metrics.json and plots")
+    run.add_argument("--seed", type=int, default=0)
+    run.add_argument("--max-duration", type=float, default=None, metavar="S",
+                     help="give up after S simulated seconds of AUTO")
+    run.add_argument("--current", type=_pair, default=None, metavar="N,E",
+                     help="water current north,east in m/s")
+    run.add_argument("--tether-length", type=float, default=None, metavar="M",
+                     help="tether paid out (m)")
+    run.add_argument("--no-plots", action="store_true")
+    return p
+
+
+def run_to_report(file: Path, out_dir: Path, options: RunOptions, plots: bool = True) -> dict:
+    mission = load_mission_file(file)
+    result = run_mission(mission, options)
+    metrics = mission_metrics(result.log, result.planned_xy, len(mission.waypoints),
+                              result.waypoints_reached, result.mission_complete, result.duration_s)
+    metrics.update({"mission": mission.name, "seed": options.seed, "counters": result.counters})
+    out_dir.mkdir(parents=True, exist_ok=True)
+    (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
+    if plots:
+        radii = [w.radius_m for w in mission.waypoints]
+        metrics["plots"] = report.write_all(result.log, result.planned_xy, radii, out_dir,
+                                            f"{mission.name} (seed {options.seed})")
+    return metrics
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    sim = {}
+    if args.current is not None:
+        sim["current_north_m_s"], sim["current_east_m_s"] = args.current
+    if args.tether_length is not None:
+        sim["tether_length_m"] = args.tether_length
+    options = RunOptions(seed=args.seed, max_duration_s=args.max_duration, sim_overrides=sim)
+    try:
+        metrics = run_to_report(args.file, args.report, options, plots=not args.no_plots)
+    except (RovnavError, OSError) as err:
+        print(f"rovnav mission: {err}", file=sys.stderr)
+        return 2
+    shown = {k: v for k, v in metrics.items() if k not in ("counters", "plots")}
+    for key, value in shown.items():
+        print(f"{key:28s} {value:.3f}" if isinstance(value, float) else f"{key:28s} {value}")
+    print(f"report written to {args.report}")
+    return 0 if metrics["mission_complete"] else 1
+
+
+if __name__ == "__main__":
+    sys.exit(main())
