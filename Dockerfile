@@ -1,0 +1,37 @@
+# One image for every rovnav service; docker-compose.yml picks the module per container.
+FROM python:3.11-slim
+
+ENV PYTHONUNBUFFERED=1 \
+    PIP_NO_CACHE_DIR=1 \
+    PIP_DISABLE_PIP_VERSION_CHECK=1
+
+# libglib2.0-0: needed by opencv-python-headless (sim camera, video service).
+RUN apt-get update \
+    && apt-get install -y --no-install-recommends libglib2.0-0 \
+    && rm -rf /var/lib/apt/lists/*
+
+WORKDIR /opt/rovnav
+COPY libs/ libs/
+COPY services/ services/
+COPY lab/ lab/
+RUN pip install \
+      ./libs/rovnav \
+      ./services/sim \
+      ./services/sensor-gateway \
+      ./services/estimator \
+      ./services/pilot \
+      ./services/video \
+      ./services/console \
+      ./services/recorder \
+      ./services/launcher \
+      ./lab \
+    && python -c "import rovnav, rovnav_launcher, rovnav_recorder"
+
+# Non-root; dialout and video let the hardware variant open /dev/ttyUSB0 and /dev/video0.
+RUN useradd --create-home --uid 1000 --groups dialout,video rovnav \
+    && mkdir -p /data && chown rovnav:rovnav /data
+USER rovnav
+WORKDIR /home/rovnav
+
+ENV ROVNAV_CONNECT=tcp/zenoh:7447
+CMD ["rovnav", "--help"]

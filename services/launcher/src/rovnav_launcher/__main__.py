@@ -1,0 +1,3 @@
+from rovnav_launcher.cli import main
+
+raise SystemExit(main())

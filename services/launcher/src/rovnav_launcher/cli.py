@@ -1,0 +1,142 @@
+"""``rovnav``: one command for the whole system.
+
+    rovnav up [--only ..] [--without ..] [--hardware] [--check] ...   router + every service
+    rovnav run SERVICE [args]                                          one service
+    rovnav record FILE.mcap [--duration S] [--key rov/**]              rov/** samples to MCAP
+    rovnav replay FILE.mcap [--speed X] [--loop]                       publish them again
+    rovnav mission run ...                                             rovnav_lab.mission
+    rovnav navmodule ...                                               rovnav_gateway.navmodule_cli
+    rovnav compose [--hardware] [--check FILE]                         docker compose files
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+from typing import Callable
+
+from rovnav.errors import ConfigError
+from rovnav_launcher import services as table
+from rovnav_launcher import up as up_cmd
+
+# Commands whose arguments belong to another package's own parser: (module, function, package).
+DELEGATED = {
+    "record": ("rovnav_recorder.main", "record_main", "rovnav-recorder"),
+    "replay": ("rovnav_recorder.main", "replay_main", "rovnav-recorder"),
+    "mission": ("rovnav_lab.mission", "main", "rovnav-lab"),
+    "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-sensor-gateway"),
+}
+HELP = {
+    "up": "start a Zenoh router and every service, supervised (Ctrl-C stops all)",
+    "run": "run one service against any router (--connect tcp/HOST:7447)",
+    "record": "record rov/** samples into an MCAP file",
+    "replay": "publish a recording again with its original timing",
+    "mission": "lockstep mission runs (rovnav mission run ...)",
+    "navmodule": "commands to the navigation module through the gateway",
+    "compose": "print or check the docker compose file generated from the service table",
+}
+
+
+def delegate(command: str, argv: list[str]) -> int:
+    """Import the owner of ``command`` lazily and hand it the rest of the command line."""
+    module_name, func_name, package = DELEGATED[command]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as err:
+        print(f"rovnav {command}: needs the {package} package ({err.name} is not installed); "
+              f"install it with: pip install -e <repo>/{_folder(package)}", file=sys.stderr)
+        return 2
+    func: Callable[[list[str]], int] = getattr(module, func_name)
+    return int(func(argv) or 0)
+
+
+def _folder(package: str) -> str:
+    return {"rovnav-lab": "lab", "rovnav-sensor-gateway": "services/sensor-gateway"}.get(
+        package, "services/" + package.removeprefix("rovnav-"))
+
+
+def run_service(argv: list[str]) -> int:
+    """``rovnav run SERVICE [args]``: exec ``python -m <module> <table args> <args>``."""
+    parser = argparse.ArgumentParser(
+        prog="rovnav run", description=HELP["run"],
+        epilog="Arguments after SERVICE go to the service and override the table's defaults.")
+    parser.add_argument("service", help=", ".join(s.name for s in table.SIMULATION))
+    parser.add_argument("--hardware", action="store_true",
+                        help="use the hardware variant's defaults (gateway, video)")
+    parser.add_argument("--print", action="store_true", dest="dry_run",
+                        help="print the command instead of running it")
+    if not argv or argv[0] in ("-h", "--help"):
+        parser.print_help()
+        return 0 if argv else 2
+    # Only flags before the service name are ours; everything after it is the service's.
+    own = []
+    while argv and argv[0].startswith("--") and argv[0] in ("--hardware", "--print"):
+        own.append(argv.pop(0))
+    if not argv:
+        parser.error("SERVICE is required")
+    opts = parser.parse_args(own + argv[:1])
+    try:
+        spec = table.lookup(opts.service, hardware=opts.hardware)
+    except ConfigError as err:
+        print(f"rovnav run: {err}", file=sys.stderr)
+        return 2
+    launch = table.resolve(spec, table.Target())
+    cmd = launch.argv(sys.executable) + argv[1:]
+    env = dict(os.environ)
+    for key, value in launch.env:
+        env.setdefault(key, value)  # the caller's CAN_* settings win over the simulator's
+    if opts.dry_run:
+        print(" ".join(f"{k}={v}" for k, v in launch.env), " ".join(cmd))
+        return 0
+    sys.stdout.flush()
+    # exec: the service gets the terminal's signals and its exit code is ours.
+    os.execve(sys.executable, cmd, env)
+    return 1  # not reached
+
+
+def compose_main(argv: list[str]) -> int:
+    from rovnav_launcher import compose
+
+    parser = argparse.ArgumentParser(prog="rovnav compose", description=HELP["compose"])
+    parser.add_argument("--hardware", action="store_true", help="the hardware variant")
+    parser.add_argument("--check", metavar="FILE", help="compare FILE with the table")
+    opts = parser.parse_args(argv)
+    if opts.check:
+        import yaml
+
+        with open(opts.check, encoding="utf-8") as f:
+            problems = compose.check(yaml.safe_load(f), hardware=opts.hardware)
+        for p in problems:
+            print(f"{opts.check}: {p}")
+        return 1 if problems else 0
+    sys.stdout.write(compose.dump(hardware=opts.hardware))
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="rovnav", description="rovnav command line",
+                                     formatter_class=argparse.RawDescriptionHelpFormatter,
+                                     epilog="`rovnav COMMAND --help` shows each command's options.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
+    for name in ("run", "record", "replay", "mission", "navmodule", "compose"):
+        sub.add_parser(name, help=HELP[name], add_help=False)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    if argv and argv[0] in DELEGATED:
+        return delegate(argv[0], argv[1:])
+    if argv and argv[0] == "run":
+        return run_service(argv[1:])
+    if argv and argv[0] == "compose":
+        return compose_main(argv[1:])
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command == "up":
+        return up_cmd.run(args)
+    parser.print_help()
+    return 0 if not argv else 2

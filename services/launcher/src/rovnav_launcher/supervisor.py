@@ -1,0 +1,171 @@
+"""Run child processes with prefixed logs, restart them on a crash, stop them in order.
+
+The supervisor is driven by :meth:`Supervisor.poll` from one thread (the launcher's main loop);
+only the log pumps run on their own threads, and they only copy lines.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from typing import Callable, TextIO
+
+from rovnav_launcher.backoff import Backoff
+from rovnav_launcher.services import Launch
+
+
+class PrefixedLog:
+    """Writes ``[name] line`` to ``out``, one whole line at a time, flushed at once."""
+
+    def __init__(self, out: TextIO):
+        self._out = out
+        self._lock = threading.Lock()
+
+    def line(self, name: str, text: str) -> None:
+        with self._lock:
+            self._out.write(f"[{name}] {text.rstrip()}\n")
+            self._out.flush()
+
+    def pump(self, name: str, stream: TextIO) -> threading.Thread:
+        def run() -> None:
+            for raw in stream:
+                self.line(name, raw)
+            stream.close()
+
+        thread = threading.Thread(target=run, name=f"log-{name}", daemon=True)
+        thread.start()
+        return thread
+
+
+@dataclass
+class Child:
+    launch: Launch
+    process: subprocess.Popen | None = None
+    started_at: float = 0.0
+    restart_at: float | None = None
+    restarts: int = 0
+    backoff: Backoff = field(default_factory=Backoff)
+    pump: threading.Thread | None = None
+
+
+def port_open(port: int, host: str = "127.0.0.1", timeout_s: float = 0.2) -> bool:
+    try:
+        with socket.create_connection((host, port), timeout=timeout_s):
+            return True
+    except OSError:
+        return False
+
+
+class Supervisor:
+    """Starts ``launches`` in order; ``session_args`` are appended to every command line."""
+
+    def __init__(self, launches: list[Launch], session_args: list[str], log: PrefixedLog,
+                 python: str = sys.executable, ready_timeout_s: float = 10.0,
+                 backoff: Callable[[], Backoff] = Backoff,
+                 clock: Callable[[], float] = time.monotonic):
+        self.children = [Child(l, backoff=backoff()) for l in launches]
+        self.session_args = list(session_args)
+        self.log = log
+        self.python = python
+        self.ready_timeout_s = ready_timeout_s
+        self.clock = clock
+        self.stopping = False
+
+    # --- start -------------------------------------------------------------------------------
+    def command(self, launch: Launch) -> list[str]:
+        return launch.argv(self.python) + self.session_args
+
+    def environment(self, launch: Launch) -> dict[str, str]:
+        env = dict(os.environ)
+        env.update(dict(launch.env))
+        env["PYTHONUNBUFFERED"] = "1"  # children's lines reach the prefixed log at once
+        return env
+
+    def _spawn(self, child: Child) -> None:
+        launch = child.launch
+        child.process = subprocess.Popen(
+            self.command(launch), env=self.environment(launch), stdin=subprocess.DEVNULL,
+            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, bufsize=1,
+            errors="replace")
+        child.started_at = self.clock()
+        child.restart_at = None
+        child.pump = self.log.pump(launch.name, child.process.stdout)
+        self.log.line("rovnav", f"started {launch.name} (pid {child.process.pid})")
+
+    def _wait_ready(self, child: Child, stop: threading.Event) -> None:
+        """Wait until the child's listening ports accept, so dependents find them."""
+        deadline = self.clock() + self.ready_timeout_s
+        pending = list(child.launch.ports)
+        while pending and self.clock() < deadline and not stop.is_set():
+            if child.process is not None and child.process.poll() is not None:
+                return
+            pending = [p for p in pending if not port_open(p)]
+            if pending:
+                stop.wait(0.05)
+        if pending and not stop.is_set():
+            self.log.line("rovnav", f"{child.launch.name}: ports {pending} not open after "
+                          f"{self.ready_timeout_s:.0f} s; starting the rest anyway")
+
+    def start_all(self, stop: threading.Event) -> None:
+        names = {c.launch.name for c in self.children}
+        for child in self.children:
+            if stop.is_set():
+                return
+            self._spawn(child)
+            dependents = any(child.launch.name in c.launch.depends_on for c in self.children)
+            if dependents and child.launch.ports and child.launch.name in names:
+                self._wait_ready(child, stop)
+
+    # --- supervise ---------------------------------------------------------------------------
+    def poll(self) -> None:
+        """Restart children that exited, after their backoff delay."""
+        if self.stopping:
+            return
+        now = self.clock()
+        for child in self.children:
+            proc = child.process
+            if child.restart_at is not None:
+                if now >= child.restart_at:
+                    child.restarts += 1
+                    self._spawn(child)
+                continue
+            if proc is None or proc.poll() is None:
+                continue
+            delay = child.backoff.next_delay_s(now - child.started_at)
+            child.restart_at = now + delay
+            self.log.line("rovnav", f"{child.launch.name} exited with code {proc.returncode}; "
+                          f"restarting in {delay:.1f} s")
+
+    # --- stop --------------------------------------------------------------------------------
+    def stop_all(self, timeout_s: float = 5.0) -> None:
+        """SIGINT everyone (dependents first), then SIGTERM, then SIGKILL after ``timeout_s``."""
+        self.stopping = True
+        running = [c for c in reversed(self.children)
+                   if c.process is not None and c.process.poll() is None]
+        for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
+            for child in running:
+                if child.process.poll() is None:
+                    try:
+                        child.process.send_signal(sig)
+                    except ProcessLookupError:
+                        pass
+            deadline = self.clock() + timeout_s
+            while self.clock() < deadline and any(c.process.poll() is None for c in running):
+                time.sleep(0.02)
+            running = [c for c in running if c.process.poll() is None]
+            if not running:
+                break
+            names = ", ".join(c.launch.name for c in running)
+            self.log.line("rovnav", f"still running after {sig.name}: {names}")
+        for child in self.children:
+            if child.pump is not None:
+                child.pump.join(timeout=1.0)
+            if child.process is not None:
+                self.log.line("rovnav", f"{child.launch.name} stopped "
+                              f"(code {child.process.returncode})")

@@ -1,0 +1,148 @@
+"""``rovnav up``: a Zenoh router plus every service as a supervised child process."""
+
+from __future__ import annotations
+
+import argparse
+import importlib.util
+import os
+import shlex
+import signal
+import sys
+import threading
+from typing import TextIO
+
+from rovnav.errors import ConfigError, LinkError
+from rovnav.session import SessionOptions, open_session
+from rovnav_launcher import services as table
+from rovnav_launcher.supervisor import PrefixedLog, Supervisor
+
+DEFAULT_LISTEN = f"tcp/127.0.0.1:{table.ROUTER_PORT}"
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    p = parser
+    p.add_argument("--listen", action="append", metavar="ENDPOINT",
+                   help=f"router endpoint (repeatable; default {DEFAULT_LISTEN}; "
+                        "tcp/0.0.0.0:7447 lets remote consoles connect)")
+    p.add_argument("--vehicle", help="vehicle id passed to every service")
+    p.add_argument("--only", metavar="SVC,SVC", help="start only these services")
+    p.add_argument("--without", metavar="SVC,SVC", help="start every service but these")
+    p.add_argument("--hardware", action="store_true",
+                   help="no simulator: gateway on a real serial port and CAN adapter")
+    p.add_argument("--seed", type=int, help="simulator random seed")
+    p.add_argument("--speed", type=float, help="simulator speed factor")
+    p.add_argument("--mission", metavar="FILE", help="mission file passed to the pilot")
+    p.add_argument("--record", metavar="FILE.mcap", help="also run the recorder into FILE")
+    p.add_argument("--check", action="store_true", help="print the plan and start nothing")
+    p.add_argument("--can-port", type=int, default=table.CAN_PORT, help="simulator SLCAN port")
+    p.add_argument("--icb-port", type=int, default=table.ICB_PORT, help="simulator ICB port")
+    p.add_argument("--camera-port", type=int, default=table.CAMERA_PORT,
+                   help="simulator camera port")
+    p.add_argument("--http-port", type=int, default=table.HTTP_PORT, help="console HTTP port")
+    p.add_argument("--http-host", default="127.0.0.1",
+                   help="console HTTP address (0.0.0.0 serves other machines)")
+    p.add_argument("--serial", default="/dev/ttyUSB0",
+                   help="hardware: the ICB's RS-232 port (pyserial URL)")
+    p.add_argument("--video-source", default="/dev/video0", help="hardware: camera source")
+    p.add_argument("--stop-timeout", type=float, default=5.0, metavar="S",
+                   help="seconds between SIGINT, SIGTERM and SIGKILL when stopping")
+
+
+def _names(value: str | None) -> list[str]:
+    return [n.strip() for n in (value or "").split(",") if n.strip()]
+
+
+def connect_endpoint(listen: str) -> str:
+    """Where children reach a router listening on ``listen`` (a wildcard becomes loopback)."""
+    proto, _, addr = listen.partition("/")
+    host, _, port = addr.rpartition(":")
+    if host in ("0.0.0.0", "[::]", ""):
+        host = "127.0.0.1"
+    return f"{proto}/{host}:{port}"
+
+
+def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
+    """The children to start and the session flags each gets."""
+    target = table.Target(
+        can_port=args.can_port, icb_port=args.icb_port, camera_port=args.camera_port,
+        http_host=args.http_host, http_port=args.http_port, serial_device=args.serial, video_source=args.video_source,
+        can_interface=os.environ.get("CAN_INTERFACE", "slcan"),
+        can_channel=os.environ.get("CAN_CHANNEL", "/dev/ttyACM0"),
+        can_bitrate=os.environ.get("CAN_BITRATE", "250000"),
+        record_file=args.record or "recording.mcap")
+    sim_extra = []
+    if args.seed is not None:
+        sim_extra += ["--seed", str(args.seed)]
+    if args.speed is not None:
+        sim_extra += ["--speed", repr(args.speed)]
+    target.extra_args = {"sim": sim_extra,
+                         "pilot": ["--mission", args.mission] if args.mission else []}
+    specs = table.select(table.table(args.hardware), _names(args.only), _names(args.without),
+                         record=bool(args.record))
+    listen = args.listen or [DEFAULT_LISTEN]
+    session_args = ["--connect", connect_endpoint(listen[0])]
+    if args.vehicle:
+        session_args += ["--vehicle", args.vehicle]
+    return [table.resolve(s, target) for s in specs], session_args
+
+
+def installed(module: str) -> bool:
+    """Whether ``python -m module`` can run here (children share our interpreter and path)."""
+    try:
+        return importlib.util.find_spec(module) is not None
+    except (ImportError, ValueError):
+        return False
+
+
+def print_plan(launches: list[table.Launch], session_args: list[str], listen: list[str],
+               out: TextIO) -> None:
+    out.write(f"router: zenoh (in-process) listening on {', '.join(listen)}\n")
+    for launch in launches:
+        env = " ".join(f"{k}={shlex.quote(v)}" for k, v in launch.env)
+        cmd = shlex.join(launch.argv("python") + session_args)
+        note = "" if installed(launch.module) else f"  # {launch.module} is not installed"
+        out.write(f"{launch.name}: {env + ' ' if env else ''}{cmd}{note}\n")
+    out.flush()
+
+
+def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
+    out = sys.stdout if out is None else out
+    try:
+        launches, session_args = plan(args)
+    except ConfigError as err:
+        print(f"rovnav up: {err}", file=sys.stderr)
+        return 2
+    listen = args.listen or [DEFAULT_LISTEN]
+    if args.check:
+        print_plan(launches, session_args, listen, out)
+        return 0
+
+    stop = threading.Event()
+    for sig in (signal.SIGINT, signal.SIGTERM):
+        signal.signal(sig, lambda *_: stop.set())
+    log = PrefixedLog(out)
+    try:
+        router = open_session(SessionOptions(mode="router", connect=[], listen=list(listen)))
+    except LinkError as err:
+        print(f"rovnav up: cannot start the router on {listen}: {err}", file=sys.stderr)
+        return 1
+    log.line("rovnav", f"router listening on {', '.join(listen)}")
+    # A missing package would only crash and restart forever: say so once and leave it out.
+    for launch in [l for l in launches if not installed(l.module)]:
+        log.line("rovnav", f"{launch.module} is not installed; not starting {launch.name}")
+        launches.remove(launch)
+    supervisor = Supervisor(launches, session_args, log)
+    try:
+        supervisor.start_all(stop)
+        if any(l.name == "console" for l in launches):
+            host = "127.0.0.1" if args.http_host in ("0.0.0.0", "::") else args.http_host
+            log.line("rovnav", f"console: http://{host}:{args.http_port}/")
+        while not stop.is_set():
+            supervisor.poll()
+            stop.wait(0.1)
+        log.line("rovnav", "stopping")
+    finally:
+        supervisor.stop_all(timeout_s=args.stop_timeout)
+        router.close()
+    log.line("rovnav", "stopped")
+    return 0

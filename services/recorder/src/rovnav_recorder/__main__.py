@@ -1,0 +1,3 @@
+from rovnav_recorder.main import main
+
+raise SystemExit(main())

@@ -1,0 +1,107 @@
+"""docker-compose.yml and docker-compose.hardware.yml agree with the launcher's service table."""
+
+from __future__ import annotations
+
+import copy
+from importlib import metadata
+from pathlib import Path
+
+import pytest
+import yaml
+
+from rovnav_launcher import compose
+from rovnav_launcher import services as table
+
+REPO = Path(__file__).resolve().parents[1]
+FILES = {False: REPO / "docker-compose.yml", True: REPO / "docker-compose.hardware.yml"}
+
+
+def load(hardware: bool) -> dict:
+    return yaml.safe_load(FILES[hardware].read_text(encoding="utf-8"))
+
+
+@pytest.mark.parametrize("hardware", [False, True])
+def test_compose_files_match_the_table(hardware):
+    assert compose.check(load(hardware), hardware=hardware) == []
+
+
+@pytest.mark.parametrize("hardware", [False, True])
+def test_every_launcher_service_runs_the_same_module_and_args(hardware):
+    """Independent of the checker: the same command as `rovnav up`, host names aside."""
+    services = load(hardware)["services"]
+    local = table.Target()
+    hosts = {"127.0.0.1": ("sim", "0.0.0.0")}
+    for spec in table.table(hardware):
+        assert spec.name in services, spec.name
+        svc = services[spec.name]
+        want = table.resolve(spec, local).argv("python")
+        have = [str(x) for x in svc["command"]]
+        assert have[:3] == want[:3], spec.name  # python -m <module>
+        assert len(have) == len(want), spec.name
+        for h, w in zip(have[3:], want[3:]):
+            assert h == w or any(w.replace(k, v) == h for k, vs in hosts.items() for v in vs) \
+                or (hardware and h.startswith("/dev/")) or spec.name == "recorder", (h, w)
+        env = svc["environment"]
+        assert env["ROVNAV_CONNECT"] == "tcp/zenoh:7447"  # explicit endpoint, no multicast
+        assert set(env) == {"ROVNAV_CONNECT", *(k for k, _ in spec.env)}
+        assert "zenoh" in svc["depends_on"]
+        assert svc["image"] == compose.IMAGE
+    assert ("sim" in services) is not hardware
+
+
+@pytest.mark.parametrize("hardware", [False, True])
+def test_router_is_pinned_and_listens_without_multicast(hardware):
+    zenoh = load(hardware)["services"]["zenoh"]
+    assert zenoh["image"] == f"eclipse/zenoh:{metadata.version('eclipse-zenoh')}"
+    assert zenoh["command"] == ["-l", "tcp/[::]:7447", "--no-multicast-scouting"]
+    assert zenoh["ports"] == ["7447:7447"]
+
+
+def test_published_ports_and_sim_endpoints():
+    services = load(False)["services"]
+    assert services["console"]["ports"] == [f"{table.HTTP_PORT}:{table.HTTP_PORT}"]
+    assert services["sensor-gateway"]["environment"]["CAN_CHANNEL"] == "socket://sim:7600"
+    assert services["sensor-gateway"]["command"][-1] == "socket://sim:7601"
+    assert services["video"]["command"][-1] == "http://sim:7602/front.mjpg"
+    assert services["recorder"]["profiles"] == ["recorder"]  # optional, like in `rovnav up`
+
+
+def test_hardware_variant_passes_the_devices_through():
+    gw = load(True)["services"]["sensor-gateway"]
+    assert "${ROVNAV_SERIAL_DEVICE:-/dev/ttyUSB0}:/dev/ttyUSB0" in gw["devices"]
+    assert gw["command"][-2:] == ["--serial", "/dev/ttyUSB0"]
+    assert gw["environment"]["CAN_INTERFACE"] == "${CAN_INTERFACE:-slcan}"
+    assert "sim" not in gw["depends_on"]
+
+
+def test_checker_reports_a_drifted_copy():
+    doc = copy.deepcopy(load(False))
+    doc["services"]["estimator"]["command"][2] = "rovnav_estimator_old"
+    doc["services"]["pilot"]["command"].append("--verbose")
+    doc["services"]["zenoh"]["image"] = "eclipse/zenoh:1.0.0"
+    doc["services"]["console"]["ports"] = ["9090:8080"]
+    doc["services"]["sensor-gateway"]["environment"]["CAN_BITRATE"] = "500000"
+    del doc["services"]["video"]
+    doc["services"]["extra"] = {"image": "x"}
+    problems = "\n".join(compose.check(doc))
+    for text in ("estimator: command", "pilot: command", "zenoh: image", "console: ports",
+                 "sensor-gateway: environment", "'video' is missing", "'extra' is not in"):
+        assert text in problems, text
+    assert compose.check({"version": "3"}) == ["no 'services' map"]
+
+
+def test_generator_output_is_what_is_checked_in():
+    for hardware, path in FILES.items():
+        assert compose.dump(hardware) == path.read_text(encoding="utf-8")
+
+
+def test_compose_command_checks_a_file(tmp_path, capsys):
+    from rovnav_launcher import cli
+
+    assert cli.main(["compose", "--check", str(FILES[False])]) == 0
+    doc = load(False)
+    doc["services"]["sim"]["command"][-1] = "7777"
+    drifted = tmp_path / "docker-compose.yml"
+    drifted.write_text(yaml.safe_dump(doc))
+    assert cli.main(["compose", "--check", str(drifted)]) == 1
+    assert "sim: command" in capsys.readouterr().out

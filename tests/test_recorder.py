@@ -1,0 +1,190 @@
+"""Record and replay through a real Zenoh router: same keys, same bytes, same timing."""
+
+from __future__ import annotations
+
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from mcap.reader import make_reader
+
+from rovnav.errors import ConfigError, MessageError
+from rovnav.messages import EstimatorState, encode, pack
+from rovnav_recorder.mcapfile import RecordingWriter, read_recording
+from rovnav_recorder.schemas import schema_class
+from rovnav_recorder.shell import Recorder, replay
+from rovnav_recorder.timing import ReplayClock
+
+STATE = "rov/videoray/estimator/state"
+THRUST = "rov/videoray/pilot/thrusters"
+OTHER = "rov/videoray/thirdparty/blob"
+SPACING_S = 0.02
+
+
+def wait_until(predicate, timeout_s: float = 5.0) -> None:
+    deadline = time.monotonic() + timeout_s
+    while not predicate():
+        if time.monotonic() > deadline:
+            raise AssertionError("timed out")
+        time.sleep(0.01)
+
+
+def make_samples(n: int = 30) -> list[tuple[str, bytes]]:
+    out = []
+    for i in range(n):
+        if i % 3 == 0:
+            state = EstimatorState(t=i * SPACING_S, seq=i, roll_rad=0.01 * i, pitch_rad=0.0,
+                                   yaw_rad=1.0, x_m=i, y_m=0.0, z_m=2.5)
+            out.append((STATE, encode(state)))
+        elif i % 3 == 1:
+            out.append((THRUST, pack({"t": i * 0.02, "seq": i, "port": 0.1, "starboard": -0.1,
+                                      "vertical": 0.0, "lights": 0.0, "mode": "auto"})))
+        else:
+            out.append((OTHER, bytes([i, 0xFF, 0x00, 0xC1])))  # not msgpack: kept as-is
+    return out
+
+
+def record_some(session_factory, path, samples) -> list[int]:
+    """Publish ``samples`` SPACING_S apart while a Recorder writes ``path``."""
+    pub_session, rec_session = session_factory(), session_factory()
+    recorder = Recorder(rec_session, path)
+    token = pub_session.liveliness().declare_token("rov/videoray/@alive/tester")
+    pubs = {key: pub_session.declare_publisher(key) for key in {k for k, _ in samples}}
+    time.sleep(0.3)  # let the subscription reach the router
+    start = time.monotonic()
+    for i, (key, payload) in enumerate(samples):
+        while time.monotonic() < start + i * SPACING_S:
+            time.sleep(0.001)
+        pubs[key].put(payload)
+    pub_session.put("rov/videoray/@rpc/tester/thing", b"never recorded")
+    wait_until(lambda: recorder.messages >= len(samples))
+    time.sleep(0.1)
+    recorder.close()
+    token.undeclare()
+    return [s.log_time_ns for s in read_recording(path)]
+
+
+def replay_into(session_factory, path, speed: float) -> list[tuple[str, bytes, float]]:
+    sub_session, pub_session = session_factory(), session_factory()
+    got: list[tuple[str, bytes, float]] = []
+    sub = sub_session.declare_subscriber(
+        "rov/**", lambda s: got.append((str(s.key_expr), s.payload.to_bytes(), time.monotonic())))
+    time.sleep(0.3)
+    count = replay(pub_session, path, speed=speed)
+    wait_until(lambda: len(got) >= count)
+    sub.undeclare()
+    return got
+
+
+@pytest.mark.timeout(60)
+def test_record_replay_round_trip_keeps_keys_bytes_and_timing(session_factory, tmp_path):
+    path = tmp_path / "run.mcap"
+    samples = make_samples()
+    log_ns = record_some(session_factory, path, samples)
+
+    recorded = list(read_recording(path))
+    assert [(s.key, s.payload) for s in recorded] == samples
+    span_s = (log_ns[-1] - log_ns[0]) / 1e9
+    assert span_s == pytest.approx((len(samples) - 1) * SPACING_S, abs=0.25)
+
+    # One channel per key, msgpack encoding, schemas named where rovnav defines the key.
+    with open(path, "rb") as f:
+        summary = make_reader(f).get_summary()
+    channels = {c.topic: c for c in summary.channels.values()}
+    assert set(channels) == {STATE, THRUST, OTHER}
+    assert {c.message_encoding for c in channels.values()} == {"msgpack"}
+    schemas = {t: summary.schemas[c.schema_id].name for t, c in channels.items() if c.schema_id}
+    assert schemas == {STATE: "rovnav.messages.EstimatorState",
+                       THRUST: "rovnav.messages.ThrusterDemand"}
+
+    for speed in (1.0, 2.0):
+        got = replay_into(session_factory, path, speed)
+        assert [(k, b) for k, b, _ in got] == samples
+        # Each sample at its recorded offset (scaled). Replay is scheduled from one start time,
+        # so a stall delays single samples but does not accumulate; the common latency (the
+        # median offset) is taken out. The bounds allow for a heavily loaded shared machine
+        # (on an idle one the median error is well under 1 ms).
+        t0, l0 = got[0][2], log_ns[0]
+        offsets_s = sorted((t - t0) - (ln - l0) / 1e9 / speed
+                           for (_, _, t), ln in zip(got, log_ns))
+        latency_s = offsets_s[len(offsets_s) // 2]
+        errors_s = sorted(abs(o - latency_s) for o in offsets_s)
+        assert errors_s[len(errors_s) // 2] < 0.05, errors_s
+        replayed_span_s = got[-1][2] - got[0][2]
+        assert replayed_span_s == pytest.approx(span_s / speed, abs=0.2)
+
+def test_replay_loops_and_stops_on_request(session_factory, tmp_path):
+    path = tmp_path / "short.mcap"
+    writer = RecordingWriter(path)
+    for i in range(3):
+        writer.add(THRUST, pack({"i": i}), 1_000_000_000 + i * 10_000_000)
+    writer.close()
+    stop = threading.Event()
+    threading.Timer(0.25, stop.set).start()
+    count = replay(session_factory(), path, loop=True, stop=stop)
+    assert count > 9  # looped at least three times in 0.25 s of 20 ms passes
+
+
+def test_bad_files_and_speeds_are_refused(tmp_path, session_factory):
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"\x00garbage" * 10)
+    with pytest.raises(MessageError, match="not a readable MCAP"):
+        list(read_recording(junk))
+    with pytest.raises(ConfigError):
+        ReplayClock(0, speed=0.0)
+    with pytest.raises(ConfigError):
+        ReplayClock(0, speed=float("nan"))
+    assert ReplayClock(1_000, speed=2.0).due_s(1_000 + 1_000_000_000) == 0.5
+
+
+def test_schema_lookup_by_key():
+    assert schema_class("rov/r2/gateway/navmodule").__name__ == "NavModuleSample"
+    assert schema_class("rov/r2/video/front/jpeg").__name__ == "VideoFrame"
+    assert schema_class("rov/r2/something/else") is None
+    assert schema_class("other/thing") is None
+
+
+@pytest.mark.timeout(60)
+def test_recorder_service_and_cli(zenoh_router, session_factory, tmp_path):
+    """`python -m rovnav_recorder` holds the `recorder` token; `rovnav replay` publishes."""
+    path = tmp_path / "svc.mcap"
+    proc = subprocess.Popen([sys.executable, "-m", "rovnav_recorder", str(path),
+                             "--connect", zenoh_router], stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, text=True)
+    try:
+        session = session_factory()
+
+        def alive() -> bool:
+            replies = session.liveliness().get("rov/videoray/@alive/recorder", timeout=1.0)
+            return any(r.ok is not None for r in replies)
+
+        wait_until(alive, timeout_s=20)
+        time.sleep(0.3)
+        pub = session.declare_publisher(STATE)
+        for i in range(5):
+            pub.put(pack({"t": i, "seq": i}))
+            time.sleep(0.01)
+        time.sleep(0.3)
+        proc.send_signal(signal.SIGINT)
+        assert proc.wait(timeout=10) == 0
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert [s.payload for s in read_recording(path)] == [pack({"t": i, "seq": i})
+                                                         for i in range(5)]
+    got = []
+    session.declare_subscriber(STATE, lambda s: got.append(s.payload.to_bytes()))
+    time.sleep(0.3)
+    result = subprocess.run([sys.executable, "-m", "rovnav_launcher", "replay", str(path),
+                             "--speed", "5", "--connect", zenoh_router],
+                            capture_output=True, text=True, timeout=30)
+    assert result.returncode == 0, result.stdout + result.stderr
+    wait_until(lambda: len(got) == 5)
+    result = subprocess.run([sys.executable, "-m", "rovnav_launcher", "record", str(path),
+                             "--duration", "0.3", "--connect", zenoh_router],
+                            capture_output=True, text=True, timeout=30)
+    assert result.returncode == 0, result.stdout + result.stderr
+    assert list(read_recording(path)) == []
