@@ -1,0 +1,5 @@
+import sys
+
+from rovnav_estimator.main import main
+
+sys.exit(main())

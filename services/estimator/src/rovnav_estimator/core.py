@@ -1,0 +1,249 @@
+"""The estimator core: thesis 5.4 attitude Kalman filter, depth by eq. 5.3, surge dead reckoning.
+
+Pure and clock-injected: time comes only from ``sample.t``; no I/O. The live shell (main.py) and
+the lab's lockstep runner call the same object::
+
+    est = Estimator(EstimatorParams())
+    est.set_thrusters(port, starboard)      # latest thrusters written (normalized, [-1, 1])
+    state = est.update(sample)              # one NavModuleSample -> EstimatorState
+
+Until :meth:`calibrate` runs, the first ``align_window_s`` of samples give a coarse alignment
+(roll/pitch from the mean accelerometer, yaw from the compass) and ``calibrated`` stays false.
+During that window the published angles are the unfiltered measurements.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter
+
+import numpy as np
+from filterpy.kalman import KalmanFilter
+from rovnav.config import as_dict, updated
+from rovnav.messages import EstimatorState, NavModuleSample
+from rovnav.protocol.frames import euler_rate_matrix, unwrap_to, wrap_pi
+from rovnav.protocol.pressure import depth_m
+
+from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
+from rovnav_estimator.deadreckoning import PositionTracker
+from rovnav_estimator.model import (GRAVITY_M_S2, input_matrix, measurement_matrix,
+                                    rates_to_tangent, tilt_from_specific_force, transition_matrix)
+from rovnav_estimator.params import EstimatorParams, normalize_changes
+
+
+class Estimator:
+    """Attitude (roll, pitch, continuous yaw), depth and dead-reckoned position in the T frame."""
+
+    def __init__(self, params: EstimatorParams):
+        self.params = params
+        self.kf = KalmanFilter(dim_x=6, dim_z=3, dim_u=3)
+        self.filter_ready = False
+        self.calibrated = False
+        self.position = PositionTracker()
+        self.dropped: Counter[str] = Counter()  # reason -> count of refused inputs
+        self._align_buffer: list[NavModuleSample] = []
+        self._last_t: float | None = None
+        self._port = 0.0
+        self._starboard = 0.0
+        self._depth_m = 0.0
+        self._yaw_unfiltered_rad = 0.0
+        self._roll_meas_rad = 0.0
+        self._pitch_meas_rad = 0.0
+        self._compass_used = False
+        self._last_state: EstimatorState | None = None
+
+    # --- inputs ------------------------------------------------------------------------------
+    @property
+    def samples_dropped(self) -> int:
+        return sum(self.dropped.values())
+
+    @property
+    def speed_m_s(self) -> float:
+        """Surge speed the dead reckoning assumes: scale x mean of port and starboard."""
+        return self.params.surge_speed_m_s * 0.5 * (self._port + self._starboard)
+
+    def set_thrusters(self, port: float, starboard: float) -> None:
+        """Latest normalized thrusters written (positive forward); non-finite is refused."""
+        try:
+            p, s = float(port), float(starboard)
+        except (TypeError, ValueError):
+            self.dropped["thrusters"] += 1
+            return
+        if not (math.isfinite(p) and math.isfinite(s)):
+            self.dropped["thrusters"] += 1
+            return
+        self._port = min(1.0, max(-1.0, p))
+        self._starboard = min(1.0, max(-1.0, s))
+
+    def update(self, sample: NavModuleSample) -> EstimatorState:
+        """Process one sample (``sample.t`` gives dT). A refused sample (non-finite IMU values,
+        time not increasing) is counted in :attr:`dropped` and the previous state returned."""
+        t = float(sample.t)
+        if not math.isfinite(t) or not sample_is_finite(sample):
+            return self._refuse("non_finite", t)
+        if self._last_t is not None and t <= self._last_t:
+            return self._refuse("time_not_increasing", t)
+        dt_s = 0.0 if self._last_t is None else min(t - self._last_t, self.params.max_dt_s)
+        self._last_t = t
+
+        self._roll_meas_rad, self._pitch_meas_rad = tilt_from_specific_force(sample.accel_body_m_s2)
+        self._update_depth(sample)
+        if not self.filter_ready:
+            self._align_step(sample, t)
+        else:
+            self._filter_step(sample, dt_s)
+        self.position.step(self.speed_m_s, self.yaw_rad, dt_s)
+        self._last_state = self._snapshot(t)
+        return self._last_state
+
+    # --- commands ----------------------------------------------------------------------------
+    def calibrate(self, samples: list[NavModuleSample], reset_position: bool = True) -> dict:
+        """Align at rest on ``samples``; RequestError if none are usable or the vehicle moves.
+
+        Sets the surface pressure, the initial gyro bias and the attitude; position to (0, 0)
+        unless ``reset_position`` is false. Returns the RPC reply fields.
+        """
+        a = align(samples, self.params, require_rest=True)
+        if a.surface_pa is not None:
+            self.params = updated(self.params, {"surface_pa": a.surface_pa})
+        self._init_filter(a)
+        self.calibrated = True
+        if reset_position:
+            self.position.fix(0.0, 0.0)
+        return {
+            "surface_pa": self.params.surface_pa,
+            "gyro_bias_rad_s": a.gyro_bias_body_rad_s,
+            "roll_rad": a.roll_rad,
+            "pitch_rad": a.pitch_rad,
+            "yaw_rad": self.yaw_rad,
+            "yaw_from_compass": a.yaw_rad is not None,
+            "samples": a.samples,
+        }
+
+    def set_params(self, changes: dict) -> EstimatorParams:
+        """Apply ``changes`` all-or-nothing; ConfigError (naming the key) changes nothing."""
+        self.params = updated(self.params, normalize_changes(changes))
+        return self.params
+
+    def fix_position(self, x_m: float, y_m: float, sigma_m: float = 0.0) -> None:
+        """An external horizontal position fix (T frame, m); ValueError if not finite."""
+        values = (float(x_m), float(y_m), float(sigma_m))
+        if not all(math.isfinite(v) for v in values) or values[2] < 0.0:
+            raise ValueError(f"position fix must be finite with sigma >= 0, got {values!r}")
+        self.position.fix(*values)
+
+    def params_dict(self) -> dict:
+        return as_dict(self.params)
+
+    # --- internals ---------------------------------------------------------------------------
+    @property
+    def yaw_rad(self) -> float:
+        return float(self.kf.x[4, 0]) if self.filter_ready else self._yaw_unfiltered_rad
+
+    def _refuse(self, reason: str, t: float) -> EstimatorState:
+        self.dropped[reason] += 1
+        if self._last_state is not None:
+            return self._last_state
+        return self._snapshot(t if math.isfinite(t) else 0.0)
+
+    def _update_depth(self, sample: NavModuleSample) -> None:
+        adc = sample.pressure_adc
+        if isinstance(adc, bool) or not isinstance(adc, int) or not 0 <= adc <= 1023:
+            self.dropped["pressure"] += 1  # keep the last depth
+            return
+        self._depth_m = depth_m(adc, self.params.surface_pa, self.params.gamma_n_m3)
+
+    def _compass_yaw(self, sample: NavModuleSample, reference_rad: float) -> float | None:
+        """The compass heading as a continuous yaw near ``reference_rad``, None if unusable."""
+        if not heading_usable(sample):
+            return None
+        return unwrap_to(math.radians(sample.heading_deg), reference_rad)
+
+    def _align_step(self, sample: NavModuleSample, t: float) -> None:
+        self._align_buffer.append(sample)
+        yaw = self._compass_yaw(sample, self._yaw_unfiltered_rad)
+        self._compass_used = yaw is not None
+        if yaw is not None:
+            self._yaw_unfiltered_rad = yaw
+        if t - float(self._align_buffer[0].t) >= self.params.align_window_s:
+            a = align(self._align_buffer, self.params, require_rest=False)
+            if a.yaw_rad is not None:
+                # The latest heading, not the window's mean: the vehicle may be turning already.
+                a.yaw_rad = self._yaw_unfiltered_rad
+            self._init_filter(a)
+
+    def _init_filter(self, a: Alignment) -> None:
+        bias_t = rates_to_tangent(a.gyro_bias_body_rad_s, a.roll_rad, a.pitch_rad)
+        reference = self.yaw_rad
+        yaw = reference if a.yaw_rad is None else unwrap_to(a.yaw_rad, reference)
+        # The thesis state b is added to the gyro rate, so it starts at minus the sensor bias.
+        self.kf.x = np.array([[a.roll_rad], [-bias_t[0]], [a.pitch_rad], [-bias_t[1]],
+                              [yaw], [-bias_t[2]]])
+        self.kf.P = np.diag(self.params.p0_diag).astype(float)
+        self._yaw_unfiltered_rad = yaw
+        self._align_buffer = []
+        self.filter_ready = True
+
+    def _filter_step(self, sample: NavModuleSample, dt_s: float) -> None:
+        p = self.params
+        tau = p.bias_time_constant_s
+        kf = self.kf
+        # omega* = R(roll, pitch, 0) omega_body (eq. 2.7; or the Euler rates), from the estimate.
+        u = self._filter_input(sample.gyro_body_rad_s, float(kf.x[0, 0]), float(kf.x[2, 0]))
+        # x = phi x + Delta u ;  P = phi P phi' + Q
+        kf.predict(u=u.reshape(3, 1), B=input_matrix(dt_s), F=transition_matrix(dt_s, (tau, tau, tau)),
+                   Q=np.diag(p.q_diag))
+        yaw_prior = float(kf.x[4, 0])
+        yaw_meas = self._compass_yaw(sample, yaw_prior)
+        self._compass_used = yaw_meas is not None
+        # Measurements unwrapped next to the prediction, so the innovation y = z - Hx is the
+        # short way round (roll near +-180 deg, yaw through 0/360).
+        roll_z = unwrap_to(self._roll_meas_rad, float(kf.x[0, 0]))
+        pitch_z = self._pitch_meas_rad
+        use_tilt = True
+        if p.accel_gate_m_s2 > 0.0:
+            norm = math.sqrt(sum(v * v for v in sample.accel_body_m_s2))
+            use_tilt = abs(norm - GRAVITY_M_S2) <= p.accel_gate_m_s2
+        if not use_tilt:
+            roll_z = pitch_z = 0.0
+        if yaw_meas is not None:
+            self._yaw_unfiltered_rad = yaw_meas
+        z = np.array([roll_z, pitch_z, 0.0 if yaw_meas is None else yaw_meas])
+        h = measurement_matrix(use_tilt, yaw_meas is not None)
+        # K = P H' (H P H' + R)^-1 ;  x = x + K y ;  P Joseph form (filterpy's default).
+        # With an explicit H filterpy takes z as given, so it must already be a column.
+        kf.update(z.reshape(3, 1), R=np.diag(p.r_diag), H=h)
+        kf.x[0, 0] = wrap_pi(float(kf.x[0, 0]))
+
+    def _filter_input(self, gyro_body_rad_s, roll_rad: float, pitch_rad: float) -> np.ndarray:
+        if self.params.gyro_transform == "euler":
+            # Near pitch +-90 deg the Euler rates blow up; hold the pitch used just short of it.
+            limit = math.radians(89.0)
+            pitch_rad = max(-limit, min(limit, pitch_rad))
+            return euler_rate_matrix(roll_rad, pitch_rad) @ np.asarray(gyro_body_rad_s, dtype=float)
+        return rates_to_tangent(gyro_body_rad_s, roll_rad, pitch_rad)
+
+    def _snapshot(self, t: float) -> EstimatorState:
+        p = self.params
+        if self.filter_ready:
+            x = self.kf.x[:, 0]
+            roll, pitch, yaw = float(x[0]), float(x[2]), float(x[4])
+            bias = [-float(x[1]), -float(x[3]), -float(x[5])]
+            cov = [float(v) for v in np.diag(self.kf.P)]
+        else:
+            roll, pitch, yaw = self._roll_meas_rad, self._pitch_meas_rad, self._yaw_unfiltered_rad
+            bias = [0.0, 0.0, 0.0]
+            cov = [float(v) for v in p.p0_diag]
+        k_dist, k_time = p.position_sigma_growth
+        return EstimatorState(
+            t=t, seq=0, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw,
+            x_m=self.position.x_m, y_m=self.position.y_m, z_m=self._depth_m,
+            roll_unfiltered_rad=self._roll_meas_rad, pitch_unfiltered_rad=self._pitch_meas_rad,
+            yaw_unfiltered_rad=self._yaw_unfiltered_rad,
+            gyro_bias_rad_s=bias, covariance_diag=cov,
+            position_sigma_m=self.position.sigma_m(k_dist, k_time),
+            time_since_fix_s=self.position.time_since_fix_s,
+            speed_m_s=self.speed_m_s, calibrated=self.calibrated, source_t=t,
+            extra={"aligned": self.filter_ready, "compass_used": self._compass_used,
+                   "samples_dropped": self.samples_dropped},
+        )

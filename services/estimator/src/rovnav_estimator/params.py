@@ -1,0 +1,95 @@
+"""The estimator's tunable parameters, declared with unit, range and meaning.
+
+Defaults are the thesis's own tuning (section 5.4): diag(Q) = 0.015, R = diag(0.135, 0.135, 0.5),
+T_i = 5 s. Q is applied once per filter step, as in the thesis's OpenCV implementation, so its
+effect depends on the sample rate (see README.md). Everything here can be changed at run time
+through the ``params`` RPC; :func:`rovnav.config.updated` applies a change all-or-nothing.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from rovnav.config import param
+from rovnav.errors import ConfigError
+from rovnav.protocol.pressure import SEAWATER_GAMMA_N_M3, STANDARD_ATMOSPHERE_PA
+
+STATE_NAMES = ("roll", "b_roll", "pitch", "b_pitch", "yaw", "b_yaw")
+
+
+@dataclass
+class EstimatorParams:
+    q_diag: list[float] = param(
+        [0.015] * 6, min=0.0,
+        help="diagonal of the process noise Q per filter step, states "
+             "[roll, b_roll, pitch, b_pitch, yaw, b_yaw] (rad^2, (rad/s)^2); thesis 5.4: 0.015")
+    r_diag: list[float] = param(
+        [0.135, 0.135, 0.5], min=0.0,
+        help="measurement noise R: accelerometer roll, accelerometer pitch, compass yaw (rad^2); "
+             "thesis 5.4: 0.135, 0.135, 0.5; must be > 0")
+    bias_time_constant_s: float = param(
+        5.0, unit="s", min=1e-3, max=1e6,
+        help="time constant T_i of the first-order Markov gyro bias model (thesis 5.4: 5 s)")
+    p0_diag: list[float] = param(
+        [0.05, 1e-4, 0.05, 1e-4, 0.1, 1e-4], min=0.0,
+        help="initial covariance P after alignment (rad^2, (rad/s)^2)")
+    gyro_transform: str = param(
+        "thesis", choices=("thesis", "euler"),
+        help="how BODY rates become the filter input: 'thesis' = eq. 2.7, R(roll, pitch, 0) "
+             "omega (exact only near level); 'euler' = the Euler-angle rates T(roll, pitch) omega "
+             "(Fossen), exact at any attitude short of pitch +-90 deg")
+    accel_gate_m_s2: float = param(
+        0.0, unit="m/s^2", min=0.0, max=100.0,
+        help="skip the accelerometer roll/pitch update while | |f| - 9.81 | exceeds this (the "
+             "vehicle is accelerating, eqs. 2.5/2.6 do not hold); 0 = always update (thesis)")
+    surge_speed_m_s: float = param(
+        1.0, unit="m/s", min=0.0, max=5.0,
+        help="surge speed per unit of normalized surge (port + starboard)/2 (dead reckoning "
+             "scale; the VideoRay Pro 3 tops out at about 1.29 m/s)")
+    position_sigma_growth: list[float] = param(
+        [0.2, 0.05], min=0.0,
+        help="[k_dist (m per m travelled), k_time (m/s)]: position 1-sigma = sqrt(sigma_fix^2 + "
+             "(k_dist * distance)^2 + (k_time * time)^2) since the last fix")
+    surface_pa: float = param(
+        STANDARD_ATMOSPHERE_PA, unit="Pa", min=50_000.0, max=200_000.0,
+        help="absolute pressure at the surface for eq. 5.3 (set by calibration)")
+    gamma_n_m3: float = param(
+        SEAWATER_GAMMA_N_M3, unit="N/m^3", min=9000.0, max=11000.0,
+        help="specific weight of the water (seawater 10050, fresh water 9790)")
+    align_window_s: float = param(
+        0.5, unit="s", min=0.0, max=60.0,
+        help="without a calibration, coarse-align on the first samples spanning this long")
+    max_dt_s: float = param(
+        0.5, unit="s", min=1e-4, max=10.0,
+        help="longest prediction step; a longer gap between samples is integrated as this long")
+    calib_max_gyro_std_rad_s: float = param(
+        0.05, unit="rad/s", min=0.0,
+        help="calibration refuses if any gyro axis spreads more than this (vehicle moving)")
+    calib_max_accel_std_m_s2: float = param(
+        0.5, unit="m/s^2", min=0.0,
+        help="calibration refuses if any accelerometer axis spreads more than this")
+    calib_max_gyro_mean_rad_s: float = param(
+        0.1, unit="rad/s", min=0.0,
+        help="calibration refuses a mean rate above this (turning steadily, not a bias)")
+
+    def check(self) -> None:
+        """Cross-field rules that the per-field ranges cannot express."""
+        for name, length in (("q_diag", 6), ("r_diag", 3), ("p0_diag", 6),
+                             ("position_sigma_growth", 2)):
+            values = getattr(self, name)
+            if len(values) != length:
+                raise ConfigError(f"{name} must have {length} values, got {len(values)}")
+            if not all(math.isfinite(v) for v in values):
+                raise ConfigError(f"{name} must be finite, got {values!r}")
+        if min(self.r_diag) <= 0.0:
+            raise ConfigError(f"r_diag must be > 0 (a zero variance makes S singular), got {self.r_diag!r}")
+
+
+def normalize_changes(changes: dict) -> dict:
+    """Accept the RPC's shorthand: ``q_diag`` as one number means that value on all six states."""
+    out = dict(changes)
+    q = out.get("q_diag")
+    if isinstance(q, (int, float)) and not isinstance(q, bool):
+        out["q_diag"] = [float(q)] * 6
+    return out

@@ -1,0 +1,163 @@
+"""The estimator over Zenoh on loopback: states per sample, RPCs, thruster fallback, main()."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import subprocess
+import sys
+import threading
+import time
+
+import pytest
+from rovnav import rpc
+from rovnav.keys import VehicleKeys
+from rovnav.messages import EstimatorState, ThrusterDemand, ThrustersWritten, decode, encode
+from rovnav.service import ServiceShell
+from rovnav.session import SessionOptions
+
+from rovnav_estimator import Estimator, EstimatorParams
+from rovnav_estimator.service import EstimatorService, wire
+
+KEYS = VehicleKeys("videoray")
+
+
+@pytest.fixture
+def running(session_factory, zenoh_router):
+    """An estimator wired on its own session; yields (client session, states list, service)."""
+    shell = ServiceShell("estimator", SessionOptions(connect=[zenoh_router]), session=session_factory())
+    service = wire(shell, Estimator(EstimatorParams(align_window_s=0.1)))
+    client = session_factory()
+    states: list[EstimatorState] = []
+    sub = client.declare_subscriber(KEYS.estimator_state,
+                                    lambda s: states.append(decode(EstimatorState, s.payload.to_bytes())))
+    time.sleep(0.3)  # let the declarations reach the router
+    yield client, states, service
+    sub.undeclare()
+    shell.close()
+
+
+def wait_for(predicate, timeout_s=3.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.02)
+    return predicate()
+
+
+def publish(client, samples, period_s=0.0):
+    pub = client.declare_publisher(KEYS.navmodule)
+    for s in samples:
+        pub.put(encode(s))
+        if period_s:
+            time.sleep(period_s)
+    pub.undeclare()
+
+
+def test_one_state_per_sample_and_garbage_dropped(running, rest_samples):
+    client, states, service = running
+    client.put(KEYS.navmodule, b"\xc1 not msgpack")
+    publish(client, rest_samples(50, heading_deg=45.0))
+    assert wait_for(lambda: len(states) >= 50)
+    time.sleep(0.1)
+    assert len(states) == 50
+    last = states[-1]
+    assert last.source_t == pytest.approx(0.49) and last.t == last.source_t
+    assert [s.seq for s in states] == list(range(50))
+    assert math.degrees(last.yaw_rad) == pytest.approx(45.0, abs=5.0)
+    assert not last.calibrated
+
+
+def test_params_rpc_validates(running):
+    client, _, service = running
+    before = rpc.call(client, KEYS.rpc("estimator", "params"))["params"]
+    for bad in ({"q_diag": [0.01] * 5}, {"r_diag": [0.1, float("nan"), 0.1]}, {"bias_time_constant_s": -1.0},
+                {"nope": 1}):
+        reply = rpc.call(client, KEYS.rpc("estimator", "params"), bad)
+        assert reply["ok"] is False and reply["error"]
+    assert rpc.call(client, KEYS.rpc("estimator", "params"))["params"] == before
+    reply = rpc.call(client, KEYS.rpc("estimator", "params"), {"q_diag": 0.01, "surge_speed_m_s": 0.8})
+    assert reply["ok"] and reply["params"]["q_diag"] == [0.01] * 6
+    assert service.estimator.params.surge_speed_m_s == 0.8
+
+
+def test_run_position_and_calibrate_rpcs(running, rest_samples):
+    client, states, service = running
+    key = KEYS.rpc("estimator", "calibrate")
+    # Nothing arrives while collecting: a clear refusal.
+    reply = rpc.call(client, key, {"duration_s": 0.1})
+    assert reply["ok"] is False and "no usable" in reply["error"]
+    assert rpc.call(client, key, {"duration_s": -1})["ok"] is False
+    # A vehicle turning steadily during the collection is refused too.
+    feeder = threading.Thread(target=publish, args=(client, rest_samples(60, gyro_body_rad_s=(0, 0, 0.4))),
+                              kwargs={"period_s": 0.01})
+    feeder.start()
+    reply = rpc.call(client, key, {"duration_s": 0.4})
+    feeder.join()
+    assert reply["ok"] is False and "not at rest" in reply["error"]
+    # At rest: accepted, calibrated from then on.
+    feeder = threading.Thread(target=publish, args=(client, rest_samples(60, t0=10.0, heading_deg=90.0)),
+                              kwargs={"period_s": 0.01})
+    feeder.start()
+    reply = rpc.call(client, key, {"duration_s": 0.4, "reset_position": True})
+    feeder.join()
+    assert reply["ok"], reply
+    assert reply["samples"] > 10 and math.degrees(reply["yaw_rad"]) % 360 == pytest.approx(90.0, abs=2.0)
+    assert wait_for(lambda: states and states[-1].calibrated)
+
+    assert rpc.call(client, KEYS.rpc("estimator", "position"), {"x_m": 5.0, "y_m": "x"})["ok"] is False
+    assert rpc.call(client, KEYS.rpc("estimator", "position"), {"x_m": 5.0, "y_m": 2.0})["ok"]
+    assert service.estimator.position.x_m == 5.0
+
+    assert rpc.call(client, KEYS.rpc("estimator", "run"), {"running": "no"})["ok"] is False
+    assert rpc.call(client, KEYS.rpc("estimator", "run"), {"running": False}) == {"ok": True, "running": False}
+    n = len(states)
+    publish(client, rest_samples(10, t0=20.0))
+    time.sleep(0.3)
+    assert len(states) == n  # a stopped estimator publishes nothing
+    rpc.call(client, KEYS.rpc("estimator", "run"), {"running": True})
+    publish(client, rest_samples(5, t0=30.0))
+    assert wait_for(lambda: len(states) == n + 5)
+
+
+def test_gateway_thrusters_preferred_over_pilot():
+    clock = [0.0]
+    service = EstimatorService(Estimator(EstimatorParams()), publish=lambda s: None,
+                               gateway_timeout_s=1.0, clock=lambda: clock[0])
+    pilot = ThrusterDemand(t=0, seq=0, port=0.4, starboard=0.4, vertical=0.0)
+    service.on_pilot_thrusters(pilot)  # no gateway yet: the pilot's demand is used
+    assert service.estimator.speed_m_s == pytest.approx(0.4)
+    service.on_gateway_thrusters(ThrustersWritten(t=0, seq=0, port=0.0, starboard=0.0, vertical=0.0,
+                                                  lights=0.0, raw=b"\x00" * 8, reason="stale"))
+    service.on_pilot_thrusters(pilot)  # gateway fresh: ignored
+    assert service.estimator.speed_m_s == 0.0
+    clock[0] = 2.0
+    service.on_pilot_thrusters(pilot)  # gateway silent for 2 s: fall back
+    assert service.estimator.speed_m_s == pytest.approx(0.4)
+
+
+def test_main_runs_and_stops_on_sigterm(zenoh_router, session_factory):
+    client = session_factory()
+    alive = []
+    sub = client.liveliness().declare_subscriber(KEYS.alive("estimator"),
+                                                 lambda s: alive.append(str(s.kind)), history=True)
+    proc = subprocess.Popen([sys.executable, "-m", "rovnav_estimator", "--connect", zenoh_router,
+                             "--set", "surge_speed_m_s=0.9"],
+                            stdout=subprocess.PIPE, stderr=subprocess.STDOUT, env={**os.environ})
+    try:
+        assert wait_for(lambda: alive, timeout_s=8.0), "no liveliness token from the estimator"
+        reply = rpc.call(client, KEYS.rpc("estimator", "params"), timeout_s=3.0)
+        assert reply["params"]["surge_speed_m_s"] == 0.9
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        out, _ = proc.communicate(timeout=10)
+        sub.undeclare()
+    assert proc.returncode == 0, out.decode(errors="replace")
+
+
+def test_main_refuses_bad_config():
+    from rovnav_estimator.main import main
+    assert main(["--set", "r_diag=0.1,0.1"]) == 2
+    assert main(["--set", "bias_time_constant_s=nan"]) == 2
