@@ -1,0 +1,182 @@
+"""Stand-ins for the services the console talks to, written against docs/api.md, and a running
+console (real Bridge + FastAPI app + uvicorn) on the test router."""
+
+from __future__ import annotations
+
+import math
+import threading
+import time
+
+import cv2
+import numpy as np
+import pytest
+
+from rovnav import rpc
+from rovnav.errors import RequestError
+from rovnav.keys import VehicleKeys
+from rovnav.messages import pack
+from rovnav.session import SessionOptions, open_session
+from rovnav_console.app import create_app
+from rovnav_console.auth import OperatorAuth
+from rovnav_console.bridge import Bridge
+from rovnav_console.missionfile import validate_mission
+from rovnav_console.server import BackgroundServer
+
+PASSWORD = "test-operator-pw"
+GAIN_LIMITS = {"yaw_kp": (0, 10), "yaw_ki": (0, 5), "depth_kp": (0, 10), "depth_ki": (0, 5),
+               "surge": (0, 1), "yaw_gate_deg": (0, 180), "integral_limit": (0, 1)}
+
+
+class FakeVehicle:
+    """A fake estimator, pilot, video and sim on one session, as another service would be."""
+
+    def __init__(self, session, vehicle: str = "videoray", rate_hz: float = 50.0):
+        self.session = session
+        self.keys = VehicleKeys(vehicle)
+        self.rate_hz = rate_hz
+        self.missions: list[dict] = []
+        self.modes: list[str] = []
+        self.manual: list[dict] = []
+        self.mission = {"name": "", "waypoints": []}
+        self.mode = "idle"
+        self.gains = {"yaw_kp": 0.8, "yaw_ki": 0.05, "depth_kp": 1.2, "depth_ki": 0.1, "surge": 0.5,
+                      "yaw_gate_deg": 45.0, "integral_limit": 0.3}
+        self.params = {"q_diag": [1e-4, 1e-8, 1e-4, 1e-8, 1e-4, 1e-8], "r_diag": [0.01, 0.01, 0.02],
+                       "bias_time_constant_s": 300.0, "surge_speed_m_s": 0.8, "position_sigma_growth": 0.1}
+        self._stop = threading.Event()
+        self._declared = []
+        self._thread = threading.Thread(target=self._run, daemon=True)
+
+    # --- RPC handlers (docs/api.md, pilot and estimator) ---------------------------------
+    def on_mission(self, req):
+        if req is None:
+            return dict(self.mission)
+        try:
+            m = validate_mission(req)
+        except RequestError:
+            raise
+        self.mission = m
+        self.missions.append(m)
+        return {"name": m["name"], "waypoints_total": len(m["waypoints"])}
+
+    def on_mode(self, req):
+        if req is None:
+            return {"mode": self.mode}
+        mode = req.get("mode")
+        if mode not in ("idle", "manual", "auto", "hold"):
+            raise RequestError(f"mode must be idle, manual, auto or hold, got {mode!r}")
+        if mode == "auto" and not self.mission["waypoints"]:
+            raise RequestError("AUTO needs a mission")
+        self.mode = mode
+        self.modes.append(mode)
+        return {"mode": mode}
+
+    def on_gains(self, req):
+        new = dict(self.gains)
+        for k, v in (req or {}).items():
+            if k not in GAIN_LIMITS:
+                raise RequestError(f"unknown gain {k!r}")
+            lo, hi = GAIN_LIMITS[k]
+            if not isinstance(v, (int, float)) or not math.isfinite(v) or not lo <= v <= hi:
+                raise RequestError(f"{k} must be between {lo} and {hi}, got {v!r}")
+            new[k] = float(v)
+        self.gains = new
+        return {"gains": new}
+
+    def on_params(self, req):
+        self.params.update(req or {})
+        return {"params": self.params}
+
+    def on_pattern(self, req):
+        if not req or req.get("type") not in ("square", "line", "lawnmower", "expanding_square"):
+            raise RequestError("type must be square, line, lawnmower or expanding_square")
+        x0, y0 = req["start"]["x_m"], req["start"]["y_m"]
+        side = float(req.get("side_m", req.get("length_m", 10.0)))
+        corners = [(0, 0), (side, 0), (side, side), (0, side), (0, 0)]
+        wps = [{"x_m": x0 + dx, "y_m": y0 + dy, "z_m": req["z_m"], "radius_m": req["radius_m"]}
+               for dx, dy in corners]
+        name = f"{req['type']} {side:g} m"
+        if req.get("upload"):
+            self.on_mission({"name": name, "waypoints": wps})
+        return {"name": name, "waypoints": wps}
+
+    def on_manual(self, req):
+        self.manual.append(req)
+        return {}
+
+    # --- samples -------------------------------------------------------------------------
+    def start(self) -> "FakeVehicle":
+        k, s = self.keys, self.session
+        for name, fn in (("mission", self.on_mission), ("mode", self.on_mode), ("gains", self.on_gains),
+                         ("pattern", self.on_pattern), ("manual", self.on_manual)):
+            self._declared.append(rpc.serve(s, k.rpc("pilot", name), fn))
+        self._declared.append(rpc.serve(s, k.rpc("estimator", "params"), self.on_params))
+        for svc in ("estimator", "pilot", "video", "sim", "sensor-gateway"):
+            self._declared.append(s.liveliness().declare_token(k.alive(svc)))
+        self._thread.start()
+        return self
+
+    def close(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=2)
+        for d in self._declared:
+            d.undeclare()
+
+    def _jpeg(self, i: int) -> bytes:
+        img = np.full((120, 160, 3), 235, np.uint8)
+        cv2.putText(img, f"frame {i}", (10, 70), cv2.FONT_HERSHEY_SIMPLEX, 0.8, (0, 0, 0), 2)
+        return cv2.imencode(".jpg", img)[1].tobytes()
+
+    def _run(self) -> None:
+        k, s = self.keys, self.session
+        i, t0 = 0, time.time()
+        while not self._stop.is_set():
+            t = time.time()
+            a = 0.2 * (t - t0)
+            s.put(k.estimator_state, pack({
+                "t": t, "seq": i, "roll_rad": 0.05 * math.sin(3 * a), "pitch_rad": 0.03 * math.cos(2 * a),
+                "yaw_rad": a + math.pi / 2, "x_m": 4 * math.sin(a), "y_m": 4 - 4 * math.cos(a),
+                "z_m": 1.5 + 0.5 * math.sin(a), "roll_unfiltered_rad": 0.05 * math.sin(3 * a) + 0.01,
+                "pitch_unfiltered_rad": 0.03 * math.cos(2 * a) - 0.01, "yaw_unfiltered_rad": a + 1.6,
+                "position_sigma_m": 0.3 + 0.05 * (t - t0), "calibrated": True}))
+            if i % 2 == 0:
+                s.put(k.sim_truth, pack({"t": t, "seq": i, "roll_rad": 0, "pitch_rad": 0, "yaw_rad": a + 1.57,
+                                         "x_m": 4.2 * math.sin(a), "y_m": 4 - 4.2 * math.cos(a), "z_m": 1.5,
+                                         "thrusters": {"port": 0, "starboard": 0, "vertical": 0}}))
+            if i % 10 == 0:
+                s.put(k.pilot_status, pack({
+                    "t": t, "seq": i, "mode": self.mode, "mission_name": self.mission["name"],
+                    "waypoint_index": 0, "waypoints_total": len(self.mission["waypoints"]),
+                    "mission_complete": False, "depth_setpoint_m": 2.0, "state_stale": False}))
+                s.put(k.icb, pack({"t": t, "seq": i, "heading_deg": 90.0, "depth_raw": 100, "depth_m": 1.5,
+                                   "link_ok": True, "exchange_rate_hz": 10.0}))
+                s.put(k.navmodule, pack({"t": t, "seq": i, "triplets_dropped": 3, "frames_corrupt": 1,
+                                         "frames_orphaned": 0, "compass_valid": True}))
+            if i % 5 == 0:
+                s.put(k.video_jpeg("front"), pack({"t": t, "seq": i, "camera": "front", "width": 160,
+                                                   "height": 120, "jpeg": self._jpeg(i)}))
+            i += 1
+            self._stop.wait(1.0 / self.rate_hz)
+
+
+@pytest.fixture
+def fake_vehicle(session_factory):
+    fake = FakeVehicle(session_factory()).start()
+    yield fake
+    fake.close()
+
+
+@pytest.fixture
+def console(zenoh_router, port):
+    """A running console on the test router; yields ``(url, bridge)``."""
+    session = open_session(SessionOptions(mode="client", connect=[zenoh_router]))
+    bridge = Bridge(session, "videoray", rpc_timeout_s=2.0).start()
+    token = session.liveliness().declare_token("rov/videoray/@alive/console")
+    server = BackgroundServer(create_app(bridge, OperatorAuth(PASSWORD)), port=port).start()
+    try:
+        yield server.url, bridge
+    finally:
+        server.stop()
+        token.undeclare()
+        bridge.close()
+        session.close()

@@ -1,0 +1,141 @@
+"""HTTP API: who may command, RPC proxying, mission files, the WebSocket (no browser)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+from fastapi.testclient import TestClient
+
+from rovnav.errors import LinkError
+from rovnav_console.app import create_app, needs_operator
+from rovnav_console.auth import OperatorAuth
+from rovnav_console.bridge import Bridge
+from rovnav_console.fanout import Hub, Message
+from rovnav_console.wire import decode_video
+
+
+class FakeBridge(Bridge):
+    """A bridge without Zenoh: RPCs are answered from a table."""
+
+    def __init__(self) -> None:
+        super().__init__(session=None, vehicle="videoray", hub=Hub())  # type: ignore[arg-type]
+        self.calls = []
+
+    def call(self, service, name, request, vehicle=None, timeout_s=None):
+        self.calls.append((service, name, request, vehicle, timeout_s))
+        if service == "nobody":
+            raise LinkError("no reply from rov/videoray/@rpc/nobody/x within 3.0 s")
+        if name == "gains" and request and request.get("yaw_kp", 0) < 0:
+            return {"ok": False, "error": "yaw_kp must be >= 0"}
+        return {"ok": True, "echo": request, "nan": float("nan")}
+
+
+@pytest.fixture
+def client():
+    bridge = FakeBridge()
+    app = create_app(bridge, OperatorAuth("pw"))
+    with TestClient(app) as c:
+        c.bridge = bridge
+        yield c
+
+
+def login(c) -> None:
+    r = c.post("/api/login", json={"password": "pw"})
+    assert r.status_code == 200 and r.json()["ok"]
+
+
+def test_page_and_static_files_are_served(client):
+    r = client.get("/")
+    assert r.status_code == 200 and "rovnav" in r.text
+    for name in ("app.js", "map.js", "gauges.js", "mission.js", "manual.js", "forms.js", "api.js", "style.css"):
+        assert client.get(f"/static/{name}").status_code == 200, name
+
+
+def test_commands_need_login(client):
+    mission = {"name": "m", "waypoints": [{"x_m": 1, "y_m": 2, "z_m": 1, "radius_m": 1}]}
+    r = client.post("/api/rpc/pilot/mission", json=mission)
+    assert r.status_code == 401 and "login" in r.json()["error"]
+    assert client.post("/api/rpc/pilot/mode", json={"mode": "auto"}).status_code == 401
+    assert client.post("/api/rpc/pilot/manual", json={"surge": 1, "yaw": 0, "heave": 0}).status_code == 401
+    assert client.post("/api/rpc/pilot/pattern", json={"type": "line", "upload": True}).status_code == 401
+    assert client.bridge.calls == []  # nothing reached the vehicle
+    # watching and previewing are open
+    assert client.post("/api/rpc/pilot/mission").status_code == 200
+    assert client.post("/api/rpc/pilot/pattern", json={"type": "line", "upload": False}).status_code == 200
+    assert client.post("/api/login", json={"password": "nope"}).status_code == 401
+    login(client)
+    assert client.get("/api/info").json()["authenticated"] is True
+    r = client.post("/api/rpc/pilot/mission?vehicle=rov2", json=mission)
+    assert r.status_code == 200 and r.json()["echo"] == mission
+    assert client.bridge.calls[-1][3] == "rov2"
+    client.post("/api/logout")
+    assert client.post("/api/rpc/pilot/mode", json={"mode": "auto"}).status_code == 401
+
+
+def test_bearer_token_works(client):
+    token = client.post("/api/login", json={"password": "pw"}).json()["token"]
+    client.cookies.clear()
+    r = client.post("/api/rpc/pilot/mode", json={"mode": "hold"}, headers={"Authorization": f"Bearer {token}"})
+    assert r.status_code == 200
+
+
+def test_rpc_errors_are_passed_verbatim(client):
+    login(client)
+    r = client.post("/api/rpc/pilot/gains", json={"yaw_kp": -1})
+    assert r.status_code == 200 and r.json() == {"ok": False, "error": "yaw_kp must be >= 0"}
+    r = client.post("/api/rpc/nobody/x", json={})
+    assert r.status_code == 504 and "no reply" in r.json()["error"]
+    r = client.post("/api/rpc/pilot/gains", content=b"{not json")
+    assert r.status_code == 400 and "not valid JSON" in r.json()["error"]
+    r = client.post("/api/rpc/pilot/gains", json=[1, 2])
+    assert r.status_code == 400
+    r = client.post("/api/rpc/estimator/calibrate?timeout_s=99", json={})
+    assert r.status_code == 400 and "timeout_s" in r.json()["error"]
+    r = client.post("/api/rpc/estimator/calibrate?timeout_s=10", json={"duration_s": 2})
+    assert r.status_code == 200 and client.bridge.calls[-1][4] == 10
+    assert r.json()["nan"] is None  # browsers cannot parse NaN
+
+
+def test_login_lockout_answers_429(client):
+    for _ in range(5):
+        client.post("/api/login", json={"password": "guess"})
+    r = client.post("/api/login", json={"password": "pw"})
+    assert r.status_code == 429 and "try again" in r.json()["error"]
+
+
+def test_mission_file_endpoints(client):
+    mission = {"name": "m", "waypoints": [{"x_m": 1, "y_m": 2, "z_m": 1, "radius_m": 1}]}
+    toml = client.post("/api/mission/format", json={"mission": mission, "format": "toml"})
+    assert toml.status_code == 200 and "[[waypoints]]" in toml.text
+    back = client.post("/api/mission/parse", json={"text": toml.text, "filename": "m.toml"})
+    assert back.json()["mission"]["waypoints"][0]["y_m"] == 2.0
+    bad = client.post("/api/mission/parse", json={"text": '{"waypoints": []}', "filename": "m.json"})
+    assert bad.status_code == 400 and "1 to 1000" in bad.json()["error"]
+
+
+def test_needs_operator():
+    assert not needs_operator("mission", None)
+    assert not needs_operator("pattern", {"upload": False})
+    assert needs_operator("pattern", {})
+    assert needs_operator("gains", {})
+
+
+def test_websocket_hello_samples_video_and_garbage(client):
+    hub = client.bridge.hub
+    with client.websocket_connect("/ws") as ws:
+        hello = json.loads(ws.receive_text())
+        assert hello["type"] == "hello" and hello["vehicle"] == "videoray"
+        ws.send_text("garbage that is not JSON")  # ignored, the socket stays up
+        ws.send_text(json.dumps([1]))
+        ws.send_bytes(b"\x00\x01")
+        hub.publish(Message("sample", "videoray", "estimator/state", {"seq": 1, "x_m": float("inf")}, 1.0))
+        msg = json.loads(ws.receive_text())
+        assert msg["topic"] == "estimator/state" and msg["data"]["x_m"] is None
+        hub.publish(Message("video", "videoray", "video/front/jpeg", {"seq": 7}, 2.0, b"\xff\xd8"))
+        head, jpeg = decode_video(ws.receive_bytes())
+        assert head["seq"] == 7 and jpeg == b"\xff\xd8"
+        ws.send_text(json.dumps({"type": "ack", "vehicle": "videoray", "topic": "video/front/jpeg"}))
+        hub.publish(Message("video", "videoray", "video/front/jpeg", {"seq": 8}, 2.0, b"\xff\xd8"))
+        assert decode_video(ws.receive_bytes())[0]["seq"] == 8
+        assert hub.clients == 1
