@@ -1,0 +1,1 @@
+"""rovnav video: camera capture to JPEG frames on Zenoh, idle while nobody watches."""
