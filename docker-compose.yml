@@ -40,6 +40,8 @@ services:
     - rovnav_gateway
     - --serial
     - socket://sim:7601
+    - --can-option
+    - sleep_after_open=0
     environment:
       ROVNAV_CONNECT: tcp/zenoh:7447
       CAN_INTERFACE: slcan

@@ -25,7 +25,13 @@ class ProtocolError(RovnavError, ValueError):
 
 
 class RequestError(RovnavError, ValueError):
-    """An RPC request is invalid; the text is sent back to the caller as the error reply."""
+    """An RPC request is invalid; the text is sent back to the caller as the error reply.
+
+    ``fields`` are added to the error reply (e.g. ``{"result": "out_of_range"}``)."""
+
+    def __init__(self, message: str, fields: dict | None = None):
+        super().__init__(message)
+        self.fields = dict(fields or {})
 
 
 class LinkError(RovnavError, OSError):

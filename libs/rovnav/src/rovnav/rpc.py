@@ -64,7 +64,7 @@ def handle(handler: Handler, raw: bytes | None) -> tuple[dict, bool]:
         result = handler(request) or {}
         reply = {"ok": True, **result}
     except RequestError as err:
-        reply = {"ok": False, "error": str(err)}
+        reply = {**getattr(err, "fields", {}), "ok": False, "error": str(err)}
     except Exception as err:  # noqa: BLE001 - an RPC must always answer
         log.exception("rpc handler failed")
         reply = {"ok": False, "error": f"internal error: {type(err).__name__}: {err}"}

@@ -90,7 +90,9 @@ _CAN_ENV_SIM = (("CAN_INTERFACE", "slcan"),
 _GATEWAY_SIM = ServiceSpec(
     name="sensor-gateway",
     module="rovnav_gateway",
-    args=("--serial", "socket://{sim_host}:{icb_port}"),
+    # python-can's slcan waits 2 s after opening for a USB adapter to reset; a TCP device
+    # needs no such wait, and the gateway reopens the bus after every simulator restart.
+    args=("--serial", "socket://{sim_host}:{icb_port}", "--can-option", "sleep_after_open=0"),
     env=_CAN_ENV_SIM,
     depends_on=("sim",),
 )

@@ -170,8 +170,10 @@ class TripletAssembler:
             gap = (seq - self._last_seq - 1) % SEQ_MODULO
             dt = t - self._last_t if self._last_t is not None else 0.0
             if self._period_s and dt > 0:
-                # the counter wraps every 16 samples: let the clock say how many wraps were lost
-                wraps = math.floor((dt / self._period_s - 1 - gap) / SEQ_MODULO + 0.5)
+                # The counter wraps every 16 samples: let the clock say how many wraps were lost.
+                # Host receive stamps jitter (a thread stall delays a frame by several periods),
+                # so a wrap counts only when at least 14 of its 16 periods are missing.
+                wraps = math.floor((dt / self._period_s - 1 - gap + 2) / SEQ_MODULO)
                 gap += SEQ_MODULO * max(0, wraps)
             self.triplets_dropped += gap
             if dt > 0:

@@ -1,0 +1,5 @@
+import sys
+
+from rovnav_gateway.main import main
+
+sys.exit(main())

@@ -1,0 +1,176 @@
+"""The RS-232 side of the gateway: one thread that runs the ICB exchange on a pyserial URL.
+
+``serial.serial_for_url(url, baudrate=9600)`` takes ``/dev/ttyUSB0``, ``socket://host:port``
+or ``rfc2217://``, so the simulator's ICB is reached through the same code as the real one.
+On open the first command is always neutral (it also puts the ICB in computer-control mode);
+on stop a last neutral is written. A port that goes away is reopened.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import Callable
+
+import serial
+
+from rovnav.errors import ProtocolError
+from rovnav.messages import IcbStatus, ThrustersWritten
+from rovnav.protocol import rovcom
+
+from rovnav_gateway.icb_core import IcbCore
+from rovnav_gateway.thrust_link import Decision, ThrustLink
+
+READ_TIMEOUT_S = 0.01
+PUBLISH_PERIOD_S = 0.1
+RETRY_S = 1.0
+NEUTRAL_BYTES = rovcom.encode_command(rovcom.NEUTRAL)
+
+
+class IcbLink:
+    """Runs :class:`IcbCore` against a serial port, commands from a :class:`ThrustLink`.
+
+    ``on_status(IcbStatus)`` and ``on_written(ThrustersWritten)`` are called from the link
+    thread about every ``publish_period_s``. ``thrust_lock`` guards ``thrust`` (its
+    ``on_demand`` runs in another thread).
+    """
+
+    def __init__(self, url: str, thrust: ThrustLink, thrust_lock: threading.Lock,
+                 on_status: Callable[[IcbStatus], None], on_written: Callable[[ThrustersWritten], None],
+                 *, core: IcbCore | None = None, publish_period_s: float = PUBLISH_PERIOD_S,
+                 retry_s: float = RETRY_S,
+                 serial_factory: Callable[..., serial.SerialBase] = serial.serial_for_url,
+                 monotonic: Callable[[], float] = time.monotonic, wall: Callable[[], float] = time.time,
+                 log: logging.Logger | None = None):
+        self.url = url
+        self.thrust, self.thrust_lock = thrust, thrust_lock
+        self.on_status, self.on_written = on_status, on_written
+        self.core = core or IcbCore()
+        self.publish_period_s, self.retry_s = publish_period_s, retry_s
+        self.serial_factory, self.monotonic, self.wall = serial_factory, monotonic, wall
+        self.log = log or logging.getLogger("rovnav.sensor-gateway.icb")
+        self.opens = 0
+        self.failures = 0
+        self.last_error = ""
+        self.last_written: tuple[Decision, bytes] | None = None
+        self._port: serial.SerialBase | None = None
+        self._started_s = monotonic()
+        self._next_publish_s = 0.0
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="gateway-icb", daemon=True)
+
+    @property
+    def connected(self) -> bool:
+        return self._port is not None
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self, timeout_s: float = 2.0) -> None:
+        """Write neutral (reason ``shutdown``) and stop the thread."""
+        with self.thrust_lock:
+            self.thrust.shutdown()
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout_s)
+
+    def counters(self) -> dict:
+        now = self.monotonic()
+        return {"connected": self.connected, "url": self.url, "opens": self.opens,
+                "failures": self.failures, "last_error": self.last_error,
+                **self.core.counters(now), **self.thrust.counters()}
+
+    # --- link thread ---------------------------------------------------------------------
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                self._port = self.serial_factory(self.url, baudrate=rovcom.BAUD, timeout=READ_TIMEOUT_S,
+                                                 write_timeout=1.0)
+                self.opens += 1
+                self.log.info("ICB port open: %s", self.url)
+                self.core.reconnected()
+                self._exchange(self._port)
+            except (serial.SerialException, OSError, ValueError) as err:
+                self._fail(err)
+            except Exception as err:  # noqa: BLE001 - the link thread must survive anything
+                self.log.exception("unexpected ICB link failure")
+                self._fail(err)
+            self._close()
+            if not self._stop.is_set():
+                self._publish(self.monotonic(), force=True)
+                self._stop.wait(self.retry_s)
+
+    def _exchange(self, port: serial.SerialBase) -> None:
+        first = True
+        while not self._stop.is_set():
+            # read(7) returns as soon as a reply is in, or after READ_TIMEOUT_S
+            rx = b"" if first else port.read(rovcom.REPLY_LEN)
+            now = self.monotonic()
+            with self.thrust_lock:
+                decision = self.thrust.decide(now)
+            if first:
+                # Neutral first, whatever the demand: it also enters computer-control mode.
+                reason = "startup" if decision.reason == "demand" else decision.reason
+                decision = Decision(rovcom.NEUTRAL, reason, decision.demand_age_s)
+            try:
+                command = rovcom.encode_command(decision.command)
+            except ProtocolError:  # ThrustLink refuses NaN, so this means a bug: stay safe
+                command, decision = NEUTRAL_BYTES, Decision(rovcom.NEUTRAL, "stale", decision.demand_age_s)
+            out = self.core.step(now, rx, command)
+            first = False
+            if out is not None:
+                port.write(out)
+                self.last_written = (decision, out)
+            self._publish(now)
+        self._write_shutdown(port)
+
+    def _write_shutdown(self, port: serial.SerialBase) -> None:
+        with self.thrust_lock:
+            decision = self.thrust.decide(self.monotonic())
+        try:
+            port.write(NEUTRAL_BYTES)
+            port.flush()
+            self.last_written = (Decision(rovcom.NEUTRAL, "shutdown", decision.demand_age_s), NEUTRAL_BYTES)
+            # collect the answer so the final status reflects it; the ICB is already safe
+            self.core.step(self.monotonic(), port.read(rovcom.REPLY_LEN), NEUTRAL_BYTES)
+        except (serial.SerialException, OSError) as err:
+            self.log.warning("could not write the shutdown neutral: %s", err)
+        self._publish(self.monotonic(), force=True)
+
+    def _publish(self, now: float, force: bool = False) -> None:
+        if not force and now < self._next_publish_s:
+            return
+        self._next_publish_s = now + self.publish_period_s
+        try:
+            self.on_status(self.core.status(now, self.wall()))
+            if self.last_written is not None:
+                self.on_written(self._written(now))
+        except Exception:  # noqa: BLE001 - a publish failure must not stop the link
+            self.log.exception("publishing ICB status failed")
+
+    def _written(self, now: float) -> ThrustersWritten:
+        decision, raw = self.last_written
+        cmd = rovcom.decode_command(raw)  # what the ICB understands: after quantization
+        with self.thrust_lock:
+            age = self.thrust.decide(now).demand_age_s
+        if age == float("inf"):
+            age = now - self._started_s  # no demand yet: at least as old as the link
+        return ThrustersWritten(t=self.wall(), seq=0, port=cmd.port, starboard=cmd.starboard,
+                                vertical=cmd.vertical, lights=cmd.lights, raw=raw,
+                                reason=decision.reason, demand_age_s=age)
+
+    def _fail(self, err: Exception) -> None:
+        self.failures += 1
+        text = f"{type(err).__name__}: {err}"
+        if text != self.last_error or self.failures % 30 == 1:
+            self.log.warning("ICB port %s failed (%s); retrying every %.1f s", self.url, text, self.retry_s)
+        self.last_error = text
+
+    def _close(self) -> None:
+        port, self._port = self._port, None
+        if port is not None:
+            try:
+                port.close()
+            except (serial.SerialException, OSError) as err:
+                self.log.debug("closing the ICB port: %s", err)

@@ -1,0 +1,74 @@
+"""Which thruster command goes on the RS-232 wire: the fail-safe policy, clock-injected.
+
+Times are the gateway's own monotonic clock (seconds) at *receipt*, never the sender's ``t``,
+so a publisher with a wrong clock cannot keep the thrusters running.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from rovnav.messages import ThrusterDemand
+from rovnav.protocol import rovcom
+
+STALE_AFTER_S = 0.5
+REASONS = ("demand", "stale", "startup", "shutdown")
+
+
+@dataclass(frozen=True)
+class Decision:
+    command: rovcom.Command
+    reason: str  # demand | stale | startup | shutdown
+    demand_age_s: float  # since the last good demand arrived; inf before the first
+
+
+def _in_range(value: object, lo: float, hi: float) -> bool:
+    return (isinstance(value, (int, float)) and not isinstance(value, bool)
+            and math.isfinite(value) and lo <= value <= hi)
+
+
+class ThrustLink:
+    """Holds the latest good :class:`ThrusterDemand` and decides each exchange's command."""
+
+    def __init__(self, stale_after_s: float = STALE_AFTER_S):
+        if not (math.isfinite(stale_after_s) and stale_after_s > 0):
+            raise ValueError(f"stale_after_s must be > 0, got {stale_after_s!r}")
+        self.stale_after_s = stale_after_s
+        self.demands_accepted = 0
+        self.demands_refused = 0
+        self._command: rovcom.Command | None = None
+        self._received_s: float | None = None
+        self._shutdown = False
+
+    def on_demand(self, demand: ThrusterDemand, now_s: float) -> bool:
+        """Take a demand received at ``now_s``; False (counted) if NaN/inf or out of range,
+        in which case the previous good demand stays in force."""
+        ok = (_in_range(demand.port, -1.0, 1.0) and _in_range(demand.starboard, -1.0, 1.0)
+              and _in_range(demand.vertical, -1.0, 1.0) and _in_range(demand.lights, 0.0, 1.0))
+        if not ok:
+            self.demands_refused += 1
+            return False
+        self._command = rovcom.Command(port=float(demand.port), starboard=float(demand.starboard),
+                                       vertical=float(demand.vertical), lights=float(demand.lights))
+        self._received_s = now_s
+        self.demands_accepted += 1
+        return True
+
+    def shutdown(self) -> None:
+        """From now on every decision is neutral with reason ``shutdown``."""
+        self._shutdown = True
+
+    def decide(self, now_s: float) -> Decision:
+        """The command for an exchange starting at ``now_s``."""
+        age = math.inf if self._received_s is None else max(0.0, now_s - self._received_s)
+        if self._shutdown:
+            return Decision(rovcom.NEUTRAL, "shutdown", age)
+        if self._command is None:
+            return Decision(rovcom.NEUTRAL, "startup", age)
+        if age > self.stale_after_s:
+            return Decision(rovcom.NEUTRAL, "stale", age)
+        return Decision(self._command, "demand", age)
+
+    def counters(self) -> dict:
+        return {"demands_accepted": self.demands_accepted, "demands_refused": self.demands_refused}
