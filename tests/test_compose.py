@@ -61,7 +61,8 @@ def test_published_ports_and_sim_endpoints():
     services = load(False)["services"]
     assert services["console"]["ports"] == [f"{table.HTTP_PORT}:{table.HTTP_PORT}"]
     assert services["sensor-gateway"]["environment"]["CAN_CHANNEL"] == "socket://sim:7600"
-    assert services["sensor-gateway"]["command"][-1] == "socket://sim:7601"
+    gateway = services["sensor-gateway"]["command"]
+    assert gateway[gateway.index("--serial") + 1] == "socket://sim:7601"
     assert services["video"]["command"][-1] == "http://sim:7602/front.mjpg"
     assert services["recorder"]["profiles"] == ["recorder"]  # optional, like in `rovnav up`
 
