@@ -32,5 +32,8 @@ bench: bootstrap
 firmware:
 	$(MAKE) -C firmware
 
+firmware-budget:
+	$(MAKE) -C firmware budget
+
 clean:
 	rm -rf $(VENV) .pytest_cache

@@ -1,0 +1,290 @@
+"""``make bench``: throughput and latency figures of the live pipeline, printed.
+
+1. CAN: navigation-module triplets fed through the simulator's SLCAN device (TCP) into the
+   sensor gateway (python-can ``slcan``), Zenoh, and the estimator, each service its own process
+   as deployed. At 905/s (the 250 kbit/s bus limit) and at the highest rate the pipeline
+   sustains, each for ``--seconds``: sustained rate, drops, and latency p50/p99 from frame
+   receipt at the gateway (the sample's ``t``) to ``estimator/state`` arriving at a subscriber.
+2. RS-232: the gateway's exchange rate against the simulated ICB (9600 baud timing), against
+   the 64/s limit.
+3. Console: state updates delivered to 5 concurrent browsers (WebSocket clients), added latency.
+4. Video: frames per second end to end from the simulator's camera through the video service.
+
+Machines are shared and noisy: read the ratios (achieved / offered) more than the absolutes.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import tempfile
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+
+from rovnav.messages import EstimatorState, IcbStatus, decode
+from rovnav.protocol import navmodule as nm
+from rovnav.protocol import rovcom
+from rovnav.session import SessionOptions, open_session
+from rovnav_lab.procs import ServiceProcess, wait_until
+from rovnav_sim.icb_device import IcbDevice
+from rovnav_sim.icb_server import IcbServer
+from rovnav_sim.slcan_server import SlcanServer
+
+
+def free_port() -> int:
+    import socket
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
+def _triplet(i: int) -> list[tuple[int, bytes]]:
+    tr = nm.RawTriplet(seq=i % nm.SEQ_MODULO, accel_counts=[3, -5, 2162], gyro_counts=[2, -1, 4],
+                       imu_new_data=True, imu_alarm=False, heading_tenths=(i // 90) % 3600,
+                       temperature_tenths=205, pressure_adc=150, compass_fresh=i % 90 == 0,
+                       compass_valid=True, gyro_range_code=0)
+    return nm.encode_triplet(tr)
+
+
+class Feeder(threading.Thread):
+    """Sends triplets through the SLCAN device at ``rate_hz`` for ``seconds`` (paced in 1 ms
+    batches so the offered rate is exact on average)."""
+
+    def __init__(self, server: SlcanServer, rate_hz: float, seconds: float):
+        super().__init__(daemon=True)
+        self.server, self.rate_hz, self.seconds = server, rate_hz, seconds
+        self.sent = 0
+        self.frames = [_triplet(i) for i in range(16 * 90)]
+
+    def run(self) -> None:
+        t0 = time.perf_counter()
+        while True:
+            elapsed = time.perf_counter() - t0
+            if elapsed >= self.seconds:
+                break
+            due = int(elapsed * self.rate_hz)
+            while self.sent < due:
+                for fid, data in self.frames[self.sent % len(self.frames)]:
+                    self.server.send_frame(fid, data)
+                self.sent += 1
+            time.sleep(0.001)
+
+
+class StateProbe:
+    """Counts estimator states and their latency from the gateway's receipt stamp."""
+
+    def __init__(self) -> None:
+        self.latencies_s: list[float] = []
+        self.count = 0
+        self.last_seq: int | None = None
+        self.seq_gaps = 0
+        self.dropped_at_gateway: int | None = None
+        self._lock = threading.Lock()
+        self.recording = False
+
+    def on_sample(self, sample) -> None:
+        now = time.time()
+        try:
+            st = decode(EstimatorState, sample.payload.to_bytes())
+        except ValueError:
+            return
+        with self._lock:
+            if not self.recording:
+                return
+            self.count += 1
+            if self.last_seq is not None and st.seq != self.last_seq + 1:
+                self.seq_gaps += max(0, st.seq - self.last_seq - 1)
+            self.last_seq = st.seq
+            self.latencies_s.append(now - st.source_t)
+
+    def start(self) -> None:
+        with self._lock:
+            self.latencies_s, self.count, self.last_seq, self.seq_gaps = [], 0, None, 0
+            self.recording = True
+
+    def stop(self) -> dict:
+        with self._lock:
+            self.recording = False
+            lat = np.asarray(self.latencies_s) * 1e3
+        return {"states": self.count, "seq_gaps": self.seq_gaps,
+                "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else math.nan,
+                "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else math.nan,
+                "latency_max_ms": float(lat.max()) if lat.size else math.nan}
+
+
+class Pipeline:
+    """Router (in this process), SLCAN + ICB devices, gateway and estimator processes."""
+
+    def __init__(self, logdir: Path):
+        self.endpoint = f"tcp/127.0.0.1:{free_port()}"
+        self.router = open_session(SessionOptions(mode="router", connect=[], listen=[self.endpoint]))
+        self.session = open_session(SessionOptions(mode="client", connect=[self.endpoint]))
+        self.slcan = SlcanServer("127.0.0.1", free_port(), on_frame=lambda fid, d: None).start()
+        # the simulator's own ICB behaviour (computer-control entry, polling, resync)
+        self._icb_device = IcbDevice(lambda: (90.0, 0.5))
+        self._t0 = time.monotonic()
+        self.icb = IcbServer("127.0.0.1", free_port(), self._icb_receive,
+                             on_connect=lambda: self._icb_device.power_on(self._now())).start()
+        common = ["--connect", self.endpoint]
+        self.gateway = ServiceProcess("rovnav_gateway", [
+            "--can-interface", "slcan", "--can-channel", f"socket://127.0.0.1:{self.slcan.port}",
+            "--can-bitrate", "250000", "--can-option", "sleep_after_open=0",
+            "--serial", f"socket://127.0.0.1:{self.icb.port}", *common], str(logdir / "gateway.log"))
+        self.estimator = ServiceProcess("rovnav_estimator", common, str(logdir / "estimator.log"))
+        self.probe = StateProbe()
+        self.icb_status: IcbStatus | None = None
+        self._subs = [
+            self.session.declare_subscriber("rov/videoray/estimator/state", self.probe.on_sample),
+            self.session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb),
+        ]
+
+    def _now(self) -> float:
+        return time.monotonic() - self._t0
+
+    def _icb_receive(self, data: bytes) -> bytes:
+        return self._icb_device.receive(self._now(), data)
+
+    def _on_icb(self, sample) -> None:
+        try:
+            self.icb_status = decode(IcbStatus, sample.payload.to_bytes())
+        except ValueError:
+            pass
+
+    def start(self) -> None:
+        self.gateway.start()
+        self.estimator.start()
+        if not wait_until(lambda: self.slcan.connected, 30):
+            raise RuntimeError("the gateway did not open the SLCAN device (see gateway.log)")
+
+    def run_can(self, rate_hz: float, seconds: float) -> dict:
+        # warm up so the estimator is aligned and every subscription is in place
+        warm = Feeder(self.slcan, min(rate_hz, 200.0), 1.5)
+        warm.start()
+        warm.join()
+        time.sleep(0.5)
+        self.probe.start()
+        feeder = Feeder(self.slcan, rate_hz, seconds)
+        t0 = time.perf_counter()
+        feeder.start()
+        feeder.join()
+        time.sleep(0.5)  # let the tail drain
+        elapsed = time.perf_counter() - t0
+        stats = self.probe.stop()
+        return {"offered_hz": rate_hz, "sent": feeder.sent,
+                "received_hz": stats["states"] / (elapsed - 0.5) if elapsed > 0.5 else 0.0,
+                "delivered": stats["states"], "lost": feeder.sent - stats["states"],
+                **{k: v for k, v in stats.items() if k != "states"}}
+
+    def close(self) -> None:
+        for p in (self.estimator, self.gateway):
+            p.stop()
+        for s in self._subs:
+            s.undeclare()
+        self.slcan.stop()
+        self.icb.stop()
+        self.session.close()
+        self.router.close()
+
+
+def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
+    """Double the offered rate from 905/s while nothing is lost; then bisect once."""
+    trials, good, bad = [], 905.0, None
+    rate = 1810.0
+    while rate <= 16000:
+        r = pipe.run_can(rate, probe_s)
+        trials.append(r)
+        if r["lost"] <= 0.001 * r["sent"]:
+            good, rate = rate, rate * 2
+        else:
+            bad = rate
+            break
+    if bad is not None:
+        mid = (good + bad) / 2
+        r = pipe.run_can(mid, probe_s)
+        trials.append(r)
+        if r["lost"] <= 0.001 * r["sent"]:
+            good = mid
+    return good, trials
+
+
+def fmt_can(r: dict) -> str:
+    return (f"offered {r['offered_hz']:7.0f}/s  delivered {r['received_hz']:7.1f}/s  "
+            f"lost {r['lost']:6d} of {r['sent']:7d}  latency p50 {r['latency_p50_ms']:6.2f} ms  "
+            f"p99 {r['latency_p99_ms']:6.2f} ms  max {r['latency_max_ms']:7.2f} ms")
+
+
+def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
+    pipe = Pipeline(logdir)
+    out: dict = {}
+    try:
+        pipe.start()
+        r905 = pipe.run_can(905.0, seconds)
+        print(f"CAN 905/s, {seconds:.0f} s:   {fmt_can(r905)}", flush=True)
+        out["can_905"] = r905
+        max_rate, trials = find_max_rate(pipe, probe_s)
+        for t in trials:
+            print(f"  probe {probe_s:.0f} s:      {fmt_can(t)}", flush=True)
+        rmax = pipe.run_can(max_rate, seconds)
+        print(f"CAN max {max_rate:.0f}/s, {seconds:.0f} s: {fmt_can(rmax)}", flush=True)
+        out["can_max"] = rmax
+        wait_until(lambda: pipe.icb_status is not None, 5)
+        icb = pipe.icb_status
+        rate = icb.exchange_rate_hz if icb else math.nan
+        print(f"RS-232: {rate:.1f} exchanges/s against the {rovcom.MAX_EXCHANGE_RATE_HZ:.1f}/s "
+              f"limit of 9600 baud ({rate / rovcom.MAX_EXCHANGE_RATE_HZ:.0%})", flush=True)
+        out["icb_exchange_rate_hz"] = rate
+    finally:
+        pipe.close()
+    return out
+
+
+def bench_console(seconds: float) -> dict:
+    from rovnav_console import bench as console_bench
+
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
+    router = open_session(SessionOptions(mode="router", connect=[], listen=[endpoint]))
+    try:
+        r = console_bench.measure(endpoint, browsers=5, seconds=seconds)
+    finally:
+        router.close()
+    print(f"console: 5 browsers, {json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in r.items() if not isinstance(v, (list, dict))})}", flush=True)
+    return r
+
+
+def bench_video(seconds: float) -> dict:
+    from rovnav_video import bench as video_bench
+
+    r = video_bench.measure_fps("sim", seconds)
+    print(f"video: sim camera -> video service -> Zenoh: "
+          f"{json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in r.items() if not isinstance(v, (list, dict))})}", flush=True)
+    return r
+
+
+def main(argv: list[str] | None = None) -> int:
+    p = argparse.ArgumentParser(prog="rovnav-bench", description=__doc__,
+                                formatter_class=argparse.RawDescriptionHelpFormatter)
+    p.add_argument("--seconds", type=float, default=60.0, help="duration of each CAN run")
+    p.add_argument("--probe-seconds", type=float, default=8.0, help="duration of each rate probe")
+    p.add_argument("--only", choices=("can", "console", "video"), action="append")
+    p.add_argument("--json", type=Path, help="also write the figures here")
+    args = p.parse_args(argv)
+    only = set(args.only or ("can", "console", "video"))
+    results: dict = {}
+    with tempfile.TemporaryDirectory(prefix="rovnav-bench-") as tmp:
+        if "can" in only:
+            results.update(bench_can_and_icb(args.seconds, args.probe_seconds, Path(tmp)))
+        if "console" in only:
+            results["console"] = bench_console(min(args.seconds, 10.0))
+        if "video" in only:
+            results["video"] = bench_video(min(args.seconds, 10.0))
+    if args.json:
+        args.json.write_text(json.dumps(results, indent=2, default=str) + "\n")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
