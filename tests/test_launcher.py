@@ -229,7 +229,8 @@ def test_up_check_prints_the_plan(capsys):
         "python -m rovnav_sim --host 127.0.0.1 --can-port 7600 --icb-port 7601 "
         "--camera-port 7602 --seed 7 --speed 2.0 --connect tcp/127.0.0.1:7447") in by_name["sim"]
     assert ("CAN_INTERFACE=slcan CAN_CHANNEL=socket://127.0.0.1:7600 CAN_BITRATE=250000 "
-            "python -m rovnav_gateway --serial socket://127.0.0.1:7601") in by_name["sensor-gateway"]
+            "python -m rovnav_gateway --serial socket://127.0.0.1:7601 "
+            "--can-option sleep_after_open=0") in by_name["sensor-gateway"]
     assert "python -m rovnav_pilot --mission m.json" in by_name["pilot"]
     assert "--http-host 127.0.0.1 --http-port 8080" in by_name["console"]
     assert "python -m rovnav_recorder out.mcap" in by_name["recorder"]
@@ -260,7 +261,8 @@ def test_run_one_service_against_a_router(standins, zenoh_router, session_factor
     try:
         wait_alive(session_factory(), zenoh_router, {"sensor-gateway"})
         line = out.wait_for("standin sensor-gateway argv=")
-        assert f"['--serial', 'socket://127.0.0.1:7601', '--connect', '{zenoh_router}']" in line
+        assert (f"['--serial', 'socket://127.0.0.1:7601', '--can-option', 'sleep_after_open=0', "
+                f"'--connect', '{zenoh_router}']") in line
         assert "can=socket://127.0.0.1:7600" in line
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=10) == 0

@@ -66,11 +66,12 @@ class ServiceShell:
         self.stop_event = threading.Event()
         self.dropped: Counter[str] = Counter()
         self._last_drop_log = 0.0
-        self._owns_session = session is None
-        self.session = session if session is not None else open_session(opts)
         self._declared: list[Any] = []
         self._token: Any = None
         self.install_signal_handlers()
+        self._owns_session = session is None
+        self.session = session if session is not None else \
+            open_session(opts, wait=True, stop=self.stop_event)
         if announce:
             self.announce()
 

@@ -11,7 +11,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import os
+import threading
+import time
 from dataclasses import dataclass, field
 from typing import Mapping
 
@@ -19,6 +22,8 @@ import zenoh
 
 from rovnav.errors import ConfigError, LinkError
 from rovnav.keys import DEFAULT_VEHICLE, check_chunk
+
+log = logging.getLogger(__name__)
 
 DEFAULT_ROUTER_ENDPOINT = "tcp/127.0.0.1:7447"
 MODES = ("client", "peer", "router")
@@ -103,9 +108,29 @@ def zenoh_config(opts: SessionOptions) -> zenoh.Config:
     return conf
 
 
-def open_session(opts: SessionOptions) -> zenoh.Session:
-    try:
-        return zenoh.open(zenoh_config(opts))
-    except zenoh.ZError as err:
-        raise LinkError(f"cannot open zenoh session ({opts.mode}, connect={opts.connect}, "
-                        f"listen={opts.listen}): {err}") from err
+def open_session(opts: SessionOptions, wait: bool = False,
+                 stop: threading.Event | None = None, attempt_s: float = 1.0) -> zenoh.Session:
+    """Open a session. A client needs a reachable router to open at all; with ``wait`` it
+    keeps trying (``attempt_s`` per try, logging once) until it connects or ``stop`` is set,
+    so a service may start before its router (compose start order, router restarts)."""
+    conf = zenoh_config(opts)
+    if wait and opts.mode == "client":
+        conf.insert_json5("connect/timeout_ms", str(int(attempt_s * 1000)))
+    logged = False
+    while True:
+        try:
+            return zenoh.open(conf)
+        except zenoh.ZError as err:
+            if not (wait and opts.mode == "client"):
+                raise LinkError(f"cannot open zenoh session ({opts.mode}, connect={opts.connect}, "
+                                f"listen={opts.listen}): {err}") from err
+            if stop is not None and stop.is_set():
+                raise LinkError(f"stopped while waiting for a router at {opts.connect}") from err
+            if not logged:
+                log.warning("no router at %s yet; retrying every %.1f s", ", ".join(opts.connect),
+                            attempt_s)
+                logged = True
+            if stop is not None:
+                stop.wait(0.2)
+            else:
+                time.sleep(0.2)

@@ -1,0 +1,5 @@
+import sys
+
+from rovnav_sim.main import main
+
+sys.exit(main())

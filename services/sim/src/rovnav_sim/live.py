@@ -1,0 +1,113 @@
+"""Real-time shell around :class:`World`: paces it against the wall clock (times ``speed``),
+moves CAN frames over the SLCAN server and RS-232 bytes over the ICB server, publishes truth
+and serves the ``environment`` and ``reset`` RPCs. All world access holds one lock, because the
+servers call in from their own threads."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import Callable
+
+from rovnav.errors import RequestError
+
+from rovnav_sim.config import SimConfig
+from rovnav_sim.icb_server import IcbServer
+from rovnav_sim.slcan_server import SlcanServer
+from rovnav_sim.world import World
+
+MAX_CATCH_UP_S = 0.5  # after a stall, jump the pacing clock rather than run a burst
+TRUTH_PERIOD_S = 0.05  # 20 Hz
+RESET_FIELDS = ("x_m", "y_m", "z_m", "yaw_rad")
+
+log = logging.getLogger("rovnav.sim")
+
+
+class LiveSim:
+    def __init__(self, config: SimConfig, host: str = "127.0.0.1", can_port: int = 7600,
+                 icb_port: int = 7601, clock: Callable[[], float] = time.monotonic):
+        self.config = config
+        self.world = World(config)
+        self.lock = threading.Lock()
+        self._clock = clock
+        self.speed = config.speed
+        self.can = SlcanServer(host, can_port, self._on_can_frame)
+        try:
+            self.icb = IcbServer(host, icb_port, self._on_icb_bytes, self._on_icb_connect)
+        except Exception:
+            self.can.stop()
+            raise
+        self._wall0 = clock()
+        self._sim0 = 0.0
+        self._next_truth_wall = 0.0
+        self._publish: Callable[[dict], None] | None = None
+
+    # --- from the server threads -----------------------------------------------------------
+    def _on_can_frame(self, frame_id: int, data: bytes) -> None:
+        with self.lock:
+            self.world.can_receive(frame_id, data)
+
+    def _on_icb_bytes(self, data: bytes) -> bytes:
+        with self.lock:
+            return self.world.icb_receive(data)
+
+    def _on_icb_connect(self) -> None:
+        with self.lock:
+            self.world.icb_power_on()
+
+    # --- lifetime ------------------------------------------------------------------------
+    def start(self, publish_truth: Callable[[dict], None] | None = None) -> None:
+        self._publish = publish_truth
+        self.can.start()
+        self.icb.start()
+        self._wall0, self._sim0 = self._clock(), self.world.t
+
+    def stop(self) -> None:
+        self.icb.stop()
+        self.can.stop()
+
+    def tick(self) -> None:
+        """Advance the world to the paced time, send its frames, publish truth when due."""
+        now = self._clock()
+        target = self._sim0 + (now - self._wall0) * self.speed
+        with self.lock:
+            behind = target - self.world.t
+            if behind > MAX_CATCH_UP_S * self.speed:
+                self._wall0, self._sim0 = now, self.world.t  # drop the lost time
+                behind = 0.0
+            frames = self.world.step(max(0.0, behind))
+            truth = self.world.truth() if now >= self._next_truth_wall else None
+        for _, frame_id, data in frames:
+            self.can.send_frame(frame_id, data)
+        if truth is not None and self._publish is not None:
+            self._next_truth_wall = max(self._next_truth_wall + TRUTH_PERIOD_S, now)
+            truth["sim_t_s"] = truth["t"]
+            truth["t"] = time.time()  # live samples carry wall time (docs/api.md)
+            self._publish(truth)
+
+    def pose(self) -> dict:
+        """The true pose (T frame) for the camera renderer; thread-safe."""
+        with self.lock:
+            t = self.world.truth()
+        return {k: t[k] for k in ("x_m", "y_m", "z_m", "roll_rad", "pitch_rad", "yaw_rad")}
+
+    # --- RPC handlers ----------------------------------------------------------------------
+    def handle_environment(self, request: dict | None) -> dict:
+        with self.lock:
+            if request is None:
+                return {"environment": self.world.environment()}
+            return {"environment": self.world.set_environment(**request)}
+
+    def handle_reset(self, request: dict | None) -> dict:
+        request = request or {}
+        unknown = sorted(set(request) - set(RESET_FIELDS))
+        if unknown:
+            raise RequestError(f"unknown reset field(s) {', '.join(unknown)}; known: "
+                               f"{', '.join(RESET_FIELDS)}")
+        c = self.config
+        pose = {"x_m": c.start_x_m, "y_m": c.start_y_m, "z_m": c.start_z_m,
+                "yaw_rad": c.start_yaw_rad, **request}
+        with self.lock:
+            self.world.reset_pose(**pose)
+        return {"pose": pose}

@@ -1,0 +1,92 @@
+"""``python -m rovnav_sim``: the simulator in real time, devices on TCP, truth on Zenoh."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import sys
+from typing import Any
+
+from rovnav.config import load, parse_set_args
+from rovnav.errors import ConfigError, LinkError
+from rovnav.service import ServiceShell
+from rovnav.session import add_session_args, options_from
+
+from rovnav_sim.config import SimConfig
+from rovnav_sim.live import LiveSim
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(
+        prog="rovnav-sim", description="VideoRay Pro 3 simulator: navigation module on SLCAN "
+        "over TCP, ICB RS-232 over TCP, truth on rov/<v>/sim/truth")
+    add_session_args(parser)
+    parser.add_argument("--host", default="127.0.0.1", help="address the device ports bind to")
+    parser.add_argument("--can-port", type=int, default=7600, help="SLCAN adapter TCP port")
+    parser.add_argument("--icb-port", type=int, default=7601, help="ICB RS-232 TCP port")
+    parser.add_argument("--camera-port", type=int, default=7602,
+                        help="camera stream TCP port (served by rovnav_sim.camera when present)")
+    parser.add_argument("--seed", type=int, help="random seed (default from config, 0)")
+    parser.add_argument("--speed", type=float, help="simulated seconds per wall second")
+    parser.add_argument("--config", metavar="TOML", help="settings file, section [sim]")
+    parser.add_argument("--set", action="append", metavar="KEY=VALUE",
+                        help="override one SimConfig setting (repeatable)")
+    parser.add_argument("--log-level", default="INFO")
+    return parser
+
+
+def start_camera(live: LiveSim, host: str, port: int) -> Any:
+    """The synthetic front camera (``rovnav_sim.camera``) on ``http://host:port/front.mjpg``,
+    rendering the true pose; None if that package or OpenCV is unavailable."""
+    try:
+        from rovnav_sim.camera import CameraServer
+    except ImportError as err:
+        logging.getLogger("rovnav.sim").warning("no camera stream: %s", err)
+        return None
+    return CameraServer(live.pose, host=host, port=port).start()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    logging.basicConfig(level=args.log_level.upper(),
+                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
+    try:
+        overrides: dict = dict(parse_set_args(args.set))
+        if args.seed is not None:
+            overrides["seed"] = args.seed
+        if args.speed is not None:
+            overrides["speed"] = args.speed
+        config = load(SimConfig, file=args.config, section="sim", env_prefix="ROVNAV_SIM",
+                      overrides=overrides)
+        opts = options_from(args)
+        for name, port in (("--can-port", args.can_port), ("--icb-port", args.icb_port),
+                           ("--camera-port", args.camera_port)):
+            if not 0 <= port <= 65535:
+                raise ConfigError(f"{name} must be in [0, 65535], got {port}")
+        live = LiveSim(config, args.host, args.can_port, args.icb_port)
+    except (ConfigError, LinkError) as err:
+        print(f"rovnav-sim: {err}", file=sys.stderr)
+        return 2
+    log = logging.getLogger("rovnav.sim")
+    try:
+        with ServiceShell("sim", opts) as shell:
+            truth_pub = shell.publisher(shell.keys.sim_truth)
+            shell.rpc("environment", live.handle_environment)
+            shell.rpc("reset", live.handle_reset)
+            live.start(truth_pub.put)
+            camera = None
+            try:
+                camera = start_camera(live, args.host, args.camera_port)
+                log.info("sim up: SLCAN on %s:%d, ICB on %s:%d, seed %d, speed %.1f",
+                         live.can.host, live.can.port, live.icb.host, live.icb.port,
+                         config.seed, config.speed)
+                shell.run_until_stopped(live.tick, period_s=0.002)
+            finally:
+                if camera is not None:
+                    camera.stop()
+                live.stop()
+    except LinkError as err:
+        live.stop()
+        print(f"rovnav-sim: {err}", file=sys.stderr)
+        return 1
+    return 0

@@ -1,0 +1,244 @@
+"""VideoRay Pro 3 plant: surge, sway, heave, yaw, small roll/pitch modes, current and tether.
+
+Pure and deterministic: no clock, no I/O. Frames: position in T (x north, y east, z down, m);
+velocities ``u, v, w`` (m/s) are BODY velocities *through the water*; the ground velocity is
+those rotated by yaw plus the (constant, horizontal) current. Yaw positive clockwise from above.
+
+Model structure after Miskovic/Vukic (LABUST, 2007) and Wang & Clark: each DOF first order with
+linear plus quadratic damping, rigid-body/added-mass coupling between surge and sway only.
+Integration is semi-implicit Euler (velocities first, then positions with the new velocities)
+at a fixed small step, cheap in plain floats.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from rovnav.protocol.frames import wrap_pi
+
+from rovnav_sim.tether import TetherParams, tether_force_t_n
+
+# --- where the numbers come from -----------------------------------------------------------
+MASS_KG = 3.6  # thesis table 3.2, in air
+TOP_SPEED_M_S = 1.29  # thesis table 3.2: 2.5 kn at full forward thrust
+HALF_THRUSTER_SPACING_M = 0.085  # thesis table 3.2: 17 cm between the horizontal thrusters
+LENGTH_M, WIDTH_M = 0.305, 0.225  # thesis table 3.2
+
+# Wang & Clark's inertia terms (X_udot 1.94, Y_vdot 6.05, Z_wdot 3.95, N_rdot 0.0118) are used
+# as the *added* mass only: 1.94 kg cannot be the whole surge inertia of a 3.6 kg vehicle. So
+# surge inertia = 3.6 + 1.94 kg etc., and yaw = rigid-body Izz of a 30.5 x 22.5 cm box of 3.6 kg
+# (m (a^2 + b^2) / 12 = 0.043 kg m^2) + 0.0118. This slows the derived time constants of
+# models.md (2.0 s surge, 0.5 s yaw small-signal) to plausible values for a 3.6 kg vehicle.
+ADDED_MASS_SURGE_KG = 1.94
+ADDED_MASS_SWAY_KG = 6.05
+ADDED_MASS_HEAVE_KG = 3.95
+ADDED_INERTIA_YAW_KG_M2 = 0.0118
+IZZ_RIGID_KG_M2 = MASS_KG * (LENGTH_M ** 2 + WIDTH_M ** 2) / 12.0
+
+# Wang & Clark damping, unchanged (magnitudes; they are negative in their notation).
+XU, XUU = 0.95, 6.04
+YV, YVV = 5.87, 30.73
+ZW, ZWW = 3.70, 26.36
+NR, NRR = 0.023, 0.45
+
+# Full forward thrust per horizontal thruster, chosen so that both at full forward give exactly
+# the specified top speed with Wang & Clark's surge damping: 2 T = Xu U + Xuu U^2 (= 11.3 N).
+# (Wang & Clark's own thrust gives 1.21 m/s at 10 N, close to but below the spec.)
+THRUST_FORWARD_MAX_N = (XU * TOP_SPEED_M_S + XUU * TOP_SPEED_M_S ** 2) / 2.0
+# LABUST VR3Details.cpp: forward revs = sqrt(T/0.0003), reverse revs = -sqrt(-T/0.0001389):
+# for the same command reverse gives 0.0001389/0.0003 = 46 % of the forward thrust.
+REVERSE_THRUST_RATIO = 0.0001389 / 0.0003
+
+
+def thrust_n(command: float, forward_max_n: float = THRUST_FORWARD_MAX_N,
+             reverse_ratio: float = REVERSE_THRUST_RATIO) -> float:
+    """Thrust (N, positive = the thruster's forward direction) for a normalized command.
+
+    LABUST's mapping: the command sets propeller revs linearly and thrust goes with revs^2,
+    weaker in reverse. NaN or out-of-range commands saturate to [-1, 1] (NaN gives 0).
+    """
+    if not math.isfinite(command):
+        return 0.0
+    c = max(-1.0, min(1.0, command))
+    if c >= 0.0:
+        return forward_max_n * c * c
+    return -forward_max_n * reverse_ratio * c * c
+
+
+@dataclass
+class PlantParams:
+    """Physical parameters (SI). Defaults: see the module constants for their sources."""
+
+    m_surge_kg: float = MASS_KG + ADDED_MASS_SURGE_KG
+    m_sway_kg: float = MASS_KG + ADDED_MASS_SWAY_KG
+    m_heave_kg: float = MASS_KG + ADDED_MASS_HEAVE_KG
+    izz_kg_m2: float = IZZ_RIGID_KG_M2 + ADDED_INERTIA_YAW_KG_M2
+    xu: float = XU
+    xuu: float = XUU
+    yv: float = YV
+    yvv: float = YVV
+    zw: float = ZW
+    zww: float = ZWW
+    nr: float = NR
+    nrr: float = NRR
+    thrust_forward_max_n: float = THRUST_FORWARD_MAX_N
+    vertical_thrust_max_n: float = THRUST_FORWARD_MAX_N  # same thruster type as the horizontals
+    reverse_ratio: float = REVERSE_THRUST_RATIO
+    half_spacing_m: float = HALF_THRUSTER_SPACING_M
+    # Net upward force when neutral: the Pro 3 is trimmed slightly positive so that it surfaces
+    # on its own (0.15 N gives about 2 m/min up with the heave damping above).
+    buoyancy_n: float = 0.15
+    # Roll/pitch: damped pendulum modes (metacentric restoring), a few degrees at most.
+    roll_pitch_wn_rad_s: float = 3.0
+    roll_pitch_zeta: float = 0.4
+    roll_per_lateral_accel: float = 0.06  # rad per m/s^2 of u*r (leans into the turn)
+    pitch_per_surge_accel: float = 0.025  # rad per m/s^2 of du/dt (nose down accelerating)
+    roll_pitch_max_rad: float = math.radians(5.0)
+    tether: TetherParams = field(default_factory=TetherParams)
+
+
+@dataclass
+class PlantState:
+    x_m: float = 0.0
+    y_m: float = 0.0
+    z_m: float = 0.0
+    yaw_rad: float = 0.0  # unwrapped
+    roll_rad: float = 0.0
+    pitch_rad: float = 0.0
+    u_m_s: float = 0.0
+    v_m_s: float = 0.0
+    w_m_s: float = 0.0
+    r_rad_s: float = 0.0  # yaw rate (Euler yaw rate; equals body z rate at small roll/pitch)
+    roll_rate_rad_s: float = 0.0  # Euler roll rate
+    pitch_rate_rad_s: float = 0.0  # Euler pitch rate
+    # last accelerations, BODY, for the accelerometer model (m/s^2)
+    u_dot: float = 0.0
+    v_dot: float = 0.0
+    w_dot: float = 0.0
+
+
+@dataclass
+class Environment:
+    current_north_m_s: float = 0.0
+    current_east_m_s: float = 0.0
+    tether_length_m: float = 0.0  # paid out; the deployed length is at least the distance
+    tether_enabled: bool = True
+    deploy_x_m: float = 0.0  # where the tether enters the water (T frame, at the surface)
+    deploy_y_m: float = 0.0
+
+
+class Plant:
+    """The vehicle. ``step(dt_s, port, starboard, vertical)`` with normalized commands
+    (port/starboard positive = forward force, vertical positive = down)."""
+
+    def __init__(self, params: PlantParams | None = None, state: PlantState | None = None,
+                 env: Environment | None = None, tether_period_s: float = 0.02):
+        self.p = params or PlantParams()
+        self.s = state or PlantState()
+        self.env = env or Environment()
+        self.tether_period_s = tether_period_s
+        self._tether_age_s = math.inf
+        self.tether_force_t_n = (0.0, 0.0, 0.0)  # north, east, down (N) on the vehicle
+        self.tether_deployed_m = 0.0
+
+    def reset(self, state: PlantState) -> None:
+        """Replace the state (e.g. a pose reset); the tether is recomputed on the next step."""
+        self.s = state
+        self._tether_age_s = math.inf
+
+    def ground_velocity_t(self) -> tuple[float, float, float]:
+        s, e = self.s, self.env
+        c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
+        return (c * s.u_m_s - sn * s.v_m_s + e.current_north_m_s,
+                sn * s.u_m_s + c * s.v_m_s + e.current_east_m_s, s.w_m_s)
+
+    def _update_tether(self) -> None:
+        s, e = self.s, self.env
+        if not e.tether_enabled:
+            self.tether_force_t_n, self.tether_deployed_m = (0.0, 0.0, 0.0), 0.0
+            return
+        self.tether_force_t_n, self.tether_deployed_m = tether_force_t_n(
+            self.p.tether, (s.x_m - e.deploy_x_m, s.y_m - e.deploy_y_m, s.z_m),
+            self.ground_velocity_t(), (e.current_north_m_s, e.current_east_m_s),
+            e.tether_length_m)
+
+    def step(self, dt_s: float, port: float, starboard: float, vertical: float) -> None:
+        p, s = self.p, self.s
+        # The tether is quasi-static: its force changes slowly, so refresh it at 50 Hz.
+        self._tether_age_s += dt_s
+        if self._tether_age_s >= self.tether_period_s:
+            self._tether_age_s = 0.0
+            self._update_tether()
+        f_port = thrust_n(port, p.thrust_forward_max_n, p.reverse_ratio)
+        f_stbd = thrust_n(starboard, p.thrust_forward_max_n, p.reverse_ratio)
+        f_vert = thrust_n(vertical, p.vertical_thrust_max_n, p.reverse_ratio)
+
+        # tether pull, T frame -> BODY (yaw only: roll/pitch are a few degrees)
+        tn, te, td = self.tether_force_t_n
+        c, sn = math.cos(s.yaw_rad), math.sin(s.yaw_rad)
+        tx, ty = c * tn + sn * te, -sn * tn + c * te
+        # it pulls at the attachment point behind the centre, so a side pull also yaws
+        n_tether = p.tether.attach_x_m * ty
+
+        u, v, w, r = s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s
+        x_force = f_port + f_stbd + tx
+        n_moment = p.half_spacing_m * (f_port - f_stbd) + n_tether
+        z_force = f_vert - p.buoyancy_n + td
+        # m_u du/dt = m_v v r - (Xu + Xuu|u|) u + X ; m_v dv/dt = -m_u u r - (Yv + Yvv|v|) v + Y
+        u_dot = (p.m_sway_kg * v * r - (p.xu + p.xuu * abs(u)) * u + x_force) / p.m_surge_kg
+        v_dot = (-p.m_surge_kg * u * r - (p.yv + p.yvv * abs(v)) * v + ty) / p.m_sway_kg
+        w_dot = (-(p.zw + p.zww * abs(w)) * w + z_force) / p.m_heave_kg
+        r_dot = (-(p.nr + p.nrr * abs(r)) * r + n_moment) / p.izz_kg_m2
+        s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s = u + u_dot * dt_s, v + v_dot * dt_s, w + w_dot * dt_s, r + r_dot * dt_s
+        s.u_dot, s.v_dot, s.w_dot = u_dot, v_dot, w_dot
+
+        # roll/pitch pendulum modes, excited by turning and surge acceleration
+        lim = p.roll_pitch_max_rad
+        roll_eq = max(-lim, min(lim, p.roll_per_lateral_accel * u * r))
+        pitch_eq = max(-lim, min(lim, -p.pitch_per_surge_accel * u_dot))
+        wn, z2 = p.roll_pitch_wn_rad_s, 2.0 * p.roll_pitch_zeta * p.roll_pitch_wn_rad_s
+        s.roll_rate_rad_s += (-wn * wn * (s.roll_rad - roll_eq) - z2 * s.roll_rate_rad_s) * dt_s
+        s.pitch_rate_rad_s += (-wn * wn * (s.pitch_rad - pitch_eq) - z2 * s.pitch_rate_rad_s) * dt_s
+        s.roll_rad += s.roll_rate_rad_s * dt_s
+        s.pitch_rad += s.pitch_rate_rad_s * dt_s
+
+        s.yaw_rad += s.r_rad_s * dt_s
+        vn, ve, vd = self.ground_velocity_t()
+        s.x_m += vn * dt_s
+        s.y_m += ve * dt_s
+        s.z_m += vd * dt_s
+        if s.z_m < 0.0:  # the surface: the vehicle floats there, it cannot fly
+            s.z_m = 0.0
+            if s.w_m_s < 0.0:
+                s.w_m_s = 0.0
+                s.w_dot = 0.0
+
+    def body_rates_rad_s(self) -> tuple[float, float, float]:
+        """(p, q, r) BODY angular rates from the Euler rates (inverse of T(Theta))."""
+        s = self.s
+        sr, cr = math.sin(s.roll_rad), math.cos(s.roll_rad)
+        sp, cp = math.sin(s.pitch_rad), math.cos(s.pitch_rad)
+        dphi, dth, dpsi = s.roll_rate_rad_s, s.pitch_rate_rad_s, s.r_rad_s
+        return (dphi - dpsi * sp, dth * cr + dpsi * cp * sr, -dth * sr + dpsi * cp * cr)
+
+    def specific_force_body_m_s2(self, gravity_m_s2: float = 9.80665) -> tuple[float, float, float]:
+        """What an ideal accelerometer at the centre reads: a - g in BODY (m/s^2).
+
+        At rest and level this is (0, 0, -g). The current is constant, so the inertial
+        acceleration is that of the through-water velocities plus the turning terms.
+        """
+        s = self.s
+        p_, q_, r_ = self.body_rates_rad_s()
+        u, v, w = s.u_m_s, s.v_m_s, s.w_m_s
+        ax = s.u_dot + q_ * w - r_ * v
+        ay = s.v_dot + r_ * u - p_ * w
+        az = s.w_dot + p_ * v - q_ * u
+        sr, cr = math.sin(s.roll_rad), math.cos(s.roll_rad)
+        sp, cp = math.sin(s.pitch_rad), math.cos(s.pitch_rad)
+        # gravity (0, 0, g) in T, expressed in BODY: R^T g
+        gx, gy, gz = -sp * gravity_m_s2, cp * sr * gravity_m_s2, cp * cr * gravity_m_s2
+        return ax - gx, ay - gy, az - gz
+
+    def yaw_wrapped_rad(self) -> float:
+        return wrap_pi(self.s.yaw_rad)

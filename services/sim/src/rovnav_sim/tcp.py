@@ -1,0 +1,132 @@
+"""A TCP port that behaves like one serial device: one client at a time, a new connection
+replaces the old one. Used for the SLCAN adapter and the ICB's RS-232 (pyserial
+``socket://HOST:PORT`` on the other side)."""
+
+from __future__ import annotations
+
+import logging
+import selectors
+import socket
+import threading
+from typing import Callable
+
+from rovnav.errors import LinkError
+
+
+class SingleClientServer:
+    """``on_data(bytes)`` runs in the server thread (it may block to pace a slow line);
+    ``on_connect()`` runs when a client replaces the previous one. ``send`` is thread-safe."""
+
+    def __init__(self, name: str, host: str, port: int, on_data: Callable[[bytes], None],
+                 on_connect: Callable[[], None] | None = None):
+        self.name = name
+        self.log = logging.getLogger(f"rovnav.sim.{name}")
+        self._on_data = on_data
+        self._on_connect = on_connect
+        self._lock = threading.Lock()
+        self._client: socket.socket | None = None
+        self._stop = threading.Event()
+        self.connections = 0
+        self.handler_errors = 0
+        self.bytes_in = 0
+        self.bytes_out = 0
+        try:
+            self._listener = socket.create_server((host, port), reuse_port=False)
+        except OSError as err:
+            raise LinkError(f"{name}: cannot listen on {host}:{port}: {err}") from err
+        self._listener.setblocking(False)
+        self.host, self.port = self._listener.getsockname()[:2]
+        self._sel = selectors.DefaultSelector()
+        self._sel.register(self._listener, selectors.EVENT_READ)
+        self._thread = threading.Thread(target=self._run, name=f"sim-{name}", daemon=True)
+
+    @property
+    def connected(self) -> bool:
+        return self._client is not None
+
+    def start(self) -> "SingleClientServer":
+        self._thread.start()
+        return self
+
+    def send(self, data: bytes) -> bool:
+        """Write to the current client; False if none (the bytes are lost, as on a line
+        nobody listens to)."""
+        with self._lock:
+            client = self._client
+            if client is None:
+                return False
+            try:
+                client.sendall(data)
+            except OSError as err:
+                self.log.info("client write failed: %s", err)
+                self._drop_locked()
+                return False
+            self.bytes_out += len(data)
+            return True
+
+    def _drop_locked(self) -> None:
+        if self._client is not None:
+            try:
+                self._sel.unregister(self._client)
+            except (KeyError, ValueError):
+                pass
+            self._client.close()
+            self._client = None
+
+    def _accept(self) -> None:
+        try:
+            conn, addr = self._listener.accept()
+        except OSError:
+            return
+        conn.setblocking(True)
+        conn.settimeout(2.0)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        with self._lock:
+            self._drop_locked()
+            self._client = conn
+            self._sel.register(conn, selectors.EVENT_READ)
+            self.connections += 1
+        self.log.info("client %s connected", addr)
+        if self._on_connect is not None:
+            self._safe(self._on_connect)
+
+    def _safe(self, fn: Callable, *args) -> None:
+        try:
+            fn(*args)
+        except Exception:  # noqa: BLE001 - a bad client must never stop the device
+            self.handler_errors += 1
+            self.log.exception("%s handler failed", self.name)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                events = self._sel.select(timeout=0.1)
+            except (OSError, ValueError):
+                if self._stop.is_set():
+                    return
+                continue
+            for key, _ in events:
+                if key.fileobj is self._listener:
+                    self._accept()
+                    continue
+                conn = key.fileobj
+                try:
+                    data = conn.recv(4096)
+                except OSError:
+                    data = b""
+                if not data:
+                    with self._lock:
+                        if self._client is conn:
+                            self._drop_locked()
+                    continue
+                self.bytes_in += len(data)
+                self._safe(self._on_data, data)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        with self._lock:
+            self._drop_locked()
+        self._listener.close()
+        self._sel.close()

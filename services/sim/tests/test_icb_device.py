@@ -1,0 +1,50 @@
+"""ICB device (pure): computer-control window, replies, persistence, resync after garbage."""
+
+import pytest
+
+from rovnav.protocol import rovcom
+
+from rovnav_sim.icb_device import COMPUTER, PANEL, IcbDevice
+
+
+def make(heading=123.0, depth=2.0):
+    return IcbDevice(lambda: (heading, depth))
+
+
+def cmd(**kw) -> bytes:
+    return rovcom.encode_command(rovcom.Command(**kw))
+
+
+def test_reply_carries_heading_and_depth_in_videoray_units():
+    dev = make(heading=123.0, depth=2.0)
+    reply = rovcom.decode_reply(dev.receive(0.5, cmd(port=0.5)))
+    assert reply.heading_deg == 123
+    assert reply.depth_m == pytest.approx(2.0, abs=0.1)
+    assert dev.mode == COMPUTER and dev.command.port == pytest.approx(0.5, abs=0.01)
+
+
+def test_panel_mode_after_5_s_of_silence_ignores_the_pc():
+    dev = make()
+    assert dev.receive(5.5, cmd(port=1.0)) == b""
+    assert dev.mode == PANEL and dev.command == rovcom.NEUTRAL
+    assert dev.receive(6.0, cmd(port=1.0)) == b""
+    dev.power_on(10.0)
+    assert len(dev.receive(14.0, cmd(port=1.0))) == 7
+
+
+def test_last_command_persists_when_the_pc_stops():
+    dev = make()
+    dev.receive(1.0, cmd(port=0.3, starboard=-0.4, vertical=0.2))
+    dev.update_mode(100.0)
+    assert dev.command.starboard == pytest.approx(-0.4, abs=0.01)
+    assert dev.command.vertical == pytest.approx(0.2, abs=0.01)
+
+
+def test_resynchronises_on_the_header_after_garbage():
+    dev = make()
+    garbage = b"\x00\x23\x99\xff\x23\x31\xff\xff\xff\x00\x00\x00"  # a header with bad values
+    out = dev.receive(0.1, garbage + cmd(port=-1.0) + cmd(port=1.0)[:5])
+    assert len(out) == 7 and dev.command.port == -1.0
+    assert dev.bytes_discarded >= len(garbage) - 1 and dev.bad_commands == 1
+    assert len(dev.receive(0.2, cmd(port=1.0)[5:])) == 7 and dev.command.port == 1.0
+    assert dev.exchanges == 2

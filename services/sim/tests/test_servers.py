@@ -1,0 +1,171 @@
+"""Transports on loopback: python-can ``slcan`` over ``socket://`` and pyserial ``socket://``
+against the live shell (real time, ports chosen free by the OS)."""
+
+import socket
+import threading
+import time
+
+import can
+import pytest
+import serial
+
+from rovnav.protocol import navmodule as nm
+from rovnav.protocol import rovcom
+
+from rovnav_sim.config import SimConfig
+from rovnav_sim.live import LiveSim
+
+
+@pytest.fixture
+def live():
+    sim = LiveSim(SimConfig(tether_enabled=False), "127.0.0.1", 0, 0)
+    stop = threading.Event()
+    sim.start()
+
+    def loop():
+        while not stop.is_set():
+            sim.tick()
+            stop.wait(0.002)
+
+    th = threading.Thread(target=loop, daemon=True)
+    th.start()
+    yield sim
+    stop.set()
+    th.join(2.0)
+    sim.stop()
+
+
+def open_bus(sim) -> can.BusABC:
+    return can.Bus(interface="slcan", channel=f"socket://127.0.0.1:{sim.can.port}",
+                   bitrate=250000, sleep_after_open=0)
+
+
+def recv_until(bus, pred, timeout_s=2.0):
+    end = time.monotonic() + timeout_s
+    seen = []
+    while time.monotonic() < end:
+        msg = bus.recv(0.05)
+        if msg is None:
+            continue
+        seen.append(msg)
+        if pred(msg):
+            return msg, seen
+    raise AssertionError(f"no matching frame in {timeout_s} s ({len(seen)} others)")
+
+
+def test_python_can_receives_triplets_and_commands_reach_the_module(live):
+    bus = open_bus(live)
+    try:
+        asm = nm.TripletAssembler()
+        start = time.monotonic()
+        got = []
+        while time.monotonic() - start < 1.0:
+            msg = bus.recv(0.05)
+            if msg is not None:
+                assert not msg.is_extended_id
+                tr = asm.feed(msg.arbitration_id, bytes(msg.data), msg.timestamp)
+                if tr is not None:
+                    got.append(tr)
+        assert 70 <= len(got) <= 110  # 100 Hz
+        assert asm.frames_corrupt == 0
+        assert nm.scale_triplet(got[-1], nm.Scaling())["accel_body_m_s2"][2] == pytest.approx(-9.81, abs=0.1)
+
+        frame_id, data = nm.encode_config_sampling(42, 200)
+        bus.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        msg, _ = recv_until(bus, lambda m: m.arbitration_id == nm.MSG_ACK)
+        ack = nm.decode_ack(bytes(msg.data))
+        assert ack.accepted and ack.token == 42 and ack.value == 200
+        assert live.world.navmodule.rate_hz == 200
+    finally:
+        bus.shutdown()
+
+
+def test_garbage_on_the_slcan_socket_is_survived(live):
+    with socket.create_connection(("127.0.0.1", live.can.port), timeout=2.0) as raw:
+        raw.sendall(b"\xff\xfe\x00garbage\rQQ\r" + b"x" * 200 + b"\r")
+        time.sleep(0.2)
+        replies = raw.recv(4096)
+        assert replies.count(b"\a") >= 3
+        raw.sendall(b"O\r")
+        frame_id, data = nm.encode_config_sampling(5, 0)  # out of range: refused
+        raw.sendall(b"t%03X%d%s\r" % (frame_id, len(data), data.hex().upper().encode()))
+        buf = b""
+        end = time.monotonic() + 2.0
+        while b"t0205" not in buf and time.monotonic() < end:
+            buf += raw.recv(4096)
+        line = buf[buf.index(b"t0205"):].split(b"\r")[0]
+        ack = nm.decode_ack(bytes.fromhex(line[5:15].decode()))
+        assert ack.result == "out_of_range" and ack.token == 5
+    # the raw client is gone; python-can connects afterwards and works
+    bus = open_bus(live)
+    try:
+        recv_until(bus, lambda m: m.arbitration_id == nm.NAV_AUX)
+    finally:
+        bus.shutdown()
+
+
+def test_a_new_slcan_connection_replaces_the_old(live):
+    first = open_bus(live)
+    try:
+        recv_until(first, lambda m: m.arbitration_id == nm.NAV_ACCEL)
+        second = open_bus(live)
+        try:
+            recv_until(second, lambda m: m.arbitration_id == nm.NAV_GYRO)
+            assert live.can.counters()["connections"] == 2
+        finally:
+            second.shutdown()
+    finally:
+        try:
+            first.shutdown()
+        except can.CanError:
+            pass  # its socket was closed by the device side
+
+
+def exchange(port: serial.Serial, command: bytes) -> bytes:
+    port.write(command)
+    return port.read(7)
+
+
+def test_pyserial_exchange_control_mode_and_persistence(live):
+    with serial.serial_for_url(f"socket://127.0.0.1:{live.icb.port}", timeout=1.0) as port:
+        reply = exchange(port, rovcom.encode_command(rovcom.Command(port=0.5, starboard=0.5)))
+        r = rovcom.decode_reply(reply)
+        assert r.depth_raw == rovcom.DEPTH_RAW_SURFACE
+        assert live.world.icb.mode == "computer"
+        time.sleep(0.5)  # the PC goes quiet: the last command persists
+        truth = live.world.truth()
+        assert truth["thrusters"]["port"] == pytest.approx(0.5, abs=0.01)
+        assert truth["u_m_s"] > 0.1
+        # garbage, then a good command: resynchronised
+        port.write(b"\x00\x23\xff\x99\x99")
+        assert rovcom.decode_reply(exchange(port, rovcom.encode_command(rovcom.NEUTRAL))).depth_raw > 0
+        assert live.world.truth()["thrusters"]["port"] == 0.0
+
+
+def test_icb_exchange_rate_is_at_most_64_per_second(live):
+    with serial.serial_for_url(f"socket://127.0.0.1:{live.icb.port}", timeout=1.0) as port:
+        command = rovcom.encode_command(rovcom.Command(vertical=0.2))
+        start = time.monotonic()
+        n = 0
+        while time.monotonic() - start < 1.0:
+            assert len(exchange(port, command)) == 7
+            n += 1
+        rate = n / (time.monotonic() - start)
+        assert 40 <= rate <= 64.5
+        # blasting commands without waiting is paced the same way
+        port.write(command * 32)
+        start = time.monotonic()
+        got = b""
+        while len(got) < 7 * 32 and time.monotonic() - start < 2.0:
+            got += port.read(7 * 32 - len(got))
+        assert len(got) == 7 * 32
+        assert time.monotonic() - start >= 32 * rovcom.EXCHANGE_S * 0.95
+
+
+def test_icb_ignores_a_pc_that_comes_too_late(live):
+    live.world.icb.control_window_s = 0.2
+    with serial.serial_for_url(f"socket://127.0.0.1:{live.icb.port}", timeout=0.3) as port:
+        time.sleep(0.4)  # connected (power-on) but silent past the window: panel mode
+        port.write(rovcom.encode_command(rovcom.Command(port=1.0)))
+        assert port.read(7) == b""
+        assert live.world.icb.mode == "panel"
