@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import os
 import signal
+import socket
 import subprocess
 import sys
 import textwrap
@@ -19,7 +20,6 @@ from pathlib import Path
 
 import pytest
 
-from conftest import free_port
 from rovnav.errors import ConfigError
 from rovnav.session import SessionOptions, open_session
 from rovnav_launcher import cli
@@ -66,6 +66,12 @@ STANDIN = textwrap.dedent('''
 MODULES = {"rovnav_sim": "sim", "rovnav_gateway": "sensor-gateway",
            "rovnav_estimator": "estimator", "rovnav_pilot": "pilot", "rovnav_video": "video",
            "rovnav_console": "console"}
+
+
+def free_port() -> int:
+    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
 
 
 @pytest.fixture
