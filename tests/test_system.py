@@ -1,0 +1,142 @@
+"""The whole system under ``rovnav up``, driven by a client that knows only docs/api.md."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import time
+
+import pytest
+
+from apiclient import ApiClient
+from system import System, wait
+
+pytestmark = pytest.mark.slow
+
+SERVICES = {"sim", "sensor-gateway", "estimator", "pilot"}
+
+
+@pytest.fixture(scope="module")
+def system():
+    sysm = System("--without", "video,console", "--seed", "3").start()
+    client = None
+    try:
+        client = wait(lambda: _try_client(sysm.endpoint), 30)
+        assert client is not None, sysm.log()
+        client.watch("estimator/state", "pilot/status", "sim/truth", "gateway/thrusters",
+                     "gateway/navmodule")
+        assert wait(lambda: SERVICES <= client.alive(), 60), sysm.log()
+        assert wait(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
+        yield sysm, client
+    finally:
+        if client is not None:
+            client.close()
+        rc = sysm.stop()
+        assert rc == 0, sysm.log()
+
+
+def _try_client(endpoint):
+    try:
+        return ApiClient(endpoint)
+    except Exception:  # noqa: BLE001 - the router is not listening yet
+        return None
+
+
+def _mission(name, *points, radius_m=0.5):
+    return {"name": name, "waypoints": [{"x_m": x, "y_m": y, "z_m": z, "radius_m": radius_m}
+                                        for x, y, z in points]}
+
+
+BAD_MISSIONS = [
+    ({"name": "empty", "waypoints": []}, "waypoint"),
+    (_mission("nan", (1.0, math.nan, 0.3)), "finite"),
+    ({"name": "text", "waypoints": [{"x_m": "north", "y_m": 0, "z_m": 0.3, "radius_m": 0.5}]}, "number"),
+    (_mission("neg", (1.0, 0.0, 0.3), radius_m=-1.0), "radius"),
+    (_mission("deep", (1.0, 0.0, 60.0)), "z_m"),
+    ({"waypoints": "none"}, ""),
+]
+
+
+def test_states_flow_at_the_module_rate_with_documented_fields(system):
+    _, client = system
+    state = client.get("estimator/state")
+    for field in ("t", "seq", "roll_rad", "pitch_rad", "yaw_rad", "x_m", "y_m", "z_m"):
+        assert field in state
+    truth = client.get("sim/truth")
+    assert set(truth["thrusters"]) >= {"port", "starboard", "vertical"}
+    seq0 = client.get("estimator/state")["seq"]
+    time.sleep(2.0)
+    rate = (client.get("estimator/state")["seq"] - seq0) / 2.0
+    assert 80 <= rate <= 120  # the module's default 100 Hz
+    assert abs(state["roll_rad"] - truth["roll_rad"]) < math.radians(3)
+
+
+def test_bad_missions_are_refused_and_change_nothing(system):
+    _, client = system
+    good = _mission("keep-me", (0.5, 0.0, 0.3))
+    assert client.rpc("pilot", "mission", good)["ok"] is True
+    for bad, word in BAD_MISSIONS:
+        reply = client.rpc("pilot", "mission", bad)
+        assert reply["ok"] is False, bad
+        assert isinstance(reply["error"], str) and word in reply["error"], reply
+        current = client.rpc("pilot", "mission")
+        assert current["ok"] is True and current["name"] == "keep-me"
+    assert client.rpc("pilot", "mode", {"mode": "warp"})["ok"] is False
+    assert client.rpc("pilot", "mode")["mode"] == "idle"
+
+
+def test_outside_client_flies_a_mission_to_completion(system):
+    _, client = system
+    mission = _mission("api-square", (1.5, 0.0, 0.3), (1.5, 1.5, 0.3), (0.0, 1.5, 0.3))
+    reply = client.rpc("pilot", "mission", mission)
+    assert reply["ok"] is True and reply["waypoints_total"] == 3
+    assert client.rpc("pilot", "mode", {"mode": "auto"}) == {"ok": True, "mode": "auto"}
+    seen = set()
+
+    def progressed():
+        status = client.get("pilot/status")
+        seen.add(status["waypoint_index"])
+        return status["mission_complete"]
+
+    assert wait(progressed, 120), (client.get("pilot/status"), sorted(seen))
+    assert {0, 1, 2} <= seen
+    status = client.get("pilot/status")
+    assert status["mode"] == "hold" and status["waypoint_index"] == 3
+    truth = client.get("sim/truth")
+    assert math.hypot(truth["x_m"], truth["y_m"] - 1.5) < 2.0  # dead reckoning, roughly there
+
+
+def test_killing_the_estimator_stops_the_thrusters_and_a_restart_resumes(system):
+    sysm, client = system
+    long_line = _mission("long", (30.0, 0.0, 0.5))
+    assert client.rpc("pilot", "mission", long_line)["ok"]
+    assert client.rpc("pilot", "mode", {"mode": "auto"})["ok"]
+
+    def moving():
+        th = client.get("sim/truth")["thrusters"]
+        return abs(th["port"]) + abs(th["starboard"]) > 0.2
+
+    assert wait(moving, 20), client.get("sim/truth")
+    pids = sysm.service_pids()
+    killed = pids["rovnav_estimator"]
+    os.kill(killed, signal.SIGKILL)
+    t_kill = time.monotonic()
+
+    def neutral_on_the_wire():
+        th = client.get("sim/truth")["thrusters"]
+        return all(abs(v) < 1e-6 for v in th.values()) and client.age_s("sim/truth") < 0.2
+
+    assert wait(neutral_on_the_wire, 3.0, period_s=0.01)
+    assert time.monotonic() - t_kill < 1.0, "thrusters reached neutral later than 1 s"
+    status = client.get("pilot/status")
+    assert wait(lambda: client.get("pilot/status")["state_stale"], 2)
+    # the launcher restarts the estimator; nothing else restarts
+    assert wait(lambda: client.age_s("estimator/state") < 0.3, 30), sysm.log()
+    after = sysm.service_pids()
+    assert after["rovnav_estimator"] != killed
+    for module in ("rovnav_sim", "rovnav_gateway", "rovnav_pilot"):
+        assert after[module] == pids[module], module
+    assert wait(moving, 10), "AUTO did not resume with fresh states"
+    assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]
+    del status
