@@ -66,15 +66,6 @@ class ApiClient:
         return {str(r.ok.key_expr).rsplit("/", 1)[-1]
                 for r in self.session.liveliness().get(f"{self.prefix}/@alive/*", timeout=2.0) if r.ok}
 
-    def wait_for(self, predicate, timeout_s: float, period_s: float = 0.05):
-        deadline = time.monotonic() + timeout_s
-        while time.monotonic() < deadline:
-            value = predicate()
-            if value:
-                return value
-            time.sleep(period_s)
-        return predicate()
-
     def close(self) -> None:
         for s in self._subs:
             s.undeclare()

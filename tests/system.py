@@ -11,6 +11,8 @@ import threading
 import time
 from pathlib import Path
 
+from rovnav_lab.procs import wait_until as wait  # noqa: F401  (re-exported for the tests)
+
 
 def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
@@ -75,12 +77,3 @@ class System:
                 self.proc.wait(5)
         return self.proc.returncode
 
-
-def wait(predicate, timeout_s: float, period_s: float = 0.05):
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(period_s)
-    return predicate()

@@ -55,10 +55,13 @@ class ServiceProcess:
         return self.proc.returncode
 
 
-def wait_until(predicate, timeout_s: float, period_s: float = 0.05) -> bool:
+def wait_until(predicate, timeout_s: float, period_s: float = 0.05):
+    """Poll ``predicate`` until it returns something truthy (returned) or time runs out (its
+    last value is returned)."""
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
-        if predicate():
-            return True
+        value = predicate()
+        if value:
+            return value
         time.sleep(period_s)
-    return bool(predicate())
+    return predicate()
