@@ -106,8 +106,11 @@ def test_page_shows_live_values_and_the_simulators_video(page, system):
     page.wait_for_function(f"document.getElementById('nav-info').textContent !== {first!r}", timeout=5000)
     page.wait_for_function("Number(document.getElementById('video').dataset.frames || 0) >= 5",
                            timeout=20000)
-    assert page.eval_on_selector("#video", "img => img.naturalWidth") > 0
-    assert _text(page, "#video-info").startswith("front ")
+    # The picture is the simulator's front camera, decoded at the size its frames announce.
+    info = re.match(r"front (\d+)×(\d+) #\d+", _text(page, "#video-info"))
+    assert info, _text(page, "#video-info")
+    assert page.eval_on_selector("#video", "img => [img.naturalWidth, img.naturalHeight]") == \
+        [int(info.group(1)), int(info.group(2))]
     status = wait(lambda: (s := client.get("video/status")) and s["subscribers"] and s, 5)
     assert status and status["online"] and status["frames_published"] > 0, status
     health = _text(page, "#health")

@@ -15,11 +15,30 @@ from rovnav_console.fanout import Hub, Message
 from rovnav_console.wire import decode_video
 
 
+class FakeSubscriber:
+    def __init__(self, session, key) -> None:
+        self.session, self.key = session, key
+
+    def undeclare(self) -> None:
+        self.session.subscribed.remove(self.key)
+
+
+class FakeSession:
+    """Records which keys are subscribed (the bridge's on-demand video subscriptions)."""
+
+    def __init__(self) -> None:
+        self.subscribed: list[str] = []
+
+    def declare_subscriber(self, key, callback):
+        self.subscribed.append(key)
+        return FakeSubscriber(self, key)
+
+
 class FakeBridge(Bridge):
     """A bridge without Zenoh: RPCs are answered from a table."""
 
     def __init__(self) -> None:
-        super().__init__(session=None, vehicle="videoray", hub=Hub())  # type: ignore[arg-type]
+        super().__init__(session=FakeSession(), vehicle="videoray", hub=Hub())  # type: ignore[arg-type]
         self.calls = []
 
     def call(self, service, name, request, vehicle=None, timeout_s=None):
@@ -139,3 +158,34 @@ def test_websocket_hello_samples_video_and_garbage(client):
         hub.publish(Message("video", "videoray", "video/front/jpeg", {"seq": 8}, 2.0, b"\xff\xd8"))
         assert decode_video(ws.receive_bytes())[0]["seq"] == 8
         assert hub.clients == 1
+
+
+def test_video_is_subscribed_only_while_a_browser_watches(client):
+    bridge, subscribed = client.bridge, client.bridge.session.subscribed
+    assert subscribed == []  # no browser: no video subscription
+    with client.websocket_connect("/ws") as ws1:
+        ws1.receive_text()  # hello: the browser is attached
+        assert subscribed == ["rov/videoray/video/*/jpeg"]
+        with client.websocket_connect("/ws") as ws2:
+            ws2.receive_text()
+            assert subscribed == ["rov/videoray/video/*/jpeg"]  # shared by both browsers
+            ws2.send_text(json.dumps({"type": "select", "vehicle": "rov2"}))
+            ws2.send_text(json.dumps({"type": "select", "vehicle": "a/**"}))  # garbage: nothing
+            ws2.send_text(json.dumps({"type": "select", "vehicle": "rov2"}))
+            client.get("/api/info")  # a round trip so the selects are handled
+            assert _wait(lambda: sorted(subscribed) == ["rov/rov2/video/*/jpeg", "rov/videoray/video/*/jpeg"])
+            assert client.get("/api/info").json()["video_subscriptions"] == {"videoray": 1, "rov2": 1}
+        assert _wait(lambda: subscribed == ["rov/videoray/video/*/jpeg"])  # rov2's last one left
+    assert _wait(lambda: subscribed == [])
+    assert bridge.video_subscriptions() == {}
+
+
+def _wait(pred, timeout_s: float = 3.0) -> bool:
+    import time
+
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return pred()

@@ -11,6 +11,7 @@ import pytest
 from rovnav import rpc
 from rovnav.errors import LinkError, RequestError
 from rovnav_console.bridge import Bridge, to_message
+from rovnav_console.fanout import Hub
 from rovnav_console.wire import decode_video, encode_text, encode_video, jsonable
 
 
@@ -94,5 +95,59 @@ def test_bridge_over_router_sees_samples_tokens_and_proxies_rpc(session_factory)
         q.undeclare()
         with pytest.raises(LinkError):
             bridge.call("estimator", "params", None)
+    finally:
+        bridge.close()
+
+
+class RecordingHub(Hub):
+    """A real hub (browsers can attach) that also records what the bridge hands it."""
+
+    def __init__(self) -> None:
+        super().__init__()
+        self.published, self.broadcasts = [], []
+
+    def publish(self, msg) -> None:
+        self.published.append(msg)
+        super().publish(msg)
+
+
+def _matching(pub) -> bool:
+    status = pub.matching_status
+    return bool(getattr(status, "matching", status))
+
+
+def test_video_publisher_has_no_subscriber_until_a_browser_watches(session_factory):
+    """The video service captures only while its frame publisher matches a subscriber."""
+    video_session, console_session = session_factory(), session_factory()
+    frames = video_session.declare_publisher("rov/videoray/video/front/jpeg")
+    status = video_session.declare_publisher("rov/videoray/video/status")
+    hub = RecordingHub()
+    bridge = Bridge(console_session, "videoray", hub=hub).start()
+    try:
+        # The non-video samples (video/status included) still arrive...
+        assert wait_for(lambda: (status.put(pack({"t": 0.0, "seq": 0, "online": True})),
+                                 any(m.topic == "video/status" for m in hub.published))[1])
+        # ...but the frame publisher sees nobody.
+        time.sleep(0.3)  # a wrong subscription would have propagated by now
+        assert not _matching(frames)
+        box = bridge.attach(lambda: None)
+        assert wait_for(lambda: _matching(frames))
+        frames.put(pack({"t": 1.0, "seq": 1, "width": 2, "height": 2, "jpeg": b"\xff\xd8x"}))
+        assert wait_for(lambda: any(m.kind == "video" for m in hub.published))
+        bridge.select(box, "other")  # watching another vehicle: this one's camera can rest
+        assert wait_for(lambda: not _matching(frames))
+        bridge.select(box, None)  # every vehicle
+        assert wait_for(lambda: _matching(frames))
+        second = bridge.attach(lambda: None)
+        hub.published.clear()
+        frames.put(pack({"t": 2.0, "seq": 2, "width": 2, "height": 2, "jpeg": b"\xff\xd8y"}))
+        assert wait_for(lambda: any(m.kind == "video" for m in hub.published))
+        time.sleep(0.2)
+        assert sum(m.kind == "video" for m in hub.published) == 1  # not once per subscriber
+        bridge.detach(box)
+        assert _matching(frames)  # the second browser still watches
+        bridge.detach(second)
+        assert wait_for(lambda: not _matching(frames))
+        assert bridge.video_subscriptions() == {}
     finally:
         bridge.close()

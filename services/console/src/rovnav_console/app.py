@@ -80,7 +80,8 @@ def create_app(bridge: Bridge, auth: OperatorAuth) -> FastAPI:
     async def info(request: Request) -> dict:
         return {"ok": True, "authenticated": auth.check(_token(request)),
                 **bridge.alive_message("info"), "dropped": dict(bridge.dropped),
-                "received": bridge.received, "clients": bridge.hub.clients}
+                "received": bridge.received, "clients": bridge.hub.clients,
+                "video_subscriptions": bridge.video_subscriptions()}
 
     @app.post("/api/login")
     async def login(request: Request) -> Response:
@@ -174,7 +175,7 @@ async def serve_browser(websocket: WebSocket, bridge: Bridge) -> None:
     def notify() -> None:
         loop.call_soon_threadsafe(wake.set)
 
-    box = bridge.hub.add_client(notify, vehicle=bridge.vehicle)
+    box = bridge.attach(notify)
     sender = asyncio.create_task(_send_loop(websocket, box, wake, bridge))
     try:
         while True:
@@ -182,13 +183,13 @@ async def serve_browser(websocket: WebSocket, bridge: Bridge) -> None:
             if event["type"] == "websocket.disconnect":
                 break
             if event.get("text"):  # binary frames from a browser mean nothing: ignored
-                _on_browser_message(box, event["text"])
+                _on_browser_message(bridge, box, event["text"])
     except WebSocketDisconnect:
         pass
     except RuntimeError as err:  # receive after close
         log.debug("browser socket ended: %s", err)
     finally:
-        bridge.hub.remove_client(box)
+        bridge.detach(box)
         sender.cancel()
         try:
             await sender
@@ -196,7 +197,7 @@ async def serve_browser(websocket: WebSocket, bridge: Bridge) -> None:
             pass
 
 
-def _on_browser_message(box, text: str) -> None:
+def _on_browser_message(bridge: Bridge, box, text: str) -> None:
     try:
         msg = json.loads(text)
     except json.JSONDecodeError:
@@ -207,7 +208,7 @@ def _on_browser_message(box, text: str) -> None:
         box.ack_video(str(msg.get("vehicle")), str(msg.get("topic")))
     elif msg.get("type") == "select":
         vehicle = msg.get("vehicle")
-        box.select(vehicle if isinstance(vehicle, str) and vehicle else None)
+        bridge.select(box, vehicle if isinstance(vehicle, str) and vehicle else None)
 
 
 async def _send_loop(websocket: WebSocket, box, wake: asyncio.Event, bridge: Bridge) -> None:

@@ -1,9 +1,16 @@
 """The Zenoh side of the console: samples and liveliness in, a :class:`~fanout.Hub` out, RPCs.
 
-:class:`Bridge` subscribes ``rov/**`` (samples of every vehicle) and ``rov/*/@alive/*`` (tokens,
-with history so services that started before the console are seen), turns each sample into a
-:class:`~fanout.Message` with :func:`to_message` and hands it to the hub. Malformed samples are
-counted per key in ``dropped`` and dropped. :meth:`Bridge.call` proxies one RPC.
+:class:`Bridge` subscribes :data:`NON_VIDEO_SAMPLES` (every sample of every vehicle except video
+frames) and ``rov/*/@alive/*`` (tokens, with history so services that started before the console
+are seen), turns each sample into a :class:`~fanout.Message` with :func:`to_message` and hands it
+to the hub. Malformed samples are counted per key in ``dropped`` and dropped. :meth:`Bridge.call`
+proxies one RPC.
+
+Video frames are subscribed on demand: browsers join through :meth:`Bridge.attach`, change
+vehicle through :meth:`Bridge.select` and leave through :meth:`Bridge.detach`, and the bridge
+holds ``rov/<v>/video/*/jpeg`` only while at least one browser shows ``<v>``. The video service
+captures only while its frame publisher has a matching subscriber, so an unwatched console costs
+the vehicle no capture or encoding.
 """
 
 from __future__ import annotations
@@ -18,12 +25,18 @@ import zenoh
 
 from rovnav import rpc
 from rovnav.errors import MessageError, RequestError
-from rovnav.keys import ALL_SAMPLES, ALL_VEHICLES_ALIVE, VehicleKeys, check_chunk, parse_alive
+from rovnav.keys import ALL_VEHICLES_ALIVE, VehicleKeys, check_chunk, parse_alive
 from rovnav.messages import unpack
 
-from rovnav_console.fanout import Hub, Message, Registry, is_video_topic
+from rovnav_console.fanout import Hub, Message, Outbox, Registry, is_video_topic
+from rovnav_console.watchers import ALL_VEHICLES, WatchCounts, video_key
 
 log = logging.getLogger("rovnav.console.bridge")
+
+# Every sample of docs/api.md that is not a video frame has a two-chunk topic after
+# ``rov/<v>/`` (``gateway/navmodule``, ``video/status``, ...). ``*`` matches exactly one chunk, so
+# this matches all of them and never the three-chunk ``video/<camera>/jpeg``.
+NON_VIDEO_SAMPLES = "rov/*/*/*"
 
 
 def split_key(key: str) -> tuple[str, str]:
@@ -66,21 +79,94 @@ class Bridge:
         self._lock = threading.Lock()
         self._declared: list[Any] = []
         self._last_drop_log = 0.0
+        # Video subscriptions. _watch_lock serialises declare/undeclare and is never taken in a
+        # Zenoh callback (an undeclare may wait for a running callback).
+        self._watch_lock = threading.Lock()
+        self._watchers = WatchCounts()
+        self._video_subs: dict[str, Any] = {}  # vehicle or '*' -> subscriber
+        self._video_all = False  # a '*' subscriber exists: the per-vehicle ones stay quiet
 
     # --- lifetime ------------------------------------------------------------------------
     def start(self) -> "Bridge":
-        self._declared.append(self.session.declare_subscriber(ALL_SAMPLES, self._on_sample))
+        self._declared.append(self.session.declare_subscriber(NON_VIDEO_SAMPLES, self._on_sample))
         self._declared.append(self.session.liveliness().declare_subscriber(
             ALL_VEHICLES_ALIVE, self._on_token, history=True))
         return self
 
     def close(self) -> None:
-        for item in reversed(self._declared):
+        with self._watch_lock:
+            items = [*self._video_subs.values(), *reversed(self._declared)]
+            self._video_subs.clear()
+            self._video_all = False
+            self._declared.clear()
+        for item in items:
+            _undeclare(item)
+
+    # --- browsers and their video subscriptions ------------------------------------------
+    def attach(self, notify: Callable[[], None], vehicle: str | None = None) -> Outbox:
+        """A browser joins showing ``vehicle`` (default: the console's own)."""
+        vehicle = self.vehicle if vehicle is None else vehicle
+        box = self.hub.add_client(notify, vehicle=vehicle)
+        self._watch(vehicle)
+        return box
+
+    def select(self, box: Outbox, vehicle: str | None) -> None:
+        """The browser of ``box`` now shows ``vehicle`` (None: every vehicle)."""
+        old = box.vehicle
+        box.select(vehicle)
+        if old != vehicle:
+            self._watch(vehicle)  # first, so a shared subscription is not dropped and redeclared
+            self._unwatch(old)
+
+    def detach(self, box: Outbox) -> None:
+        """The browser of ``box`` has left."""
+        self.hub.remove_client(box)
+        self._unwatch(box.vehicle)
+
+    def video_subscriptions(self) -> dict[str, int]:
+        """``{vehicle or '*': browsers}`` whose video is subscribed now."""
+        with self._watch_lock:
+            return self._watchers.watched()
+
+    def _watch(self, vehicle: str | None) -> None:
+        if not _watchable(vehicle):
+            return  # a browser's garbage vehicle shows nothing and subscribes nothing
+        with self._watch_lock:
+            if not self._watchers.add(vehicle):
+                return
+            name = vehicle or ALL_VEHICLES
+            if name == ALL_VEHICLES:
+                callback = self._on_sample
+            else:
+                callback = self._on_vehicle_video
             try:
-                item.undeclare()
-            except zenoh.ZError as err:  # closing must finish
-                log.debug("undeclare failed: %s", err)
-        self._declared.clear()
+                self._video_subs[name] = self.session.declare_subscriber(video_key(vehicle), callback)
+            except zenoh.ZError as err:  # a closing session: the browser just gets no video
+                self._watchers.remove(vehicle)  # so the next browser tries again
+                log.warning("cannot subscribe %s: %s", video_key(vehicle), err)
+                return
+            if name == ALL_VEHICLES:
+                self._video_all = True
+        log.info("video of %s subscribed (a browser is watching)", name)
+
+    def _unwatch(self, vehicle: str | None) -> None:
+        if not _watchable(vehicle):
+            return
+        with self._watch_lock:
+            if not self._watchers.remove(vehicle):
+                return
+            name = vehicle or ALL_VEHICLES
+            sub = self._video_subs.pop(name, None)
+            if name == ALL_VEHICLES:
+                self._video_all = False
+            if sub is not None:
+                _undeclare(sub)
+        log.info("video of %s undeclared (nobody watches)", name)
+
+    def _on_vehicle_video(self, sample: zenoh.Sample) -> None:
+        if self._video_all:
+            return  # the every-vehicle subscriber already delivers this frame
+        self._on_sample(sample)
 
     # --- inputs (Zenoh callback threads) -------------------------------------------------
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -143,3 +229,20 @@ class Bridge:
         except ValueError as err:
             raise RequestError(str(err)) from err
         return rpc.call(self.session, key, request, timeout_s=timeout_s or self.rpc_timeout_s)
+
+
+def _undeclare(item: Any) -> None:
+    try:
+        item.undeclare()
+    except zenoh.ZError as err:  # closing must finish
+        log.debug("undeclare failed: %s", err)
+
+
+def _watchable(vehicle: str | None) -> bool:
+    if vehicle is None:
+        return True
+    try:
+        check_chunk(vehicle, "vehicle")
+    except ValueError:
+        return False
+    return True
