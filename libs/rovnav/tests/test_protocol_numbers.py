@@ -130,13 +130,15 @@ def test_assembler_counts_loss_orphans_and_corruption():
     assert asm.frames_corrupt == 1
 
 
-def test_assembler_sees_a_whole_counter_wrap_lost_by_the_clock():
+def test_bursty_arrival_times_are_not_counted_as_losses():
+    # after a host stall frames arrive in a burst with equal stamps, then a long pause
     asm = navmodule.TripletAssembler()
-    k_list = list(range(20)) + list(range(36, 50))  # 16 samples lost: same 4-bit counter
-    for k in k_list:
+    t = 0.0
+    for k in range(400):
+        t += 0.0 if k % 50 < 45 else 0.2
         for fid, d in navmodule.encode_triplet(_triplet(seq=k % 16)):
-            asm.feed(fid, d, k * 0.01)
-    assert asm.triplets_dropped == 16
+            asm.feed(fid, d, t)
+    assert asm.completed == 400 and asm.triplets_dropped == 0
 
 
 def test_commands_and_ack_round_trip():

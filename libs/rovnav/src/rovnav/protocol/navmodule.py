@@ -12,7 +12,6 @@ One sample is a triplet of 6-byte frames (NAV_ACCEL, NAV_GYRO, NAV_AUX) that sha
 from __future__ import annotations
 
 import functools
-import math
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -117,7 +116,7 @@ class TripletAssembler:
     """Reassembles triplets from frames in any order within one sequence number.
 
     Counters: ``completed``; ``triplets_dropped`` (samples missing between completed ones, from
-    the 4-bit counter, widened with the arrival-time gap so that 16 lost samples are not 0);
+    the 4-bit counter, modulo 16);
     ``frames_orphaned`` (frames of a triplet that never completed); ``frames_corrupt`` (wrong
     length, undecodable) and ``frames_other`` (ids that are not triplet frames).
     """
@@ -131,7 +130,6 @@ class TripletAssembler:
     _parts: dict = field(default_factory=dict)
     _last_seq: int | None = None
     _last_t: float | None = None
-    _period_s: float | None = None
 
     def feed(self, frame_id: int, data: bytes | bytearray, t: float = 0.0) -> RawTriplet | None:
         if frame_id not in TRIPLET_IDS:
@@ -166,20 +164,12 @@ class TripletAssembler:
         )
 
     def _count_gap(self, seq: int, t: float) -> None:
+        # Only the counter is trusted: host receive stamps jitter and arrive in bursts after a
+        # stall, so inferring lost wraps from arrival times counts losses that never happened.
+        # The price: 16 consecutive lost samples look like none (a silence that long shows in
+        # the sample times instead).
         if self._last_seq is not None:
-            gap = (seq - self._last_seq - 1) % SEQ_MODULO
-            dt = t - self._last_t if self._last_t is not None else 0.0
-            if self._period_s and dt > 0:
-                # The counter wraps every 16 samples: let the clock say how many wraps were lost.
-                # Host receive stamps jitter (a thread stall delays a frame by several periods),
-                # so a wrap counts only when at least 14 of its 16 periods are missing.
-                wraps = math.floor((dt / self._period_s - 1 - gap + 2) / SEQ_MODULO)
-                gap += SEQ_MODULO * max(0, wraps)
-            self.triplets_dropped += gap
-            if dt > 0:
-                per_sample = dt / (gap + 1)
-                self._period_s = per_sample if self._period_s is None else \
-                    0.95 * self._period_s + 0.05 * per_sample
+            self.triplets_dropped += (seq - self._last_seq - 1) % SEQ_MODULO
         self._last_seq, self._last_t = seq, t
 
     def counters(self) -> dict:
