@@ -43,6 +43,13 @@ def _try_client(endpoint):
         return None
 
 
+def _mode_or_none(client):
+    try:
+        return client.rpc("pilot", "mode", timeout_s=1.0).get("mode")
+    except TimeoutError:
+        return None
+
+
 def _mission(name, *points, radius_m=0.5):
     return {"name": name, "waypoints": [{"x_m": x, "y_m": y, "z_m": z, "radius_m": radius_m}
                                         for x, y, z in points]}
@@ -140,3 +147,33 @@ def test_killing_the_estimator_stops_the_thrusters_and_a_restart_resumes(system)
     assert wait(moving, 10), "AUTO did not resume with fresh states"
     assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]
     del status
+
+
+@pytest.mark.parametrize("module", ["rovnav_pilot", "rovnav_gateway", "rovnav_sim"])
+def test_every_service_can_be_killed_and_the_system_recovers(system, module):
+    sysm, client = system
+    assert client.rpc("pilot", "mission", _mission("long", (30.0, 0.0, 0.5)))["ok"]
+    assert client.rpc("pilot", "mode", {"mode": "auto"})["ok"]
+    pids = sysm.service_pids()
+    os.kill(pids[module], signal.SIGKILL)
+    t_kill = time.monotonic()
+    if module == "rovnav_pilot":
+        # no demand for 0.5 s: the gateway writes neutral, and the sim's ICB receives it
+        def neutral():
+            th = client.get("sim/truth")["thrusters"]
+            return all(abs(v) < 1e-6 for v in th.values()) and client.age_s("sim/truth") < 0.2
+
+        assert wait(neutral, 3.0, period_s=0.01)
+        assert time.monotonic() - t_kill < 1.0
+    assert wait(lambda: sysm.service_pids().get(module, pids[module]) != pids[module], 20), sysm.log()
+    # the restarted service rejoins and the data flows again end to end
+    assert wait(lambda: client.age_s("estimator/state") < 0.3 and client.age_s("sim/truth") < 0.3,
+                40), sysm.log()
+    others = {m: p for m, p in pids.items() if m != module}
+    after = sysm.service_pids()
+    for m, pid in others.items():
+        assert after.get(m) == pid, f"{m} restarted too"
+    if module == "rovnav_pilot":
+        mode = wait(lambda: _mode_or_none(client), 10)
+        assert mode == "idle"  # a restarted pilot starts safe, not in AUTO
+    assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]
