@@ -6,14 +6,20 @@ ENV PYTHONUNBUFFERED=1 \
     PIP_DISABLE_PIP_VERSION_CHECK=1
 
 # libglib2.0-0: needed by opencv-python-headless (sim camera, video service).
+# make, gcc, libc6-dev: the simulator runs the navigation module's firmware, built for the host.
 RUN apt-get update \
-    && apt-get install -y --no-install-recommends libglib2.0-0 \
+    && apt-get install -y --no-install-recommends libglib2.0-0 make gcc libc6-dev \
     && rm -rf /var/lib/apt/lists/*
 
 WORKDIR /opt/rovnav
 COPY libs/ libs/
 COPY services/ services/
 COPY lab/ lab/
+COPY firmware/ firmware/
+# The simulator's navigation module: the firmware compiled for the host (libnavmodule.so),
+# built here so the sim never compiles at run time (its user cannot write /opt/rovnav).
+ENV ROVNAV_FIRMWARE_DIR=/opt/rovnav/firmware
+RUN make -C firmware host-lib
 RUN pip install \
       ./libs/rovnav \
       ./services/sim \
@@ -25,7 +31,9 @@ RUN pip install \
       ./services/recorder \
       ./services/launcher \
       ./lab \
-    && python -c "import rovnav, rovnav_launcher, rovnav_recorder"
+    && python -c "import rovnav, rovnav_launcher, rovnav_recorder" \
+    && python -c "from rovnav_sim.config import SimConfig; from rovnav_sim.world import World; \
+assert World(SimConfig()).step(0.1), 'the firmware sends nothing'"
 
 # Non-root; dialout and video let the hardware variant open /dev/ttyUSB0 and /dev/video0.
 RUN useradd --create-home --uid 1000 --groups dialout,video rovnav \

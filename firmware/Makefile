@@ -66,7 +66,8 @@ host-lib: $(BUILD)/host/libnavmodule.so
 
 $(BUILD)/host/libnavmodule.so: $(HOST_SRC) src/hal/host/host_module.c $(HEADERS)
 	@mkdir -p $(@D)
-	$(HOST_CC) $(HOST_FLAGS) -shared -o $@ $(HOST_SRC) src/hal/host/host_module.c
+	@# built aside and renamed: a process loading the library never maps a half-written file
+	$(HOST_CC) $(HOST_FLAGS) -shared -o $@.$$$$.tmp $(HOST_SRC) src/hal/host/host_module.c && mv -f $@.$$$$.tmp $@
 
 $(BUILD)/host/unit_tests: $(HOST_SRC) src/hal/host/host_module.c $(UNIT_TESTS) $(UNIT_HOST_ONLY) tests/unit/main.c $(HEADERS)
 	@mkdir -p $(@D)

@@ -1,5 +1,6 @@
 """The firmware compiled for the host (libnavmodule.so) behind FirmwareNavModule: frames
-byte-for-byte against the Python cantools codec, commands against the Python emulation."""
+byte-for-byte against the Python cantools codec, command answers against the DBC's MSG_ACK as
+``rovnav.protocol.navmodule`` encodes it."""
 
 from __future__ import annotations
 
@@ -125,48 +126,44 @@ def test_rate_setter_validates(fw):
     assert fw.module.rate_hz == 905.0
 
 
+S, I, C, R = nm.MSG_CONFIG_SAMPLING, nm.MSG_CONFIG_IMU, nm.MSG_CONFIG_COMPASS, nm.MSG_RESET
+# (command, signals, expected ACK result, expected ACK VALUE): README "Frames and commands"
 COMMANDS = [
-    (nm.MSG_CONFIG_SAMPLING, {"TOKEN": 1, "RATE_HZ": 905}),
-    (nm.MSG_CONFIG_SAMPLING, {"TOKEN": 2, "RATE_HZ": 906}),
-    (nm.MSG_CONFIG_SAMPLING, {"TOKEN": 3, "RATE_HZ": 0}),
-    (nm.MSG_CONFIG_SAMPLING, {"TOKEN": 4, "RATE_HZ": 1}),
-    (nm.MSG_CONFIG_IMU, {"TOKEN": 5, "GYRO_RANGE": 2, "FILTER_TAPS_LOG2": 3, "BIAS_NULL": 1, "SMPL_PRD": 1}),
-    (nm.MSG_CONFIG_IMU, {"TOKEN": 6, "GYRO_RANGE": 3, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 1}),
-    (nm.MSG_CONFIG_IMU, {"TOKEN": 7, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 5, "BIAS_NULL": 0, "SMPL_PRD": 1}),
-    (nm.MSG_CONFIG_IMU, {"TOKEN": 8, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 0}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 9, "ACTION": 1, "ARG": 0}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 10, "ACTION": 2, "ARG": 0}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 11, "ACTION": 3, "ARG": 40}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 12, "ACTION": 3, "ARG": 41}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 13, "ACTION": 4, "ARG": -1800}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 14, "ACTION": 4, "ARG": 1801}),
-    (nm.MSG_CONFIG_COMPASS, {"TOKEN": 15, "ACTION": 7, "ARG": 0}),
-    (nm.MSG_RESET, {"TOKEN": 16, "MAGIC": 0x5A}),
+    (S, {"TOKEN": 1, "RATE_HZ": 905}, "accepted", 905),
+    (S, {"TOKEN": 2, "RATE_HZ": 906}, "out_of_range", 905),  # the rate in force, never clamped
+    (S, {"TOKEN": 3, "RATE_HZ": 0}, "out_of_range", 905),
+    (S, {"TOKEN": 4, "RATE_HZ": 1}, "accepted", 1),
+    (I, {"TOKEN": 5, "GYRO_RANGE": 2, "FILTER_TAPS_LOG2": 3, "BIAS_NULL": 1, "SMPL_PRD": 1}, "accepted", 75),
+    (I, {"TOKEN": 6, "GYRO_RANGE": 3, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 1}, "out_of_range", 75),
+    (I, {"TOKEN": 7, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 5, "BIAS_NULL": 0, "SMPL_PRD": 1}, "out_of_range", 75),
+    (I, {"TOKEN": 8, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 0}, "out_of_range", 75),
+    (C, {"TOKEN": 9, "ACTION": 1, "ARG": 0}, "accepted", 0),
+    (C, {"TOKEN": 10, "ACTION": 2, "ARG": 0}, "accepted", 0),
+    (C, {"TOKEN": 11, "ACTION": 3, "ARG": 40}, "accepted", 40),
+    (C, {"TOKEN": 12, "ACTION": 3, "ARG": 41}, "out_of_range", 41),
+    (C, {"TOKEN": 13, "ACTION": 4, "ARG": -1800}, "accepted", -1800),
+    (C, {"TOKEN": 14, "ACTION": 4, "ARG": 1801}, "out_of_range", 1801),
+    (C, {"TOKEN": 15, "ACTION": 7, "ARG": 0}, "unknown_action", 7),
+    (R, {"TOKEN": 16, "MAGIC": 0x5A}, "bad_magic", 0x5A),
 ]
 
 
-def test_commands_answer_exactly_like_the_emulation(fw):
-    """Same command, same MSG_ACK bytes, same compass text, same IMU writes."""
-    from rovnav_sim.navmodule_device import NavModuleDevice
-
-    emu = Rig(NavModuleDevice)
-    emu.module.boot()
-    fw.take(), emu.take()
-    fw.imu.writes.clear(), emu.imu.writes.clear()
-    for frame_id, signals in COMMANDS:
-        data = nm.encode(frame_id, signals)
-        fw.module.on_can_frame(frame_id, data)
-        emu.module.on_can_frame(frame_id, data)
-        assert fw.take() == emu.take(), signals
-    for short in (nm.MSG_RESET, nm.MSG_CONFIG_COMPASS, nm.MSG_CONFIG_IMU, nm.MSG_CONFIG_SAMPLING):
+def test_commands_answer_with_the_dbc_ack(fw):
+    """Each command: exactly one MSG_ACK, byte for byte; the compass text and IMU writes."""
+    fw.take()
+    fw.imu.writes.clear()
+    for frame_id, signals, result, value in COMMANDS:
+        fw.module.on_can_frame(frame_id, nm.encode(frame_id, signals))
+        assert fw.take() == [nm.encode_ack(signals["TOKEN"], frame_id, result, value)], signals
+    for short in (R, C, I, S):  # one byte: only the token
         fw.module.on_can_frame(short, b"\x21")
-        emu.module.on_can_frame(short, b"\x21")
-        assert fw.take() == emu.take()
-    assert fw.compass == emu.compass == [b"\x1bC\r", b"\x1bE\r", b"\x1bR40\r", b"\x1bD-1800\r"]
-    assert fw.imu.writes == emu.imu.writes
-    assert fw.module.rate_hz == emu.module.rate_hz == 1.0
-    assert fw.module.gyro_range_code == emu.module.gyro_range_code == 2
-    assert fw.module.commands_bad == emu.module.commands_bad == 4
+        assert fw.take() == [nm.encode_ack(0x21, short, "bad_length", 0)]
+    assert fw.compass == [b"\x1bC\r", b"\x1bE\r", b"\x1bR40\r", b"\x1bD-1800\r"]
+    # auto-null first, then SENS_AVG (range bits 10:8 = 1 for 75 deg/s, 2^3 taps), SMPL_PRD
+    assert fw.imu.writes == [(adis.GLOB_CMD, 0x0001), (adis.SENS_AVG, 0x0103), (adis.SMPL_PRD, 1)]
+    assert fw.module.rate_hz == 1.0
+    assert fw.module.gyro_range_code == 2
+    assert fw.module.commands_bad == 4
 
 
 def test_reset_goes_through_the_bootloader_to_a_new_hello(fw):

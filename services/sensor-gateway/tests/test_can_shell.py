@@ -225,3 +225,37 @@ def test_python_can_env_config_is_used_when_no_flags(zenoh_router, monkeypatch):
         gw.stop()
         shell.close()
         bus.shutdown()
+
+
+class GarblingBus(FlakyBus):
+    """A driver that raises ValueError on some lines, as python-can's slcan parser does."""
+
+    def __init__(self, channel, garble_every):
+        super().__init__(channel, fail_after=-1)
+        self.garble_every, self.calls = garble_every, 0
+
+    def recv(self, timeout=None):
+        self.calls += 1
+        if self.calls % self.garble_every == 0:
+            raise ValueError("invalid literal for int() with base 16: 'zz'")
+        return self.inner.recv(timeout)
+
+
+def test_garbled_lines_are_counted_without_reopening_the_bus(zenoh_router):
+    channel = f"gw-{uuid.uuid4().hex}"
+    shell = ServiceShell(SERVICE, SessionOptions(connect=[zenoh_router]))
+    gw = Gateway(shell, {"interface": "virtual", "channel": channel}, None, can_retry_s=0.02,
+                 bus_factory=lambda **kw: GarblingBus(kw["channel"], garble_every=2)).start()
+    bus = can.Bus(interface="virtual", channel=channel)
+    try:
+        assert wait_for(lambda: gw.can.connected)
+        for seq in range(5):
+            send_frames(bus, triplet(seq))
+        assert wait_for(lambda: gw.decoder.assembler.completed == 5)
+        c = gw.counters()["can"]
+        assert c["opens"] == 1 and c["frames_garbled"] >= 5
+        assert c["frames_corrupt"] >= c["frames_garbled"]
+    finally:
+        gw.stop()
+        shell.close()
+        bus.shutdown()

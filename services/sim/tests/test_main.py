@@ -14,12 +14,21 @@ from rovnav.keys import VehicleKeys
 from rovnav.messages import SimTruth, decode
 
 
+def free_port() -> int:
+    import socket
+
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return s.getsockname()[1]
+
+
 @pytest.fixture
 def sim_process(zenoh_router, port):
     env = dict(os.environ, PYTHONUNBUFFERED="1")
     proc = subprocess.Popen(
         [sys.executable, "-m", "rovnav_sim", "--connect", zenoh_router, "--can-port", "0",
-         "--icb-port", str(port), "--seed", "3", "--log-level", "WARNING"],
+         "--icb-port", str(port), "--camera-port", str(free_port()), "--seed", "3",
+         "--log-level", "WARNING"],
         env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE)
     yield proc
     if proc.poll() is None:
@@ -71,6 +80,15 @@ def test_truth_rpcs_liveliness_and_clean_shutdown(sim_process, session_factory):
             last = got[-1]
         assert last.x_m == pytest.approx(5.0, abs=0.5) and last.yaw_rad == pytest.approx(1.0, abs=0.01)
         assert last.current_north_m_s == 0.3
+
+        fault = keys.rpc("sim", "fault")
+        reply = rpc.call(session, fault, {"can_bad_frames": 2, "icb_garbage_bytes": 5})
+        assert reply["ok"] and reply["injected"] == {"can_garbage_lines": 0, "can_bad_frames": 2,
+                                                     "icb_garbage_bytes": 5}
+        assert reply["receivers"] == {"can_adapters": 0, "icb": False}  # nobody connected
+        for bad in ({"can_bad_frames": -1}, {"can_garbage_lines": 10001}, {"icb": 1}, {}):
+            refused = rpc.call(session, fault, bad)
+            assert not refused["ok"] and refused["error"], bad
     finally:
         sub.undeclare()
     sim_process.send_signal(signal.SIGINT)

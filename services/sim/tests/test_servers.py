@@ -104,21 +104,73 @@ def test_garbage_on_the_slcan_socket_is_survived(live):
         bus.shutdown()
 
 
-def test_a_new_slcan_connection_replaces_the_old(live):
-    first = open_bus(live)
+def test_the_can_bus_is_multi_drop(live):
+    """Two python-can adapters at once: both hear the module, each hears the other's frames
+    (not its own), the module obeys either, and one leaving affects nobody else."""
+    a, b = open_bus(live), open_bus(live)
     try:
-        recv_until(first, lambda m: m.arbitration_id == nm.NAV_ACCEL)
-        second = open_bus(live)
-        try:
-            recv_until(second, lambda m: m.arbitration_id == nm.NAV_GYRO)
-            assert live.can.counters()["connections"] == 2
-        finally:
-            second.shutdown()
+        recv_until(a, lambda m: m.arbitration_id == nm.NAV_ACCEL)
+        recv_until(b, lambda m: m.arbitration_id == nm.NAV_ACCEL)
+        assert live.can.counters()["clients"] == 2
+        frame_id, data = nm.encode_config_sampling(61, 50)
+        a.send(can.Message(arbitration_id=frame_id, data=data, is_extended_id=False))
+        relayed, seen_b = recv_until(b, lambda m: m.arbitration_id == frame_id)
+        assert bytes(relayed.data) == data
+        ack_b, _ = recv_until(b, lambda m: m.arbitration_id == nm.MSG_ACK)
+        ack_a, seen_a = recv_until(a, lambda m: m.arbitration_id == nm.MSG_ACK)
+        assert nm.decode_ack(bytes(ack_a.data)).token == nm.decode_ack(bytes(ack_b.data)).token == 61
+        assert frame_id not in [m.arbitration_id for m in seen_a]  # no echo of its own frame
+        assert live.world.navmodule.rate_hz == 50
+        b.shutdown()
+        b = None
+        assert wait(lambda: live.can.counters()["clients"] == 1)
+        _, seen = recv_until(a, lambda m: m.arbitration_id == nm.NAV_AUX)
+        asm = nm.TripletAssembler()
+        start = time.monotonic()
+        while time.monotonic() - start < 0.5:
+            msg = a.recv(0.05)
+            if msg is not None:
+                asm.feed(msg.arbitration_id, bytes(msg.data), msg.timestamp)
+        assert asm.completed >= 20 and asm.frames_corrupt == 0  # 50 Hz, undisturbed
     finally:
-        try:
-            first.shutdown()
-        except can.CanError:
-            pass  # its socket was closed by the device side
+        a.shutdown()
+        if b is not None:
+            b.shutdown()
+
+
+def test_each_adapter_has_its_own_state(live):
+    bus = open_bus(live)
+    try:
+        with socket.create_connection(("127.0.0.1", live.can.port), timeout=2.0) as raw:
+            raw.settimeout(0.3)
+            raw.sendall(b"S8\r")  # its own bitrate, accepted while the other adapter is open
+            assert raw.recv(100) == b"\r"
+            recv_until(bus, lambda m: m.arbitration_id == nm.NAV_GYRO)
+            time.sleep(0.1)
+            with pytest.raises(socket.timeout):  # closed: hears no bus traffic
+                raw.recv(100)
+            assert wait(lambda: len(live.can.adapters()) == 2)
+            states = sorted((s["open"], s["bitrate_code"]) for s in live.can.adapters().values())
+            assert states == [(False, "8"), (True, "5")]
+            raw.sendall(b"Z1\rO\r")
+            buf = b""
+            end = time.monotonic() + 2.0
+            while buf.count(b"\r") < 6 and time.monotonic() < end:
+                buf += raw.recv(4096)
+            line = [ln for ln in buf.split(b"\r") if ln.startswith(b"t101")][0]
+            assert len(line) == 5 + 12 + 4  # this adapter asked for timestamps
+        recv_until(bus, lambda m: m.arbitration_id == nm.NAV_AUX)  # unaffected by it leaving
+    finally:
+        bus.shutdown()
+
+
+def wait(pred, timeout_s=2.0):
+    end = time.monotonic() + timeout_s
+    while time.monotonic() < end:
+        if pred():
+            return True
+        time.sleep(0.01)
+    return pred()
 
 
 def exchange(port: serial.Serial, command: bytes) -> bytes:

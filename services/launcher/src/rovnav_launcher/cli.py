@@ -6,6 +6,7 @@
     rovnav replay FILE.mcap [--speed X] [--loop]                       publish them again
     rovnav mission run ...                                             rovnav_lab.mission
     rovnav navmodule ...                                               rovnav_gateway.navmodule_cli
+    rovnav navmodule flash FILE.hex [--interface I --channel C]        firmware/tools/rovnav_flash.py
     rovnav compose [--hardware] [--check FILE]                         docker compose files
 """
 
@@ -13,8 +14,10 @@ from __future__ import annotations
 
 import argparse
 import importlib
+import importlib.util
 import os
 import sys
+from pathlib import Path
 from typing import Callable
 
 from rovnav.errors import ConfigError
@@ -34,7 +37,8 @@ HELP = {
     "record": "record rov/** samples into an MCAP file",
     "replay": "publish a recording again with its original timing",
     "mission": "lockstep mission runs (rovnav mission run ...)",
-    "navmodule": "commands to the navigation module through the gateway",
+    "navmodule": "commands to the navigation module through the gateway; "
+                 "`navmodule flash FILE.hex` programs it over CAN",
     "compose": "print or check the docker compose file generated from the service table",
 }
 
@@ -50,6 +54,54 @@ def delegate(command: str, argv: list[str]) -> int:
         return 2
     func: Callable[[list[str]], int] = getattr(module, func_name)
     return int(func(argv) or 0)
+
+
+def firmware_dir() -> Path:
+    """``$ROVNAV_FIRMWARE_DIR``, else ``firmware/`` of the repository this launcher runs from."""
+    env = os.environ.get("ROVNAV_FIRMWARE_DIR")
+    if env:
+        return Path(env)
+    return Path(__file__).resolve().parents[4] / "firmware"
+
+
+def load_flasher(fw: Path | None = None):
+    """``tools/rovnav_flash.py`` of the firmware folder, loaded by path (a tool, not a package).
+    ConfigError when it is not there."""
+    fw = firmware_dir() if fw is None else fw
+    path = fw / "tools" / "rovnav_flash.py"
+    if not path.is_file():
+        raise ConfigError(f"the flasher {path} is not there; set ROVNAV_FIRMWARE_DIR to the "
+                          "repository's firmware/ folder")
+    spec = importlib.util.spec_from_file_location("rovnav_flash", path)
+    if spec is None or spec.loader is None:
+        raise ConfigError(f"cannot load {path}")
+    module = importlib.util.module_from_spec(spec)
+    sys.modules["rovnav_flash"] = module  # dataclasses look their module up by name
+    try:
+        spec.loader.exec_module(module)
+    except ImportError as err:
+        sys.modules.pop("rovnav_flash", None)
+        raise ConfigError(f"{path} needs {err.name} (pip install python-can cantools)") from err
+    return module
+
+
+def flash_main(argv: list[str]) -> int:
+    """``rovnav navmodule flash FILE.hex ...``: ``rovnav_flash.main``. A relative FILE that is
+    not found from the current folder is also looked for in the firmware folder, so
+    ``build/avr/navmodule.hex`` works from anywhere in the checkout."""
+    fw = firmware_dir()
+    try:
+        flasher = load_flasher(fw)
+    except ConfigError as err:
+        print(f"rovnav navmodule flash: {err}", file=sys.stderr)
+        return 2
+    argv = list(argv)
+    for i, arg in enumerate(argv):
+        if not arg.startswith("-"):
+            if not Path(arg).exists() and not Path(arg).is_absolute() and (fw / arg).exists():
+                argv[i] = str(fw / arg)
+            break
+    return int(flasher.main(argv) or 0)
 
 
 def _folder(package: str) -> str:
@@ -128,6 +180,8 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
+    if argv[:2] == ["navmodule", "flash"]:
+        return flash_main(argv[2:])
     if argv and argv[0] in DELEGATED:
         return delegate(argv[0], argv[1:])
     if argv and argv[0] == "run":

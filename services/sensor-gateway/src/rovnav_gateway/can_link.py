@@ -21,6 +21,7 @@ from rovnav.messages import NavModuleAck, NavModuleSample
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 
 RECV_TIMEOUT_S = 0.2
+MAX_GARBLED_IN_A_ROW = 1000  # then the link is reopened: it carries nothing but garbage
 RETRY_S = 1.0
 
 
@@ -121,6 +122,7 @@ class CanLink:
         self.frames_received = 0
         self.frames_sent = 0
         self.frames_ignored = 0  # error, remote and extended-id frames
+        self.frames_garbled = 0  # lines the adapter's driver could not parse (slcan garbage)
         self.opens = 0
         self.failures = 0
         self.last_error = ""
@@ -158,7 +160,7 @@ class CanLink:
     def counters(self) -> dict:
         return {"connected": self.connected, "bus": self.bus_kwargs or "python-can config",
                 "frames_received": self.frames_received, "frames_sent": self.frames_sent,
-                "frames_ignored": self.frames_ignored, "opens": self.opens, "failures": self.failures,
+                "frames_ignored": self.frames_ignored, "frames_garbled": self.frames_garbled, "opens": self.opens, "failures": self.failures,
                 "last_error": self.last_error, **self.decoder.counters()}
 
     # --- receive thread ------------------------------------------------------------------
@@ -179,8 +181,20 @@ class CanLink:
 
     def _receive(self, bus: can.BusABC) -> None:
         feed, stop, clock = self.decoder.feed, self._stop, self.clock
+        garbled_in_a_row = 0
         while not stop.is_set():
-            msg = bus.recv(RECV_TIMEOUT_S)
+            try:
+                msg = bus.recv(RECV_TIMEOUT_S)
+            except ValueError:
+                # python-can's slcan parser raises on a garbled line; the link itself is fine,
+                # so count it and read on (a link that yields nothing but garbage is reopened)
+                self.frames_garbled += 1
+                self.decoder.count_garbled()
+                garbled_in_a_row += 1
+                if garbled_in_a_row >= MAX_GARBLED_IN_A_ROW:
+                    raise
+                continue
+            garbled_in_a_row = 0
             if msg is None:
                 continue
             self.frames_received += 1
@@ -188,8 +202,7 @@ class CanLink:
                 self.frames_ignored += 1
                 continue
             # The adapter's receive timestamp (kernel/hardware for socketcan, pcan, kvaser) is
-            # steadier than our own clock after a thread stall, and the assembler infers lost
-            # 16-sample wraps from arrival gaps.
+            # steadier than our own clock after a thread stall.
             out = feed(msg.arbitration_id, msg.data, msg.timestamp or clock())
             if out is None:
                 continue

@@ -29,6 +29,7 @@ class NavModuleDecoder:
         self.hellos = 0
         self.frames_bad_ack = 0  # MSG_ACK / MSG_HELLO frames with a wrong length or content
         self.frames_unknown = 0  # ids that are neither triplet, ack nor hello
+        self.frames_garbled = 0  # lines the CAN adapter's driver could not parse at all
 
     def set_surface_pa(self, surface_pa: float) -> None:
         """Use ``surface_pa`` (Pa, absolute) for ``depth_m`` from now on."""
@@ -51,6 +52,10 @@ class NavModuleDecoder:
         self.frames_unknown += 1
         return None
 
+    def count_garbled(self) -> None:
+        """A frame the adapter's driver could not parse (counted among ``frames_corrupt``)."""
+        self.frames_garbled += 1
+
     def _sample(self, raw: nm.RawTriplet, t: float) -> NavModuleSample | None:
         try:
             fields = nm.scale_triplet(raw, self.scaling)
@@ -59,7 +64,8 @@ class NavModuleDecoder:
             return None
         a = self.assembler
         return NavModuleSample(t=t, seq=0, triplets_dropped=a.triplets_dropped,
-                               frames_corrupt=a.frames_corrupt + self.frames_bad_ack,
+                               frames_corrupt=a.frames_corrupt + self.frames_bad_ack
+                               + self.frames_garbled,
                                frames_orphaned=a.frames_orphaned, **fields)
 
     def _ack(self, data: bytes | bytearray, t: float) -> NavModuleAck | None:
@@ -93,7 +99,7 @@ class NavModuleDecoder:
     def counters(self) -> dict:
         """Cumulative counters for the ``status`` RPC."""
         c = self.assembler.counters()
-        c["frames_corrupt"] += self.frames_bad_ack
+        c["frames_corrupt"] += self.frames_bad_ack + self.frames_garbled
         c.update(acks=self.acks, hellos=self.hellos, frames_unknown=self.frames_unknown,
                  surface_pa=self.scaling.surface_pa)
         return c

@@ -32,9 +32,6 @@ class SimConfig:
     compass_noise: bool = param(True, help="OS4000-T 1.5 deg rms noise")
     compass_rate_hz: float = param(10.0, unit="Hz", min=1.0, max=40.0)
     pressure_noise: bool = param(True, help="pressure noise and speed-induced error")
-    navmodule: str = param("python", choices=("python", "firmware"),
-                           help="module implementation: Python emulation or the C firmware "
-                                "built for the host (firmware_module.py)")
     navmodule_rate_hz: float = param(100.0, unit="Hz", min=1.0, max=905.0,
                                      help="master routine rate at boot")
     plant_dt_s: float = param(0.001, unit="s", min=1e-4, max=0.01, help="integration step")

@@ -1,12 +1,12 @@
 """The real navigation-module firmware, compiled for the host, as a simulated device.
 
-:class:`FirmwareNavModule` has the interface of :class:`rovnav_sim.navmodule_device.NavModuleDevice`
-(the Python emulation) but runs the C application and bootloader from ``firmware/src`` through
+:class:`FirmwareNavModule` is the simulator's navigation module (``World`` always uses it): it
+runs the C application and bootloader from ``firmware/src`` through
 ``firmware/build/host/libnavmodule.so`` (ctypes), so the simulator exercises the code that is
 flashed into the AT90CAN32: pipelined SPI reads of the IMU register model, the ``$C`` parser,
 the DBC-generated frame packing, every command, the watchdog reset and the CAN bootloader.
 
-Differences from the emulation, both those of the real module: after MSG_RESET the module sits
+As on the real module, after MSG_RESET the module sits
 in the bootloader's programming mode (BL_STATUS READY frames, ids 0x7E0..) for 3 s of ticks
 before MSG_HELLO; ``rovnav_flash`` can program it then. With ``storage_path`` the bootloader's
 flash and EEPROM live in a file (programmed bytes are stored and CRC-checked at every boot; the
@@ -19,6 +19,7 @@ at a time); callbacks run inside that lock and may call back into a module.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import fcntl
 import logging
@@ -26,7 +27,7 @@ import os
 import subprocess
 import threading
 from pathlib import Path
-from typing import Callable, Protocol
+from typing import Callable, Iterator, Protocol
 
 from rovnav.errors import ConfigError, LinkError
 
@@ -79,19 +80,44 @@ def _stale(lib: Path, fw: Path) -> bool:
     return any(p.stat().st_mtime > built for p in sources)
 
 
+@contextlib.contextmanager
+def _build_lock(lib: Path) -> Iterator[None]:
+    """Exclusive across processes: parallel test processes and services may start at once;
+    one builds, the others wait and reuse what it built."""
+    try:
+        lib.parent.mkdir(parents=True, exist_ok=True)
+        lock = open(lib.parent / ".build.lock", "w")  # noqa: SIM115 - closed by the with below
+    except OSError as err:
+        # a read-only install (the image builds the library when it is made): nobody builds
+        # here, so there is nothing to lock against; a stale library still fails in make
+        log.debug("no build lock in %s (%s): using the library as installed", lib.parent, err)
+        yield
+        return
+    with lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        try:
+            yield
+        finally:
+            fcntl.flock(lock, fcntl.LOCK_UN)
+
+
+def _build_if_stale(fw: Path, lib: Path) -> None:
+    if not (fw / "Makefile").exists():
+        raise LinkError(f"firmware sources not found at {fw} (set ROVNAV_FIRMWARE_DIR)")
+    if _stale(lib, fw):
+        try:
+            proc = subprocess.run(["make", "-C", str(fw), "host-lib"], capture_output=True, text=True)
+        except OSError as err:
+            raise LinkError(f"cannot run make to build {lib}: {err}") from err
+        if proc.returncode != 0:
+            raise LinkError(f"building {lib} failed:\n{proc.stdout}\n{proc.stderr}")
+
+
 def ensure_library() -> Path:
     """Build ``libnavmodule.so`` if it is missing or stale; its path. LinkError on failure."""
     fw, lib = firmware_dir(), library_path()
-    if not (fw / "Makefile").exists():
-        raise LinkError(f"firmware sources not found at {fw} (set ROVNAV_FIRMWARE_DIR)")
-    lib.parent.mkdir(parents=True, exist_ok=True)
-    # parallel test processes may ask at once: one builds, the others wait and reuse it
-    with open(lib.parent / ".build.lock", "w") as lock:
-        fcntl.flock(lock, fcntl.LOCK_EX)
-        if _stale(lib, fw):
-            proc = subprocess.run(["make", "-C", str(fw), "host-lib"], capture_output=True, text=True)
-            if proc.returncode != 0:
-                raise LinkError(f"building {lib} failed:\n{proc.stdout}\n{proc.stderr}")
+    with _build_lock(lib):
+        _build_if_stale(fw, lib)
     return lib
 
 
@@ -99,7 +125,14 @@ def _load() -> ctypes.CDLL:
     global _LIB
     with _LOCK:
         if _LIB is None:
-            lib = ctypes.CDLL(str(ensure_library()))
+            fw, path = firmware_dir(), library_path()
+            # loaded under the build lock too: no other process replaces it meanwhile
+            with _build_lock(path):
+                _build_if_stale(fw, path)
+                try:
+                    lib = ctypes.CDLL(str(path))
+                except OSError as err:
+                    raise LinkError(f"cannot load {path}: {err}") from err
             lib.nmh_create.restype = ctypes.c_void_p
             lib.nmh_create.argtypes = [_SPI, _ADC, _CAN, _UART, ctypes.c_void_p]
             for name in ("nmh_destroy", "nmh_tick"):
@@ -160,7 +193,8 @@ class _SpiBridge:
 
 
 class FirmwareNavModule:
-    """The firmware as a device: same interface as ``NavModuleDevice``.
+    """The firmware as a device: ``boot``, ``tick``, ``on_can_frame``, ``on_compass_bytes``,
+    ``rate_hz``, plus inspection (``mode``, ``counters``, flash and EEPROM).
 
     ``imu``: ``read(addr) -> word``, ``write(addr, value)``; ``read_adc() -> counts`` (0..1023);
     ``send_frame(frame_id, data)``; ``send_compass(data)``. ``storage_path``: file for the

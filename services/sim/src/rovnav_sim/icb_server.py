@@ -39,6 +39,11 @@ class IcbServer:
     def stop(self) -> None:
         self._server.stop()
 
+    def inject(self, data: bytes) -> bool:
+        """Write ``data`` into the reply stream as line noise (fault injection); False if no
+        PC is connected. Never inside a reply: each send is whole."""
+        return self._server.send(bytes(data))
+
     def _on_connect(self) -> None:
         self._line_free_t = 0.0
         if self._on_connect_cb is not None:

@@ -1,11 +1,12 @@
 """Real-time shell around :class:`World`: paces it against the wall clock (times ``speed``),
 moves CAN frames over the SLCAN server and RS-232 bytes over the ICB server, publishes truth
-and serves the ``environment`` and ``reset`` RPCs. All world access holds one lock, because the
+and serves the ``environment``, ``reset`` and ``fault`` RPCs. All world access holds one lock, because the
 servers call in from their own threads."""
 
 from __future__ import annotations
 
 import logging
+import random
 import threading
 import time
 from typing import Callable
@@ -13,6 +14,7 @@ from typing import Callable
 from rovnav.errors import RequestError
 
 from rovnav_sim.config import SimConfig
+from rovnav_sim.faults import parse_fault_request
 from rovnav_sim.icb_server import IcbServer
 from rovnav_sim.slcan_server import SlcanServer
 from rovnav_sim.world import World
@@ -42,6 +44,9 @@ class LiveSim:
         self._sim0 = 0.0
         self._next_truth_wall = 0.0
         self._publish: Callable[[dict], None] | None = None
+        # its own stream: injecting faults never changes the world's noise
+        self._fault_rng = random.Random(config.seed ^ 0xFA17)
+        self._fault_lock = threading.Lock()
 
     # --- from the server threads -----------------------------------------------------------
     def _on_can_frame(self, frame_id: int, data: bytes) -> None:
@@ -111,3 +116,17 @@ class LiveSim:
         with self.lock:
             self.world.reset_pose(**pose)
         return {"pose": pose}
+
+    def handle_fault(self, request: dict | None) -> dict:
+        """Inject line noise (``faults.parse_fault_request``); the counts, and how many open
+        SLCAN adapters / ICB clients received them."""
+        counts = parse_fault_request(request)
+        with self._fault_lock:
+            rng = self._fault_rng
+            can_lines = self.can.inject_garbage_lines(counts["can_garbage_lines"], rng)
+            can_frames = self.can.inject_bad_frames(counts["can_bad_frames"], rng)
+            n = counts["icb_garbage_bytes"]
+            icb = self.icb.inject(bytes(rng.randrange(256) for _ in range(n))) if n else False
+        log.info("fault injected: %s", counts)
+        return {"injected": counts,
+                "receivers": {"can_adapters": max(can_lines, can_frames), "icb": bool(icb)}}

@@ -73,6 +73,7 @@ def main(argv: list[str] | None = None) -> int:
             truth_pub = shell.publisher(shell.keys.sim_truth)
             shell.rpc("environment", live.handle_environment)
             shell.rpc("reset", live.handle_reset)
+            shell.rpc("fault", live.handle_fault)
             live.start(truth_pub.put)
             camera = None
             try:

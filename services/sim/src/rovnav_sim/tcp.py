@@ -1,6 +1,7 @@
-"""A TCP port that behaves like one serial device: one client at a time, a new connection
-replaces the old one. Used for the SLCAN adapter and the ICB's RS-232 (pyserial
-``socket://HOST:PORT`` on the other side)."""
+"""TCP ports for the simulated devices. :class:`SingleClientServer` behaves like one serial
+device (one client at a time, a new connection replaces the old one): the ICB's RS-232, pyserial
+``socket://HOST:PORT`` on the other side. :class:`MultiClientServer` takes several clients at
+once, each its own device: the adapters on the multi-drop CAN bus."""
 
 from __future__ import annotations
 
@@ -128,5 +129,144 @@ class SingleClientServer:
             self._thread.join(timeout=2.0)
         with self._lock:
             self._drop_locked()
+        self._listener.close()
+        self._sel.close()
+
+
+class _Client:
+    __slots__ = ("sock", "addr", "send_lock")
+
+    def __init__(self, sock: socket.socket, addr):
+        self.sock, self.addr = sock, addr
+        self.send_lock = threading.Lock()
+
+
+class MultiClientServer:
+    """A TCP port several clients use at once, each with its own id (a multi-drop bus: every
+    client is one adapter on it). ``on_connect(cid)``, ``on_data(cid, bytes)`` and
+    ``on_disconnect(cid)`` run in the server thread; ``send(cid, data)`` is thread-safe, and a
+    client whose socket fails is dropped without affecting the others."""
+
+    def __init__(self, name: str, host: str, port: int, on_data: Callable[[int, bytes], None],
+                 on_connect: Callable[[int], None] | None = None,
+                 on_disconnect: Callable[[int], None] | None = None):
+        self.name = name
+        self.log = logging.getLogger(f"rovnav.sim.{name}")
+        self._on_data, self._on_connect, self._on_disconnect = on_data, on_connect, on_disconnect
+        self._lock = threading.Lock()  # the client map; each client's writes have their own lock
+        self._clients: dict[int, _Client] = {}
+        self._next_id = 1
+        self._stop = threading.Event()
+        self.connections = 0
+        self.handler_errors = 0
+        self.bytes_in = 0
+        self.bytes_out = 0
+        try:
+            self._listener = socket.create_server((host, port), reuse_port=False)
+        except OSError as err:
+            raise LinkError(f"{name}: cannot listen on {host}:{port}: {err}") from err
+        self._listener.setblocking(False)
+        self.host, self.port = self._listener.getsockname()[:2]
+        self._sel = selectors.DefaultSelector()
+        self._sel.register(self._listener, selectors.EVENT_READ)
+        self._thread = threading.Thread(target=self._run, name=f"sim-{name}", daemon=True)
+
+    def clients(self) -> list[int]:
+        with self._lock:
+            return list(self._clients)
+
+    @property
+    def connected(self) -> bool:
+        with self._lock:
+            return bool(self._clients)
+
+    def start(self) -> "MultiClientServer":
+        self._thread.start()
+        return self
+
+    def send(self, cid: int, data: bytes) -> bool:
+        """Write to one client; False if it is gone (or goes now: it is dropped)."""
+        with self._lock:
+            client = self._clients.get(cid)
+        if client is None:
+            return False
+        try:
+            with client.send_lock:
+                client.sock.sendall(data)
+        except OSError as err:
+            self.log.info("client %d write failed: %s", cid, err)
+            self._drop(cid)
+            return False
+        self.bytes_out += len(data)
+        return True
+
+    def _drop(self, cid: int) -> None:
+        with self._lock:
+            client = self._clients.pop(cid, None)
+            if client is None:
+                return
+            try:
+                self._sel.unregister(client.sock)
+            except (KeyError, ValueError):
+                pass
+        client.sock.close()
+        self.log.info("client %d (%s) disconnected", cid, client.addr)
+        if self._on_disconnect is not None:
+            self._safe(self._on_disconnect, cid)
+
+    def _accept(self) -> None:
+        try:
+            conn, addr = self._listener.accept()
+        except OSError:
+            return
+        conn.setblocking(True)
+        conn.settimeout(2.0)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        with self._lock:
+            cid = self._next_id
+            self._next_id += 1
+            self._clients[cid] = _Client(conn, addr)
+            self._sel.register(conn, selectors.EVENT_READ, cid)
+            self.connections += 1
+        self.log.info("client %d (%s) connected", cid, addr)
+        if self._on_connect is not None:
+            self._safe(self._on_connect, cid)
+
+    def _safe(self, fn: Callable, *args) -> None:
+        try:
+            fn(*args)
+        except Exception:  # noqa: BLE001 - a bad client must never stop the device
+            self.handler_errors += 1
+            self.log.exception("%s handler failed", self.name)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                events = self._sel.select(timeout=0.1)
+            except (OSError, ValueError):
+                if self._stop.is_set():
+                    return
+                continue
+            for key, _ in events:
+                if key.fileobj is self._listener:
+                    self._accept()
+                    continue
+                cid = key.data
+                try:
+                    data = key.fileobj.recv(4096)
+                except OSError:
+                    data = b""
+                if not data:
+                    self._drop(cid)
+                    continue
+                self.bytes_in += len(data)
+                self._safe(self._on_data, cid, data)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        for cid in self.clients():
+            self._drop(cid)
         self._listener.close()
         self._sel.close()

@@ -1,5 +1,8 @@
 """The lockstep world: plant + sensors + navigation module + ICB, advanced by ``step``.
 
+The navigation module is the real firmware compiled for the host
+(:class:`rovnav_sim.firmware_module.FirmwareNavModule`, software in the loop).
+
 Pure and deterministic for a seed: no wall clock, no I/O. The headless mission runner calls
 ``step``/``can_receive``/``icb_exchange`` directly; the live shell (``main.py``) does the same
 from its real-time loop and moves the bytes over TCP.
@@ -16,8 +19,8 @@ from rovnav.protocol import pressure, rovcom
 from rovnav.protocol.frames import r_body_from_sensor, wrap_pi
 
 from rovnav_sim.config import SimConfig
+from rovnav_sim.firmware_module import FirmwareNavModule
 from rovnav_sim.icb_device import IcbDevice
-from rovnav_sim.navmodule_device import NavModuleDevice
 from rovnav_sim.plant import Environment, Plant, PlantParams, PlantState
 from rovnav_sim.sensors import Adis16354Registers, Os4000Compass, PressureSensor, SensorNoise
 from rovnav_sim.tether import TetherParams
@@ -64,19 +67,13 @@ class World:
         self._r_body_from_sensor = r_body_from_sensor()
         self.t = 0.0
         self._out: list[tuple[float, int, bytes]] = []
-        self.navmodule = self._make_navmodule(config.navmodule)
+        # software in the loop: the module is the C firmware, built for the host
+        self.navmodule = FirmwareNavModule(self.imu, self._read_adc, self._emit, self.compass.receive)
         self.icb = IcbDevice(self._icb_sense, control_window_s=config.icb_control_window_s)
         self.navmodule.boot()
         if config.navmodule_rate_hz != self.navmodule.rate_hz:
             self.navmodule.rate_hz = config.navmodule_rate_hz  # the module's stored setting
         self._next_tick_t = 1.0 / self.navmodule.rate_hz
-
-    def _make_navmodule(self, kind: str) -> Any:
-        if kind == "firmware":
-            # imported here: it builds and loads the C library, only wanted when chosen
-            from rovnav_sim.firmware_module import FirmwareNavModule
-            return FirmwareNavModule(self.imu, self._read_adc, self._emit, self.compass.receive)
-        return NavModuleDevice(self.imu, self._read_adc, self._emit, self.compass.receive)
 
     # --- device callbacks ----------------------------------------------------------------
     def _emit(self, frame_id: int, data: bytes) -> None:

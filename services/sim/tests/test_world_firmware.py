@@ -1,4 +1,5 @@
-"""Navigation-module emulation: triplets at the rate with SEQ, commands acked or refused, reset."""
+"""The world drives the real firmware (software in the loop): triplets at the rate with SEQ,
+commands acked or refused, reset through the bootloader."""
 
 import pytest
 
@@ -67,9 +68,21 @@ def test_reset_needs_the_magic_then_reboots_to_defaults():
     w.can_receive(*nm.encode_reset(4))
     frames = w.take_frames()
     assert acks(frames)[0].result == "accepted" and acks(frames)[0].token == 4
-    assert frames[-1][1] == nm.MSG_HELLO and nm.decode(nm.MSG_HELLO, frames[-1][2])["RESET_CAUSE"] == 8
-    trs, _ = triplets(w.step(0.1))
-    assert trs[0].seq == 0 and len(trs) == 10  # defaults again: 100 Hz
+    # the watchdog reset lands in the bootloader: READY, no triplets, for 3 s
+    assert [i for _, i, _ in frames] == [nm.MSG_ACK, 0x7E1] and frames[1][2][0] == 1
+    assert w.navmodule.mode == "bootloader"
+    frames = w.step(2.9)
+    assert {i for _, i, _ in frames} == {0x7E1} and w.navmodule.mode == "bootloader"
+    frames = w.step(0.2)
+    hello_at = [k for k, (_, i, _) in enumerate(frames) if i == nm.MSG_HELLO]
+    assert len(hello_at) == 1
+    hello_t, _, hello = frames[hello_at[0]]
+    assert nm.decode(nm.MSG_HELLO, hello)["RESET_CAUSE"] == 8
+    assert hello_t == pytest.approx(0.8 + 3.0, abs=0.03)
+    trs, _ = triplets(frames[hello_at[0] + 1:] + w.step(0.1))
+    assert trs[0].seq == 0  # the application starts afresh, with its defaults: 100 Hz
+    assert trs[1].t - trs[0].t == pytest.approx(0.01, abs=1e-6)
+    assert w.navmodule.rate_hz == 100
 
 
 def test_bad_length_and_foreign_frames():
@@ -160,12 +173,8 @@ def test_lockstep_runs_much_faster_than_real_time():
     assert time.perf_counter() - t0 < 6.0
 
 
-@pytest.mark.slow
-def test_the_world_drives_the_real_firmware_through_the_same_interface():
-    try:
-        w = world(navmodule="firmware", navmodule_rate_hz=50)
-    except (OSError, RuntimeError, ValueError) as err:  # no host toolchain: nothing to drive
-        pytest.skip(f"firmware library unavailable: {err}")
+def test_rate_from_config_and_out_of_range_refused():
+    w = world(navmodule_rate_hz=50)
     frames = w.step(2.0)
     assert frames[0][1] == nm.MSG_HELLO
     trs, asm = triplets(frames[1:])
@@ -174,3 +183,7 @@ def test_the_world_drives_the_real_firmware_through_the_same_interface():
     w.can_receive(*nm.encode_config_sampling(1, 906))
     (ack,) = acks(w.take_frames())
     assert ack.result == "out_of_range" and ack.value == 50
+    # what the firmware answers is the DBC's MSG_ACK, byte for byte
+    w.can_receive(*nm.encode_config_sampling(2, 200))
+    assert [(i, d) for _, i, d in w.take_frames()] == [
+        nm.encode_ack(2, nm.MSG_CONFIG_SAMPLING, "accepted", 200)]
