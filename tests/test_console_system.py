@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 import re
+import os
 import time
 from pathlib import Path
 
@@ -24,7 +25,10 @@ CHROMIUM = "/usr/bin/chromium"
 ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
         "--disable-component-update", "--disable-sync"]
 PASSWORD = "system-test-operator"
-SCREENSHOT = Path(__file__).resolve().parents[1] / "docs" / "console.png"
+# Saved beside the tests (git ignores it); ROVNAV_UPDATE_DOCS=1 refreshes the README's picture.
+SCREENSHOT = (Path(__file__).resolve().parents[1] / "docs" / "console.png"
+              if os.environ.get("ROVNAV_UPDATE_DOCS") == "1"
+              else Path(__file__).resolve().parent / "artifacts" / "console-system.png")
 SERVICES = {"sim", "sensor-gateway", "estimator", "pilot", "video", "console"}
 MAP_SCALE_PX_M = 20.0  # the map's initial zoom (map.js), centred on the origin
 
