@@ -18,14 +18,14 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import subprocess
+import sys
 import tempfile
 import threading
 import time
 from pathlib import Path
 
-import numpy as np
-
-from rovnav.messages import EstimatorState, IcbStatus, decode
+from rovnav.messages import IcbStatus, decode
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
 from rovnav.session import SessionOptions, open_session
@@ -74,73 +74,27 @@ class Feeder(threading.Thread):
             time.sleep(0.001)
 
 
-class StateProbe:
-    """Counts estimator states and their latency from the gateway's receipt stamp."""
-
-    def __init__(self) -> None:
-        self.latencies_s: list[float] = []
-        self.count = 0
-        self.last_seq: int | None = None
-        self.seq_gaps = 0
-        self.dropped_at_gateway: int | None = None
-        self._lock = threading.Lock()
-        self.recording = False
-
-    def on_sample(self, sample) -> None:
-        now = time.time()
-        try:
-            st = decode(EstimatorState, sample.payload.to_bytes())
-        except ValueError:
-            return
-        with self._lock:
-            if not self.recording:
-                return
-            self.count += 1
-            if self.last_seq is not None and st.seq != self.last_seq + 1:
-                self.seq_gaps += max(0, st.seq - self.last_seq - 1)
-            self.last_seq = st.seq
-            self.latencies_s.append(now - st.source_t)
-
-    def start(self) -> None:
-        with self._lock:
-            self.latencies_s, self.count, self.last_seq, self.seq_gaps = [], 0, None, 0
-            self.recording = True
-
-    def stop(self) -> dict:
-        with self._lock:
-            self.recording = False
-            lat = np.asarray(self.latencies_s) * 1e3
-        return {"states": self.count, "seq_gaps": self.seq_gaps,
-                "latency_p50_ms": float(np.percentile(lat, 50)) if lat.size else math.nan,
-                "latency_p99_ms": float(np.percentile(lat, 99)) if lat.size else math.nan,
-                "latency_max_ms": float(lat.max()) if lat.size else math.nan}
-
-
 class Pipeline:
-    """Router (in this process), SLCAN + ICB devices, gateway and estimator processes."""
+    """The deployed topology: ``rovnav up --only sensor-gateway,estimator`` (router in the
+    launcher's process, each service its own process) against this process's SLCAN and ICB
+    devices; latency is measured by a probe in yet another process."""
 
     def __init__(self, logdir: Path):
+        self.logdir = logdir
         self.endpoint = f"tcp/127.0.0.1:{free_port()}"
-        self.router = open_session(SessionOptions(mode="router", connect=[], listen=[self.endpoint]))
-        self.session = open_session(SessionOptions(mode="client", connect=[self.endpoint]))
         self.slcan = SlcanServer("127.0.0.1", free_port(), on_frame=lambda fid, d: None).start()
         # the simulator's own ICB behaviour (computer-control entry, polling, resync)
         self._icb_device = IcbDevice(lambda: (90.0, 0.5))
         self._t0 = time.monotonic()
         self.icb = IcbServer("127.0.0.1", free_port(), self._icb_receive,
                              on_connect=lambda: self._icb_device.power_on(self._now())).start()
-        common = ["--connect", self.endpoint]
-        self.gateway = ServiceProcess("rovnav_gateway", [
-            "--can-interface", "slcan", "--can-channel", f"socket://127.0.0.1:{self.slcan.port}",
-            "--can-bitrate", "250000", "--can-option", "sleep_after_open=0",
-            "--serial", f"socket://127.0.0.1:{self.icb.port}", *common], str(logdir / "gateway.log"))
-        self.estimator = ServiceProcess("rovnav_estimator", common, str(logdir / "estimator.log"))
-        self.probe = StateProbe()
+        self.up = ServiceProcess("rovnav_launcher", [
+            "up", "--only", "sensor-gateway,estimator", "--listen", self.endpoint,
+            "--can-port", str(self.slcan.port), "--icb-port", str(self.icb.port),
+            "--camera-port", str(free_port()), "--http-port", str(free_port())],
+            str(logdir / "rovnav-up.log"))
+        self.session = None
         self.icb_status: IcbStatus | None = None
-        self._subs = [
-            self.session.declare_subscriber("rov/videoray/estimator/state", self.probe.on_sample),
-            self.session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb),
-        ]
 
     def _now(self) -> float:
         return time.monotonic() - self._t0
@@ -155,39 +109,47 @@ class Pipeline:
             pass
 
     def start(self) -> None:
-        self.gateway.start()
-        self.estimator.start()
-        if not wait_until(lambda: self.slcan.connected, 30):
-            raise RuntimeError("the gateway did not open the SLCAN device (see gateway.log)")
+        self.up.start()
+        if not wait_until(lambda: self.slcan.connected, 60):
+            raise RuntimeError(f"the gateway did not open the SLCAN device (see {self.logdir})")
+        self.session = open_session(SessionOptions(mode="client", connect=[self.endpoint]),
+                                    wait=True)
+        self._sub = self.session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb)
 
     def run_can(self, rate_hz: float, seconds: float) -> dict:
         # warm up so the estimator is aligned and every subscription is in place
         warm = Feeder(self.slcan, min(rate_hz, 200.0), 1.5)
         warm.start()
         warm.join()
+        probe = subprocess.Popen([sys.executable, "-m", "rovnav_lab.probe", self.endpoint,
+                                  str(seconds + 1.5)], stdout=subprocess.PIPE, text=True)
+        probe.stdout.readline()  # {"ready": true}
         time.sleep(0.5)
-        self.probe.start()
         feeder = Feeder(self.slcan, rate_hz, seconds)
-        t0 = time.perf_counter()
         feeder.start()
         feeder.join()
-        time.sleep(0.5)  # let the tail drain
-        elapsed = time.perf_counter() - t0
-        stats = self.probe.stop()
-        return {"offered_hz": rate_hz, "sent": feeder.sent,
-                "received_hz": stats["states"] / (elapsed - 0.5) if elapsed > 0.5 else 0.0,
-                "delivered": stats["states"], "lost": feeder.sent - stats["states"],
-                **{k: v for k, v in stats.items() if k != "states"}}
+        stats = json.loads(probe.stdout.readline())
+        probe.wait(10)
+        state = stats["state"]
+        return {"offered_hz": rate_hz, "sent": feeder.sent, "delivered": state["n"],
+                "received_hz": state["n"] / seconds, "lost": max(0, feeder.sent - state["n"]),
+                "latency_p50_ms": state.get("p50_ms", math.nan),
+                "latency_p99_ms": state.get("p99_ms", math.nan),
+                "latency_max_ms": state.get("max_ms", math.nan),
+                "gateway_internal_p99_ms": stats["gateway_internal"].get("p99_ms", math.nan),
+                "navmodule_p99_ms": stats["navmodule"].get("p99_ms", math.nan),
+                "estimator_publish_p99_ms": stats["estimator_internal"].get("p99_ms", math.nan),
+                "seq_gaps": state.get("seq_gaps", 0),
+                "timer_jitter_p99_ms": stats["timer_jitter"].get("p99_ms", math.nan),
+                "timer_jitter_max_ms": stats["timer_jitter"].get("max_ms", math.nan)}
 
     def close(self) -> None:
-        for p in (self.estimator, self.gateway):
-            p.stop()
-        for s in self._subs:
-            s.undeclare()
+        if self.session is not None:
+            self._sub.undeclare()
+            self.session.close()
+        self.up.stop(15)
         self.slcan.stop()
         self.icb.stop()
-        self.session.close()
-        self.router.close()
 
 
 def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
@@ -212,9 +174,12 @@ def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
 
 
 def fmt_can(r: dict) -> str:
-    return (f"offered {r['offered_hz']:7.0f}/s  delivered {r['received_hz']:7.1f}/s  "
-            f"lost {r['lost']:6d} of {r['sent']:7d}  latency p50 {r['latency_p50_ms']:6.2f} ms  "
-            f"p99 {r['latency_p99_ms']:6.2f} ms  max {r['latency_max_ms']:7.2f} ms")
+    return (f"offered {r['offered_hz']:5.0f}/s delivered {r['received_hz']:7.1f}/s "
+            f"lost {r['lost']:5d} of {r['sent']:6d} | frame->state p50 {r['latency_p50_ms']:5.2f} "
+            f"p99 {r['latency_p99_ms']:6.2f} max {r['latency_max_ms']:6.1f} ms | p99 inside "
+            f"gateway {r['gateway_internal_p99_ms']:.2f}, to estimator publish "
+            f"{r['estimator_publish_p99_ms']:.2f} ms | machine noise: 1 ms sleep late by p99 "
+            f"{r['timer_jitter_p99_ms']:.2f}, max {r['timer_jitter_max_ms']:.1f} ms")
 
 
 def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:

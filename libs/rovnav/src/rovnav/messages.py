@@ -16,7 +16,7 @@ import dataclasses
 import math
 import typing
 from dataclasses import dataclass, field
-from typing import Any, TypeVar
+from typing import Any, Callable, TypeVar
 
 import msgpack
 
@@ -249,20 +249,106 @@ SCHEMAS = (
 # Codec
 # ------------------------------------------------------------------------------------------
 
-_HINTS: dict[type, dict[str, Any]] = {}
+def _fail(name: str, what: str, value: Any) -> MessageError:
+    return MessageError(f"field {name!r} must be {what}, got {type(value).__name__}")
 
 
-def _hints(cls: type) -> dict[str, Any]:
-    hints = _HINTS.get(cls)
-    if hints is None:
+def _number(name: str, v: Any) -> float:
+    t = type(v)
+    if t is float:
+        return v
+    if t is int:
+        return float(v)
+    raise _fail(name, "a number", v)
+
+
+def _integer(name: str, v: Any) -> int:
+    if type(v) is int:
+        return v
+    raise _fail(name, "an integer", v)
+
+
+def _boolean(name: str, v: Any) -> bool:
+    if type(v) is bool:
+        return v
+    raise _fail(name, "a boolean", v)
+
+
+def _string(name: str, v: Any) -> str:
+    if isinstance(v, str):
+        return v
+    raise _fail(name, "a string", v)
+
+
+def _binary(name: str, v: Any) -> bytes:
+    if isinstance(v, (bytes, bytearray)):
+        return bytes(v)
+    raise _fail(name, "bytes", v)
+
+
+def _mapping(name: str, v: Any) -> dict:
+    if isinstance(v, dict):
+        return v
+    raise _fail(name, "a map", v)
+
+
+_SCALAR_CHECKS = {float: _number, int: _integer, bool: _boolean, str: _string, bytes: _binary,
+                  dict: _mapping}
+
+
+def _checker(hint: Any) -> Callable[[str, Any], Any]:
+    """A function ``(field name, value) -> checked value`` for a type hint, built once."""
+    if hint in _SCALAR_CHECKS:
+        return _SCALAR_CHECKS[hint]
+    origin = typing.get_origin(hint)
+    if origin is dict:
+        return _mapping
+    if origin is list:
+        (item,) = typing.get_args(hint) or (Any,)
+        item_check = None if item is Any else _checker(item)
+
+        def check_list(name: str, v: Any) -> list:
+            if not isinstance(v, (list, tuple)):
+                raise _fail(name, "a list", v)
+            if item_check is None:
+                return list(v)
+            return [item_check(f"{name}[{i}]", x) for i, x in enumerate(v)]
+
+        return check_list
+    return lambda name, v: v
+
+
+class _Plan:
+    """How to check and build one schema class, worked out once per class: per-sample code
+    runs up to 905 times a second, so no type introspection happens per call."""
+
+    def __init__(self, cls: type):
         hints = typing.get_type_hints(cls)
-        _HINTS[cls] = hints
-    return hints
+        fields = [f for f in dataclasses.fields(cls)]
+        self.cls = cls
+        self.names = tuple(f.name for f in fields if f.name != "extra")
+        self.known = frozenset(f.name for f in fields)
+        self.has_extra = "extra" in self.known
+        self.checks = tuple(
+            (f.name, _checker(hints[f.name]),
+             f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING)
+            for f in fields if f.name != "extra")
+
+
+_PLANS: dict[type, _Plan] = {}
+
+
+def _plan(cls: type) -> _Plan:
+    plan = _PLANS.get(cls)
+    if plan is None:
+        plan = _PLANS[cls] = _Plan(cls)
+    return plan
 
 
 def to_dict(msg: Any) -> dict:
     """A schema instance as a plain map, with its ``extra`` fields merged in."""
-    out = {f.name: getattr(msg, f.name) for f in dataclasses.fields(msg) if f.name != "extra"}
+    plan = _plan(type(msg))
+    out = {name: getattr(msg, name) for name in plan.names}
     extra = getattr(msg, "extra", None)
     if extra:
         for k, v in extra.items():
@@ -277,57 +363,19 @@ def encode(msg: Any) -> bytes:
     return pack(to_dict(msg))
 
 
-def _coerce(name: str, value: Any, hint: Any) -> Any:
-    origin = typing.get_origin(hint)
-    if hint is float:
-        if isinstance(value, bool) or not isinstance(value, (int, float)):
-            raise MessageError(f"field {name!r} must be a number, got {type(value).__name__}")
-        return float(value)
-    if hint is int:
-        if isinstance(value, bool) or not isinstance(value, int):
-            raise MessageError(f"field {name!r} must be an integer, got {type(value).__name__}")
-        return value
-    if hint is bool:
-        if not isinstance(value, bool):
-            raise MessageError(f"field {name!r} must be a boolean, got {type(value).__name__}")
-        return value
-    if hint is str:
-        if not isinstance(value, str):
-            raise MessageError(f"field {name!r} must be a string, got {type(value).__name__}")
-        return value
-    if hint is bytes:
-        if not isinstance(value, (bytes, bytearray)):
-            raise MessageError(f"field {name!r} must be bytes, got {type(value).__name__}")
-        return bytes(value)
-    if hint is dict or origin is dict:
-        if not isinstance(value, dict):
-            raise MessageError(f"field {name!r} must be a map, got {type(value).__name__}")
-        return value
-    if origin is list:
-        if not isinstance(value, (list, tuple)):
-            raise MessageError(f"field {name!r} must be a list, got {type(value).__name__}")
-        (item,) = typing.get_args(hint) or (Any,)
-        if item is Any:
-            return list(value)
-        return [_coerce(f"{name}[{i}]", v, item) for i, v in enumerate(value)]
-    return value
-
-
 def from_dict(cls: type[T], data: Any) -> T:
     """Build a schema instance from a decoded map, checking every field."""
     if not isinstance(data, dict):
         raise MessageError(f"{cls.__name__} payload must be a map, got {type(data).__name__}")
-    hints = _hints(cls)
+    plan = _plan(cls)
     kwargs: dict[str, Any] = {}
-    for f in dataclasses.fields(cls):
-        if f.name == "extra":
-            continue
-        if f.name in data:
-            kwargs[f.name] = _coerce(f.name, data[f.name], hints[f.name])
-        elif f.default is dataclasses.MISSING and f.default_factory is dataclasses.MISSING:
-            raise MessageError(f"{cls.__name__} payload lacks field {f.name!r}")
-    if "extra" in {f.name for f in dataclasses.fields(cls)}:
-        known = set(kwargs) | {f.name for f in dataclasses.fields(cls)}
+    for name, check, required in plan.checks:
+        if name in data:
+            kwargs[name] = check(name, data[name])
+        elif required:
+            raise MessageError(f"{cls.__name__} payload lacks field {name!r}")
+    if plan.has_extra and len(data) > len(kwargs):
+        known = plan.known
         kwargs["extra"] = {k: v for k, v in data.items() if k not in known}
     return cls(**kwargs)
 

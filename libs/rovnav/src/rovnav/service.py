@@ -35,17 +35,26 @@ T = TypeVar("T")
 class Publisher:
     """A Zenoh publisher that stamps ``seq`` and encodes schema instances."""
 
-    def __init__(self, session: zenoh.Session, key: str):
+    def __init__(self, session: zenoh.Session, key: str, stamp_publish_time: bool = False,
+                 **options: Any):
+        """``options`` go to ``declare_publisher`` (``express``, ``priority``, ...).
+        ``stamp_publish_time`` adds ``publish_t`` (wall s) to every sample, so subscribers can
+        tell the publisher's own processing time from the network's."""
         self.key = key
-        self._pub = session.declare_publisher(key)
+        self._pub = session.declare_publisher(key, **options)
         self.seq = 0
+        self._stamp = stamp_publish_time
 
     def put(self, msg: Any) -> None:
         """Publish ``msg`` (schema instance or dict); its ``seq`` is set here."""
         if isinstance(msg, dict):
             msg["seq"] = self.seq
+            if self._stamp:
+                msg["publish_t"] = time.time()
         else:
             msg.seq = self.seq
+            if self._stamp:
+                msg.extra["publish_t"] = time.time()
         self.seq += 1
         self._pub.put(encode(msg))
 
@@ -81,8 +90,10 @@ class ServiceShell:
             self._token = self.session.liveliness().declare_token(self.keys.alive(self.name))
 
     # --- declarations --------------------------------------------------------------------
-    def publisher(self, key: str) -> Publisher:
-        pub = Publisher(self.session, key)
+    def publisher(self, key: str, stamp_publish_time: bool = False, **options: Any) -> Publisher:
+        """A publisher on ``key``; ``options`` as zenoh's ``declare_publisher`` (for a stream
+        that must not wait for batching: ``express=True``)."""
+        pub = Publisher(self.session, key, stamp_publish_time, **options)
         self._declared.append(pub)
         return pub
 

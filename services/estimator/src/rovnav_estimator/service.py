@@ -132,7 +132,7 @@ class EstimatorService:
 
 def wire(shell: ServiceShell, estimator: Estimator, gateway_timeout_s: float = 1.0) -> EstimatorService:
     """Declare the estimator's publisher, subscriptions and RPCs on ``shell``."""
-    pub = shell.publisher(shell.keys.estimator_state)
+    pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True)
     service = EstimatorService(estimator, pub.put, gateway_timeout_s=gateway_timeout_s)
     keys = shell.keys
     shell.subscribe(keys.navmodule, NavModuleSample, service.on_navmodule)

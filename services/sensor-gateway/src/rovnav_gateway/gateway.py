@@ -40,7 +40,7 @@ class Gateway:
         self.waiter = AckWaiter()
         self.thrust = ThrustLink(stale_after_s)
         self._thrust_lock = threading.Lock()
-        self._pub_sample = shell.publisher(keys.navmodule)
+        self._pub_sample = shell.publisher(keys.navmodule, stamp_publish_time=True)
         self._pub_ack = shell.publisher(keys.navmodule_ack)
         self._pub_icb = shell.publisher(keys.icb)
         self._pub_written = shell.publisher(keys.gateway_thrusters)
