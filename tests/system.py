@@ -1,9 +1,9 @@
-"""Start the whole system with ``rovnav up`` on free loopback ports, for whole-system tests."""
+"""Start the whole system with ``rovnav up`` on free loopback ports, for whole-system tests; or
+just the simulator and the sensor gateway as processes, for tests of the chain between them."""
 
 from __future__ import annotations
 
 import os
-import signal
 import socket
 import subprocess
 import sys
@@ -11,6 +11,7 @@ import threading
 import time
 from pathlib import Path
 
+from rovnav_lab.procs import ServiceProcess, stop_process
 from rovnav_lab.procs import wait_until as wait  # noqa: F401  (re-exported for the tests)
 
 
@@ -18,6 +19,51 @@ def free_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
+
+
+def free_ports(n: int) -> list[int]:
+    """``n`` different free loopback ports (all held open while they are chosen)."""
+    socks = [socket.socket() for _ in range(n)]
+    try:
+        for s in socks:
+            s.bind(("127.0.0.1", 0))
+        return [s.getsockname()[1] for s in socks]
+    finally:
+        for s in socks:
+            s.close()
+
+
+def listening(port: int) -> bool:
+    try:
+        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
+            return True
+    except OSError:
+        return False
+
+
+def start_sim_and_gateway(router: str, log_dir: Path,
+                          wait_icb: bool = False) -> tuple[int, list[ServiceProcess]]:
+    """The simulator on free device ports, then, once its CAN port listens (and with
+    ``wait_icb`` its ICB port too; 20 s at most), the sensor gateway on its CAN and RS-232
+    ports; both connect to ``router`` and log to ``log_dir``/``sim.log``, ``gateway.log``.
+    Returns the CAN port and ``[sim, gateway]``, for the caller to stop; on failure the
+    simulator is stopped here."""
+    can_port, icb_port, camera_port = free_ports(3)
+    common = ["--connect", router]
+    sim = ServiceProcess("rovnav_sim", [*common, "--can-port", str(can_port), "--icb-port",
+                                        str(icb_port), "--camera-port", str(camera_port)],
+                         str(log_dir / "sim.log")).start()
+    try:
+        assert wait(lambda: listening(can_port) and (not wait_icb or listening(icb_port)), 20), \
+            (log_dir / "sim.log").read_text()
+        gateway = ServiceProcess("rovnav_gateway", [
+            *common, "--can-interface", "slcan", "--can-channel", f"socket://127.0.0.1:{can_port}",
+            "--can-bitrate", "250000", "--can-option", "sleep_after_open=0",
+            "--serial", f"socket://127.0.0.1:{icb_port}"], str(log_dir / "gateway.log")).start()
+    except BaseException:
+        sim.stop()
+        raise
+    return can_port, [sim, gateway]
 
 
 class System:
@@ -68,12 +114,6 @@ class System:
     def stop(self, timeout_s: float = 20.0) -> int | None:
         if self.proc is None:
             return None
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                os.killpg(self.proc.pid, signal.SIGKILL)
-                self.proc.wait(5)
-        return self.proc.returncode
+        # the launcher leads its own session: a kill takes its services down with it
+        return stop_process(self.proc, timeout_s, kill_group=True)
 

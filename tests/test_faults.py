@@ -4,7 +4,6 @@ estimator's state keeps flowing at the module's rate."""
 
 from __future__ import annotations
 
-import socket
 import threading
 import time
 
@@ -14,29 +13,11 @@ from rovnav import rpc
 from rovnav.keys import VehicleKeys
 from rovnav.messages import unpack
 from rovnav_lab.procs import ServiceProcess, wait_until
+from system import start_sim_and_gateway
 
 pytestmark = pytest.mark.slow
 
 KEYS = VehicleKeys()
-
-
-def free_ports(n: int) -> list[int]:
-    socks = [socket.socket() for _ in range(n)]
-    try:
-        for s in socks:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
-
-
-def listening(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-            return True
-    except OSError:
-        return False
 
 
 class Watch:
@@ -69,20 +50,10 @@ class Watch:
 
 @pytest.fixture
 def chain(zenoh_router, tmp_path):
-    can_port, icb_port, camera_port = free_ports(3)
-    common = ["--connect", zenoh_router]
-    sim = ServiceProcess("rovnav_sim", [*common, "--can-port", str(can_port), "--icb-port",
-                                        str(icb_port), "--camera-port", str(camera_port)],
-                         str(tmp_path / "sim.log")).start()
-    procs = {"sim": sim}
+    _, (sim, gateway) = start_sim_and_gateway(zenoh_router, tmp_path, wait_icb=True)
+    procs = {"sim": sim, "gateway": gateway}
     try:
-        assert wait_until(lambda: listening(can_port) and listening(icb_port), 20), \
-            (tmp_path / "sim.log").read_text()
-        procs["gateway"] = ServiceProcess("rovnav_gateway", [
-            *common, "--can-interface", "slcan", "--can-channel", f"socket://127.0.0.1:{can_port}",
-            "--can-bitrate", "250000", "--can-option", "sleep_after_open=0",
-            "--serial", f"socket://127.0.0.1:{icb_port}"], str(tmp_path / "gateway.log")).start()
-        procs["estimator"] = ServiceProcess("rovnav_estimator", common,
+        procs["estimator"] = ServiceProcess("rovnav_estimator", ["--connect", zenoh_router],
                                             str(tmp_path / "estimator.log")).start()
         yield procs, tmp_path
     finally:

@@ -5,7 +5,6 @@ image; a corrupt image is refused and the module runs on."""
 from __future__ import annotations
 
 import shutil
-import socket
 import subprocess
 import sys
 import threading
@@ -17,30 +16,12 @@ import pytest
 from rovnav import rpc
 from rovnav.keys import VehicleKeys
 from rovnav.messages import unpack
-from rovnav_lab.procs import ServiceProcess, wait_until
+from rovnav_lab.procs import wait_until
+from system import start_sim_and_gateway
 
 KEYS = VehicleKeys()
 FIRMWARE = Path(__file__).resolve().parent.parent / "firmware"
 HEX = Path("build/avr/navmodule.hex")  # relative to firmware/, as the operator types it
-
-
-def free_ports(n: int) -> list[int]:
-    socks = [socket.socket() for _ in range(n)]
-    try:
-        for s in socks:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
-
-
-def listening(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-            return True
-    except OSError:
-        return False
 
 
 @pytest.fixture(scope="module")
@@ -81,17 +62,8 @@ class Recorder:
 
 @pytest.fixture
 def sim_and_gateway(zenoh_router, tmp_path):
-    can_port, icb_port, camera_port = free_ports(3)
-    common = ["--connect", zenoh_router]
-    procs = [ServiceProcess("rovnav_sim", [*common, "--can-port", str(can_port), "--icb-port",
-                                           str(icb_port), "--camera-port", str(camera_port)],
-                            str(tmp_path / "sim.log")).start()]
+    can_port, procs = start_sim_and_gateway(zenoh_router, tmp_path)
     try:
-        assert wait_until(lambda: listening(can_port), 20), (tmp_path / "sim.log").read_text()
-        procs.append(ServiceProcess("rovnav_gateway", [
-            *common, "--can-interface", "slcan", "--can-channel", f"socket://127.0.0.1:{can_port}",
-            "--can-bitrate", "250000", "--can-option", "sleep_after_open=0",
-            "--serial", f"socket://127.0.0.1:{icb_port}"], str(tmp_path / "gateway.log")).start())
         yield can_port, procs, tmp_path
     finally:
         for p in reversed(procs):

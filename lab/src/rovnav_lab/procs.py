@@ -42,17 +42,29 @@ class ServiceProcess:
     def stop(self, timeout_s: float = 5.0) -> int | None:
         if self.proc is None:
             return None
-        if self.proc.poll() is None:
-            self.proc.send_signal(signal.SIGINT)
-            try:
-                self.proc.wait(timeout_s)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait(5)
+        returncode = stop_process(self.proc, timeout_s)
         if self._log:
             self._log.close()
             self._log = None
-        return self.proc.returncode
+        return returncode
+
+
+def stop_process(proc: subprocess.Popen, timeout_s: float, kill_group: bool = False) -> int | None:
+    """Stop ``proc`` as a user would: SIGINT, up to ``timeout_s`` for it to exit, then SIGKILL
+    (to its whole process group with ``kill_group``: ``proc`` must lead its own session, as with
+    ``start_new_session=True``) and up to 5 s more. Returns its exit code (None if it is still
+    running then); a process that has already exited is left alone."""
+    if proc.poll() is None:
+        proc.send_signal(signal.SIGINT)
+        try:
+            proc.wait(timeout_s)
+        except subprocess.TimeoutExpired:
+            if kill_group:
+                os.killpg(proc.pid, signal.SIGKILL)
+            else:
+                proc.kill()
+            proc.wait(5)
+    return proc.returncode
 
 
 def wait_until(predicate, timeout_s: float, period_s: float = 0.05):

@@ -2,7 +2,6 @@
 
 import random
 import socket
-import threading
 import time
 
 import can
@@ -13,9 +12,7 @@ from rovnav.errors import RequestError
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
 
-from rovnav_sim.config import SimConfig
 from rovnav_sim.faults import MAX_COUNT, parse_fault_request
-from rovnav_sim.live import LiveSim
 from rovnav_sim.slcan import parse_frame
 from rovnav_sim.slcan_server import MODULE_FRAME_LENGTHS, bad_frame, garbage_line
 
@@ -41,25 +38,6 @@ def test_garbage_lines_and_bad_frames_are_what_they_claim():
             parse_frame(line[:-1])
         frame_id, data = bad_frame(rng)
         assert len(data) <= 8 and len(data) != MODULE_FRAME_LENGTHS[frame_id]
-
-
-@pytest.fixture
-def live():
-    sim = LiveSim(SimConfig(tether_enabled=False), "127.0.0.1", 0, 0)
-    stop = threading.Event()
-    sim.start()
-
-    def loop():
-        while not stop.is_set():
-            sim.tick()
-            stop.wait(0.002)
-
-    th = threading.Thread(target=loop, daemon=True)
-    th.start()
-    yield sim
-    stop.set()
-    th.join(2.0)
-    sim.stop()
 
 
 def read_lines(raw: socket.socket, n: int, timeout_s: float = 2.0) -> list[bytes]:

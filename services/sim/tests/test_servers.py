@@ -2,7 +2,6 @@
 against the live shell (real time, ports chosen free by the OS)."""
 
 import socket
-import threading
 import time
 
 import can
@@ -11,28 +10,6 @@ import serial
 
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
-
-from rovnav_sim.config import SimConfig
-from rovnav_sim.live import LiveSim
-
-
-@pytest.fixture
-def live():
-    sim = LiveSim(SimConfig(tether_enabled=False), "127.0.0.1", 0, 0)
-    stop = threading.Event()
-    sim.start()
-
-    def loop():
-        while not stop.is_set():
-            sim.tick()
-            stop.wait(0.002)
-
-    th = threading.Thread(target=loop, daemon=True)
-    th.start()
-    yield sim
-    stop.set()
-    th.join(2.0)
-    sim.stop()
 
 
 def open_bus(sim) -> can.BusABC:

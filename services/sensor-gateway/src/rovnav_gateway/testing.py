@@ -30,24 +30,19 @@ def wait_for(pred, timeout_s: float = 3.0, step_s: float = 0.01) -> bool:
     return pred()
 
 
-class FakeIcb:
-    """A TCP server (free loopback port, ``url`` for pyserial) answering every 8 command bytes
-    with a 7-byte reply (heading 90 deg, depth_raw 1000) after about 5 ms.
-
-    ``commands``: ``(monotonic_s, rovcom.Command)`` as received. Set ``garbage`` to bytes sent
-    before the next reply; set ``hang_up`` to drop the connection (the next one is accepted)."""
+class _LoopbackDevice:
+    """A TCP server on a free loopback port that serves one connection at a time in a thread:
+    ``_session(conn)`` serves it (``connections`` counts them). Set ``hang_up`` to end the
+    current session; the next connection is accepted. A subclass sets its own state, then
+    starts ``_thread``."""
 
     def __init__(self):
         self.server = socket.create_server(("127.0.0.1", 0))
         self.port = self.server.getsockname()[1]
-        self.url = f"socket://127.0.0.1:{self.port}"
-        self.commands: list[tuple[float, rovcom.Command]] = []
         self.connections = 0
-        self.garbage = b""
         self.hang_up = threading.Event()
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._serve, daemon=True)
-        self._thread.start()
 
     def _serve(self):
         self.server.settimeout(0.05)
@@ -58,33 +53,60 @@ class FakeIcb:
                 continue
             self.connections += 1
             self.hang_up.clear()
-            with conn:
-                conn.settimeout(0.05)
-                buf = b""
-                while not self._stop.is_set() and not self.hang_up.is_set():
-                    try:
-                        chunk = conn.recv(64)
-                    except TimeoutError:
-                        continue
-                    except OSError:
-                        break
-                    if not chunk:
-                        break
-                    buf += chunk
-                    while len(buf) >= 8:
-                        cmd, buf = buf[:8], buf[8:]
-                        self.commands.append((time.monotonic(), rovcom.decode_command(cmd)))
-                        out, self.garbage = self.garbage + REPLY, b""
-                        time.sleep(0.005)  # the wire takes 7.3 ms for 7 bytes
-                        try:
-                            conn.sendall(out)
-                        except OSError:
-                            break
+            self._session(conn)
+
+    def _session(self, conn: socket.socket) -> None:
+        raise NotImplementedError
+
+    def _chunks(self, conn: socket.socket, size: int):
+        """Yield what ``conn`` receives (up to ``size`` bytes a read) until the peer closes, the
+        socket fails, :meth:`close` or ``hang_up``; read timeouts only re-check the last two."""
+        while not self._stop.is_set() and not self.hang_up.is_set():
+            try:
+                chunk = conn.recv(size)
+            except TimeoutError:
+                continue
+            except OSError:
+                return
+            if not chunk:
+                return
+            yield chunk
 
     def close(self):
         self._stop.set()
         self._thread.join(1)
         self.server.close()
+
+
+class FakeIcb(_LoopbackDevice):
+    """A TCP server (free loopback port, ``url`` for pyserial) answering every 8 command bytes
+    with a 7-byte reply (heading 90 deg, depth_raw 1000) after about 5 ms.
+
+    ``commands``: ``(monotonic_s, rovcom.Command)`` as received. Set ``garbage`` to bytes sent
+    before the next reply; set ``hang_up`` to drop the connection (the next one is accepted)."""
+
+    def __init__(self):
+        super().__init__()
+        self.url = f"socket://127.0.0.1:{self.port}"
+        self.commands: list[tuple[float, rovcom.Command]] = []
+        self.garbage = b""
+        self._thread.start()
+
+    def _session(self, conn: socket.socket) -> None:
+        with conn:
+            conn.settimeout(0.05)
+            buf = b""
+            for chunk in self._chunks(conn, 64):
+                buf += chunk
+                while len(buf) >= 8:
+                    cmd, buf = buf[:8], buf[8:]
+                    self.commands.append((time.monotonic(), rovcom.decode_command(cmd)))
+                    out, self.garbage = self.garbage + REPLY, b""
+                    time.sleep(0.005)  # the wire takes 7.3 ms for 7 bytes
+                    try:
+                        conn.sendall(out)
+                    except OSError:
+                        break
 
 
 class FakeNavModule:
@@ -121,25 +143,20 @@ class FakeNavModule:
         self._thread.join(1)
 
 
-class FakeSlcan:
+class FakeSlcan(_LoopbackDevice):
     """A Lawicel/SLCAN device on a TCP socket, as python-can's ``slcan`` interface reaches it
     with ``channel=socket://127.0.0.1:PORT``. Commands are acknowledged with CR; frames the host
     transmits go to ``on_frame(frame_id, data)``; :meth:`send_frame` puts one on the host's bus.
     Set ``hang_up`` to drop the connection (the device "goes away"; the next one is accepted)."""
 
     def __init__(self, on_frame=None):
-        self.server = socket.create_server(("127.0.0.1", 0))
-        self.port = self.server.getsockname()[1]
+        super().__init__()
         self.channel = f"socket://127.0.0.1:{self.port}"
         self.on_frame = on_frame
         self.commands: list[str] = []
-        self.connections = 0
-        self.hang_up = threading.Event()
         self._conn: socket.socket | None = None
         self._opened = False
         self._lock = threading.Lock()
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._serve, daemon=True)
         self._thread.start()
 
     @property
@@ -154,36 +171,20 @@ class FakeSlcan:
                 raise OSError("no host connected")
             self._conn.sendall(line)
 
-    def _serve(self):
-        self.server.settimeout(0.05)
-        while not self._stop.is_set():
-            try:
-                conn, _ = self.server.accept()
-            except TimeoutError:
-                continue
-            self.connections += 1
-            self.hang_up.clear()
-            self._opened = False
-            conn.settimeout(0.05)
-            with self._lock:
-                self._conn = conn
-            buf = b""
-            while not self._stop.is_set() and not self.hang_up.is_set():
-                try:
-                    chunk = conn.recv(256)
-                except TimeoutError:
-                    continue
-                except OSError:
-                    break
-                if not chunk:
-                    break
-                buf += chunk
-                while b"\r" in buf:
-                    line, buf = buf.split(b"\r", 1)
-                    self._handle(conn, line.decode("ascii", "replace"))
-            with self._lock:
-                self._conn = None
-            conn.close()
+    def _session(self, conn: socket.socket) -> None:
+        self._opened = False
+        conn.settimeout(0.05)
+        with self._lock:
+            self._conn = conn
+        buf = b""
+        for chunk in self._chunks(conn, 256):
+            buf += chunk
+            while b"\r" in buf:
+                line, buf = buf.split(b"\r", 1)
+                self._handle(conn, line.decode("ascii", "replace"))
+        with self._lock:
+            self._conn = None
+        conn.close()
 
     def _handle(self, conn: socket.socket, line: str) -> None:
         if line.startswith("t") and len(line) >= 5:
@@ -195,8 +196,3 @@ class FakeSlcan:
             self._opened = self._opened or line == "O"
         with self._lock:
             conn.sendall(b"\r")
-
-    def close(self):
-        self._stop.set()
-        self._thread.join(1)
-        self.server.close()

@@ -9,23 +9,21 @@ import logging
 import selectors
 import socket
 import threading
-from typing import Callable
+from typing import Callable, Self
 
 from rovnav.errors import LinkError
 
 
-class SingleClientServer:
-    """``on_data(bytes)`` runs in the server thread (it may block to pace a slow line);
-    ``on_connect()`` runs when a client replaces the previous one. ``send`` is thread-safe."""
+class _ListeningServer:
+    """The part both servers share: the listening socket, the selector thread that accepts
+    clients and reads them, and the counters. Subclasses say what a client is: ``_adopt`` takes
+    a new connection, ``_received`` gets its bytes, ``_closed`` sees it go (EOF or read error),
+    ``_drop_all`` closes every client on :meth:`stop`."""
 
-    def __init__(self, name: str, host: str, port: int, on_data: Callable[[bytes], None],
-                 on_connect: Callable[[], None] | None = None):
+    def __init__(self, name: str, host: str, port: int):
         self.name = name
         self.log = logging.getLogger(f"rovnav.sim.{name}")
-        self._on_data = on_data
-        self._on_connect = on_connect
-        self._lock = threading.Lock()
-        self._client: socket.socket | None = None
+        self._lock = threading.Lock()  # guards the subclass's client state
         self._stop = threading.Event()
         self.connections = 0
         self.handler_errors = 0
@@ -41,13 +39,84 @@ class SingleClientServer:
         self._sel.register(self._listener, selectors.EVENT_READ)
         self._thread = threading.Thread(target=self._run, name=f"sim-{name}", daemon=True)
 
+    def start(self) -> Self:
+        self._thread.start()
+        return self
+
+    def _accept(self) -> None:
+        try:
+            conn, addr = self._listener.accept()
+        except OSError:
+            return
+        conn.setblocking(True)
+        conn.settimeout(2.0)
+        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+        self._adopt(conn, addr)
+
+    def _safe(self, fn: Callable, *args) -> None:
+        try:
+            fn(*args)
+        except Exception:  # noqa: BLE001 - a bad client must never stop the device
+            self.handler_errors += 1
+            self.log.exception("%s handler failed", self.name)
+
+    def _run(self) -> None:
+        while not self._stop.is_set():
+            try:
+                events = self._sel.select(timeout=0.1)
+            except (OSError, ValueError):
+                if self._stop.is_set():
+                    return
+                continue
+            for key, _ in events:
+                if key.fileobj is self._listener:
+                    self._accept()
+                    continue
+                try:
+                    data = key.fileobj.recv(4096)
+                except OSError:
+                    data = b""
+                if not data:
+                    self._closed(key)
+                    continue
+                self.bytes_in += len(data)
+                self._received(key, data)
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive():
+            self._thread.join(timeout=2.0)
+        self._drop_all()
+        self._listener.close()
+        self._sel.close()
+
+    def _adopt(self, conn: socket.socket, addr) -> None:
+        raise NotImplementedError
+
+    def _received(self, key: selectors.SelectorKey, data: bytes) -> None:
+        raise NotImplementedError
+
+    def _closed(self, key: selectors.SelectorKey) -> None:
+        raise NotImplementedError
+
+    def _drop_all(self) -> None:
+        raise NotImplementedError
+
+
+class SingleClientServer(_ListeningServer):
+    """``on_data(bytes)`` runs in the server thread (it may block to pace a slow line);
+    ``on_connect()`` runs when a client replaces the previous one. ``send`` is thread-safe."""
+
+    def __init__(self, name: str, host: str, port: int, on_data: Callable[[bytes], None],
+                 on_connect: Callable[[], None] | None = None):
+        self._on_data = on_data
+        self._on_connect = on_connect
+        self._client: socket.socket | None = None
+        super().__init__(name, host, port)
+
     @property
     def connected(self) -> bool:
         return self._client is not None
-
-    def start(self) -> "SingleClientServer":
-        self._thread.start()
-        return self
 
     def send(self, data: bytes) -> bool:
         """Write to the current client; False if none (the bytes are lost, as on a line
@@ -74,14 +143,7 @@ class SingleClientServer:
             self._client.close()
             self._client = None
 
-    def _accept(self) -> None:
-        try:
-            conn, addr = self._listener.accept()
-        except OSError:
-            return
-        conn.setblocking(True)
-        conn.settimeout(2.0)
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    def _adopt(self, conn: socket.socket, addr) -> None:
         with self._lock:
             self._drop_locked()
             self._client = conn
@@ -91,46 +153,17 @@ class SingleClientServer:
         if self._on_connect is not None:
             self._safe(self._on_connect)
 
-    def _safe(self, fn: Callable, *args) -> None:
-        try:
-            fn(*args)
-        except Exception:  # noqa: BLE001 - a bad client must never stop the device
-            self.handler_errors += 1
-            self.log.exception("%s handler failed", self.name)
+    def _received(self, key: selectors.SelectorKey, data: bytes) -> None:
+        self._safe(self._on_data, data)
 
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            try:
-                events = self._sel.select(timeout=0.1)
-            except (OSError, ValueError):
-                if self._stop.is_set():
-                    return
-                continue
-            for key, _ in events:
-                if key.fileobj is self._listener:
-                    self._accept()
-                    continue
-                conn = key.fileobj
-                try:
-                    data = conn.recv(4096)
-                except OSError:
-                    data = b""
-                if not data:
-                    with self._lock:
-                        if self._client is conn:
-                            self._drop_locked()
-                    continue
-                self.bytes_in += len(data)
-                self._safe(self._on_data, data)
+    def _closed(self, key: selectors.SelectorKey) -> None:
+        with self._lock:
+            if self._client is key.fileobj:
+                self._drop_locked()
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
+    def _drop_all(self) -> None:
         with self._lock:
             self._drop_locked()
-        self._listener.close()
-        self._sel.close()
 
 
 class _Client:
@@ -141,35 +174,20 @@ class _Client:
         self.send_lock = threading.Lock()
 
 
-class MultiClientServer:
+class MultiClientServer(_ListeningServer):
     """A TCP port several clients use at once, each with its own id (a multi-drop bus: every
     client is one adapter on it). ``on_connect(cid)``, ``on_data(cid, bytes)`` and
     ``on_disconnect(cid)`` run in the server thread; ``send(cid, data)`` is thread-safe, and a
-    client whose socket fails is dropped without affecting the others."""
+    client whose socket fails is dropped without affecting the others. ``_lock`` guards the
+    client map; each client's writes have their own lock."""
 
     def __init__(self, name: str, host: str, port: int, on_data: Callable[[int, bytes], None],
                  on_connect: Callable[[int], None] | None = None,
                  on_disconnect: Callable[[int], None] | None = None):
-        self.name = name
-        self.log = logging.getLogger(f"rovnav.sim.{name}")
         self._on_data, self._on_connect, self._on_disconnect = on_data, on_connect, on_disconnect
-        self._lock = threading.Lock()  # the client map; each client's writes have their own lock
         self._clients: dict[int, _Client] = {}
         self._next_id = 1
-        self._stop = threading.Event()
-        self.connections = 0
-        self.handler_errors = 0
-        self.bytes_in = 0
-        self.bytes_out = 0
-        try:
-            self._listener = socket.create_server((host, port), reuse_port=False)
-        except OSError as err:
-            raise LinkError(f"{name}: cannot listen on {host}:{port}: {err}") from err
-        self._listener.setblocking(False)
-        self.host, self.port = self._listener.getsockname()[:2]
-        self._sel = selectors.DefaultSelector()
-        self._sel.register(self._listener, selectors.EVENT_READ)
-        self._thread = threading.Thread(target=self._run, name=f"sim-{name}", daemon=True)
+        super().__init__(name, host, port)
 
     def clients(self) -> list[int]:
         with self._lock:
@@ -179,10 +197,6 @@ class MultiClientServer:
     def connected(self) -> bool:
         with self._lock:
             return bool(self._clients)
-
-    def start(self) -> "MultiClientServer":
-        self._thread.start()
-        return self
 
     def send(self, cid: int, data: bytes) -> bool:
         """Write to one client; False if it is gone (or goes now: it is dropped)."""
@@ -214,14 +228,7 @@ class MultiClientServer:
         if self._on_disconnect is not None:
             self._safe(self._on_disconnect, cid)
 
-    def _accept(self) -> None:
-        try:
-            conn, addr = self._listener.accept()
-        except OSError:
-            return
-        conn.setblocking(True)
-        conn.settimeout(2.0)
-        conn.setsockopt(socket.IPPROTO_TCP, socket.TCP_NODELAY, 1)
+    def _adopt(self, conn: socket.socket, addr) -> None:
         with self._lock:
             cid = self._next_id
             self._next_id += 1
@@ -232,41 +239,12 @@ class MultiClientServer:
         if self._on_connect is not None:
             self._safe(self._on_connect, cid)
 
-    def _safe(self, fn: Callable, *args) -> None:
-        try:
-            fn(*args)
-        except Exception:  # noqa: BLE001 - a bad client must never stop the device
-            self.handler_errors += 1
-            self.log.exception("%s handler failed", self.name)
+    def _received(self, key: selectors.SelectorKey, data: bytes) -> None:
+        self._safe(self._on_data, key.data, data)
 
-    def _run(self) -> None:
-        while not self._stop.is_set():
-            try:
-                events = self._sel.select(timeout=0.1)
-            except (OSError, ValueError):
-                if self._stop.is_set():
-                    return
-                continue
-            for key, _ in events:
-                if key.fileobj is self._listener:
-                    self._accept()
-                    continue
-                cid = key.data
-                try:
-                    data = key.fileobj.recv(4096)
-                except OSError:
-                    data = b""
-                if not data:
-                    self._drop(cid)
-                    continue
-                self.bytes_in += len(data)
-                self._safe(self._on_data, cid, data)
+    def _closed(self, key: selectors.SelectorKey) -> None:
+        self._drop(key.data)
 
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive():
-            self._thread.join(timeout=2.0)
+    def _drop_all(self) -> None:
         for cid in self.clients():
             self._drop(cid)
-        self._listener.close()
-        self._sel.close()
