@@ -115,12 +115,22 @@ class Pipeline:
         self.session = open_session(SessionOptions(mode="client", connect=[self.endpoint]),
                                     wait=True)
         self._sub = self.session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb)
+        self._last_state_at = time.monotonic()
+        self._state_sub = self.session.declare_subscriber(
+            "rov/videoray/estimator/state", lambda _s: setattr(self, "_last_state_at", time.monotonic()))
+
+    def drain(self, quiet_s: float = 1.0, timeout_s: float = 60.0) -> None:
+        """Wait until no state has arrived for ``quiet_s``: a run that overloaded the pipeline
+        leaves a backlog that must not be counted in the next one."""
+        wait_until(lambda: time.monotonic() - self._last_state_at > quiet_s, timeout_s)
 
     def run_can(self, rate_hz: float, seconds: float) -> dict:
+        self.drain()
         # warm up so the estimator is aligned and every subscription is in place
         warm = Feeder(self.slcan, min(rate_hz, 200.0), 1.5)
         warm.start()
         warm.join()
+        self.drain(quiet_s=0.3)
         probe = subprocess.Popen([sys.executable, "-m", "rovnav_lab.probe", self.endpoint,
                                   str(seconds + 1.5)], stdout=subprocess.PIPE, text=True)
         probe.stdout.readline()  # {"ready": true}
@@ -146,6 +156,7 @@ class Pipeline:
     def close(self) -> None:
         if self.session is not None:
             self._sub.undeclare()
+            self._state_sub.undeclare()
             self.session.close()
         self.up.stop(15)
         self.slcan.stop()
