@@ -23,6 +23,7 @@ from rovnav_gateway.gateway_rpc import ACK_TIMEOUT_S, GatewayRpc, serve_in_worke
 from rovnav_gateway.icb_link import IcbLink
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import STALE_AFTER_S, ThrustLink
+from rovnav_gateway import urlhandler
 
 SERVICE = "sensor-gateway"
 
@@ -36,6 +37,7 @@ class Gateway:
                  bus_factory: Callable[..., can.BusABC] = can.Bus):
         self.shell = shell
         keys = shell.keys
+        urlhandler.install()  # socket:// devices (SLCAN and ICB over TCP) read in bursts
         self.decoder = NavModuleDecoder()
         self.waiter = AckWaiter()
         self.thrust = ThrustLink(stale_after_s)

@@ -165,11 +165,15 @@ class FakeSlcan(_LoopbackDevice):
         return self._conn is not None and self._opened
 
     def send_frame(self, frame_id: int, data: bytes) -> None:
-        line = f"t{frame_id:03X}{len(data)}{bytes(data).hex().upper()}\r".encode()
+        self.send_frames([(frame_id, data)])
+
+    def send_frames(self, frames: list[tuple[int, bytes]]) -> None:
+        """Put ``(frame_id, data)`` frames on the host's bus in one TCP write (a burst)."""
+        lines = b"".join(f"t{fid:03X}{len(d)}{bytes(d).hex().upper()}\r".encode() for fid, d in frames)
         with self._lock:
             if self._conn is None:
                 raise OSError("no host connected")
-            self._conn.sendall(line)
+            self._conn.sendall(lines)
 
     def _session(self, conn: socket.socket) -> None:
         self._opened = False
