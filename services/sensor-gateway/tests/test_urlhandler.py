@@ -70,9 +70,9 @@ def test_reads_like_pyserial(peer, port):
     assert port.read(4) == b""  # timeout with nothing there
 
     peer.conn.sendall(b"hello world")
-    assert wait_for(lambda: port.in_waiting == 11)
+    assert wait_for(lambda: port.in_waiting > 0)
     assert port.read(5) == b"hello"
-    assert port.in_waiting == 6
+    assert port.in_waiting == 6  # the rest, from the buffer
     t0 = time.monotonic()
     assert port.read(100) == b" world"  # what there is, after the timeout
     assert time.monotonic() - t0 >= 0.04
@@ -91,8 +91,9 @@ def test_reads_like_pyserial(peer, port):
     assert peer.conn.recv(16) == b"\x01\x02"
 
     peer.conn.sendall(b"stale")
-    assert wait_for(lambda: port.in_waiting == 5)
-    port.reset_input_buffer()
+    assert wait_for(lambda: port.in_waiting > 0)
+    time.sleep(0.02)
+    port.reset_input_buffer()  # drops the buffer and whatever the socket still holds
     assert port.in_waiting == 0
     port.timeout = 0
     assert port.read(1) == b""  # non-blocking: nothing

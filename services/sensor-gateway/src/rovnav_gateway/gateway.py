@@ -18,12 +18,12 @@ from rovnav.errors import LinkError
 from rovnav.messages import NavModuleAck, ThrusterDemand
 from rovnav.service import ServiceShell
 
+from rovnav_gateway import urlhandler
 from rovnav_gateway.can_link import AckWaiter, CanLink
 from rovnav_gateway.gateway_rpc import ACK_TIMEOUT_S, GatewayRpc, serve_in_workers
 from rovnav_gateway.icb_link import IcbLink
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import STALE_AFTER_S, ThrustLink
-from rovnav_gateway import urlhandler
 
 SERVICE = "sensor-gateway"
 

@@ -47,10 +47,12 @@ class Serial(stock.Serial):
 
     @property
     def in_waiting(self) -> int:
-        """Bytes ready to read without blocking (buffered plus what the socket holds)."""
+        """Bytes ready to read without blocking: the buffer, or what the socket holds when the
+        buffer is empty (no system call while buffered bytes remain: python-can asks per line)."""
         if not self.is_open:
             raise PortNotOpenError()
-        self._fill(0)
+        if not self._rx:
+            self._fill(0)
         return len(self._rx)
 
     def read(self, size: int = 1) -> bytes:
