@@ -15,7 +15,6 @@ raised into Zenoh's callback thread.
 from __future__ import annotations
 
 import logging
-import signal
 import threading
 import time
 from collections import Counter
@@ -28,6 +27,7 @@ from rovnav.errors import MessageError
 from rovnav.keys import VehicleKeys
 from rovnav.messages import decode, encode
 from rovnav.session import SessionOptions, open_session
+from rovnav.signals import set_on_stop_signals
 
 T = TypeVar("T")
 
@@ -135,10 +135,7 @@ class ServiceShell:
     # --- lifetime ------------------------------------------------------------------------
     def install_signal_handlers(self) -> None:
         """SIGINT/SIGTERM set the stop event (only possible from the main thread)."""
-        if threading.current_thread() is not threading.main_thread():
-            return
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: self.stop_event.set())
+        set_on_stop_signals(self.stop_event)
 
     def run_until_stopped(self, tick: Callable[[], None] | None = None,
                           period_s: float = 0.1) -> None:

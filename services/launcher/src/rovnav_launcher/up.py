@@ -6,13 +6,13 @@ import argparse
 import importlib.util
 import os
 import shlex
-import signal
 import sys
 import threading
 from typing import TextIO
 
 from rovnav.errors import ConfigError, LinkError
 from rovnav.session import SessionOptions, open_session
+from rovnav.signals import set_on_stop_signals
 from rovnav_launcher import services as table
 from rovnav_launcher.supervisor import PrefixedLog, Supervisor
 
@@ -118,8 +118,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         return 0
 
     stop = threading.Event()
-    for sig in (signal.SIGINT, signal.SIGTERM):
-        signal.signal(sig, lambda *_: stop.set())
+    set_on_stop_signals(stop)
     log = PrefixedLog(out)
     try:
         router = open_session(SessionOptions(mode="router", connect=[], listen=list(listen)))

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import argparse
 import logging
-import signal
 import threading
 import time
 
@@ -13,6 +12,7 @@ from rovnav.errors import ConfigError, LinkError, MessageError
 from rovnav.keys import ALL_SAMPLES
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, open_session, options_from
+from rovnav.signals import set_on_stop_signals
 from rovnav_recorder.shell import Recorder, replay
 
 log = logging.getLogger("rovnav.recorder")
@@ -25,12 +25,6 @@ def _record_parser(prog: str) -> argparse.ArgumentParser:
     p.add_argument("--key", default=ALL_SAMPLES, help=f"key expression (default {ALL_SAMPLES})")
     add_session_args(p)
     return p
-
-
-def _install_stop(stop: threading.Event) -> None:
-    if threading.current_thread() is threading.main_thread():
-        for sig in (signal.SIGINT, signal.SIGTERM):
-            signal.signal(sig, lambda *_: stop.set())
 
 
 def record_main(argv: list[str] | None = None, prog: str = "rovnav record") -> int:
@@ -53,7 +47,7 @@ def record_main(argv: list[str] | None = None, prog: str = "rovnav record") -> i
         print(f"{prog}: cannot write {args.file}: {err}")
         return 1
     log.info("recording %s into %s", args.key, args.file)
-    _install_stop(shell.stop_event)
+    set_on_stop_signals(shell.stop_event)
     deadline = None if args.duration is None else time.monotonic() + args.duration
     try:
         while not shell.stop_event.is_set():
@@ -89,7 +83,7 @@ def replay_main(argv: list[str] | None = None) -> int:
     except (ConfigError, LinkError) as err:
         print(f"rovnav replay: {err}")
         return 2
-    _install_stop(stop)
+    set_on_stop_signals(stop)
     try:
         count = replay(session, args.file, speed=args.speed, loop=args.loop, stop=stop)
     except (ConfigError, MessageError, OSError) as err:

@@ -1,0 +1,60 @@
+"""SIGINT/SIGTERM that set a ``threading.Event``, safely.
+
+A Python signal handler runs in the main thread between two bytecodes, which can be in the
+middle of that same thread's ``event.wait()`` or ``event.set()`` with the event's lock held
+(a loop around ``stop.wait(0.1)``, or a second Ctrl-C landing while the first is handled: a
+terminal sends SIGINT to every process of ``rovnav up`` and the launcher forwards another). A
+handler that called ``event.set()`` would then wait for a lock its own thread holds, and the
+process would hang instead of stopping. So the handler only writes a byte to a pipe, and one
+watcher thread per process sets the events.
+
+    stop = threading.Event()
+    set_on_stop_signals(stop)      # from the main thread; later calls add more events
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import threading
+import weakref
+
+STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
+
+_lock = threading.Lock()  # never taken by the handler itself
+_events: "weakref.WeakSet[threading.Event]" = weakref.WeakSet()
+_wake_fd: int | None = None
+
+
+def _watch(read_fd: int) -> None:
+    while os.read(read_fd, 64):
+        with _lock:
+            events = list(_events)
+        for event in events:
+            event.set()
+
+
+def _on_signal(_signum, _frame) -> None:
+    try:
+        os.write(_wake_fd, b"\0")
+    except OSError:  # pipe full: the watcher has bytes to read already
+        pass
+
+
+def set_on_stop_signals(event: threading.Event, signals=STOP_SIGNALS) -> bool:
+    """Have ``signals`` set ``event`` (as well as every event registered before). Only the
+    main thread can install signal handlers: elsewhere nothing is installed and False is
+    returned. Calling it again re-installs the handlers (after a library replaced them)."""
+    global _wake_fd
+    if threading.current_thread() is not threading.main_thread():
+        return False
+    with _lock:
+        if _wake_fd is None:
+            read_fd, write_fd = os.pipe()
+            os.set_blocking(write_fd, False)
+            threading.Thread(target=_watch, args=(read_fd,), name="stop-signals", daemon=True).start()
+            _wake_fd = write_fd
+        _events.add(event)
+    for sig in signals:
+        signal.signal(sig, _on_signal)
+    return True
