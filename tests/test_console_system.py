@@ -110,11 +110,15 @@ def test_page_shows_live_values_and_the_simulators_video(page, system):
     page.wait_for_function(f"document.getElementById('nav-info').textContent !== {first!r}", timeout=5000)
     page.wait_for_function("Number(document.getElementById('video').dataset.frames || 0) >= 5",
                            timeout=20000)
-    # The picture is the simulator's front camera, decoded at the size its frames announce.
+    # The picture is the simulator's front camera, decoded at the size its frames announce
+    # (checked on a completely loaded frame: between two frames the element may be mid-swap).
     info = re.match(r"front (\d+)×(\d+) #\d+", _text(page, "#video-info"))
     assert info, _text(page, "#video-info")
-    assert page.eval_on_selector("#video", "img => [img.naturalWidth, img.naturalHeight]") == \
-        [int(info.group(1)), int(info.group(2))]
+    page.wait_for_function(
+        """([w, h]) => { const img = document.getElementById('video');
+                         return img.complete && img.naturalWidth === w && img.naturalHeight === h; }""",
+        arg=[int(info.group(1)), int(info.group(2))], timeout=10000)
+    assert page.eval_on_selector("#video", "img => Number(img.dataset.errors || 0)") == 0
     status = wait(lambda: (s := client.get("video/status")) and s["subscribers"] and s, 5)
     assert status and status["online"] and status["frames_published"] > 0, status
     health = _text(page, "#health")

@@ -54,7 +54,8 @@ def test_live_values_video_health_and_vehicle_selector(page, session_factory):
     page.wait_for_function(f"document.getElementById('nav-info').textContent !== {first!r}", timeout=3000)
     assert re.search(r"x -?\d+\.\d\d m N", page.text_content("#nav-info"))
     page.wait_for_function("Number(document.getElementById('video').dataset.frames || 0) >= 3", timeout=5000)
-    assert page.eval_on_selector("#video", "img => img.naturalWidth") == 160
+    page.wait_for_function("(() => { const img = document.getElementById('video');"
+                           " return img.complete && img.naturalWidth === 160; })()", timeout=5000)
     health = page.text_content("#health")
     assert "pilot" in health and "alive" in health and "ICB RS-232 link" in health
     assert "dropped 3" in page.text_content("#counters")

@@ -13,7 +13,7 @@ const SERVICES = ["sim", "sensor-gateway", "estimator", "pilot", "video", "conso
 
 const state = {
   vehicle: null, vehicles: [], alive: {}, latest: {}, rxAt: {}, authenticated: false,
-  ws: null, videoFrames: 0, videoUrl: null,
+  ws: null, videoFrames: 0, videoErrors: 0, videoUrl: null,
 };
 const vehicle = () => state.vehicle;
 
@@ -96,13 +96,19 @@ function onVideo(buf) {
   if (head.vehicle !== state.vehicle) { ack(); return; }
   const url = URL.createObjectURL(new Blob([new Uint8Array(buf, 4 + n)], { type: "image/jpeg" }));
   const img = $("video");
-  img.onload = img.onerror = () => {
+  img.onload = () => {
     if (state.videoUrl && state.videoUrl !== url) URL.revokeObjectURL(state.videoUrl);
     state.videoUrl = url;
     state.videoFrames += 1;
     img.dataset.frames = String(state.videoFrames);
     $("video-info").textContent = `${head.camera} ${head.width}×${head.height} #${head.seq}`;
     ack(); // the next frame may come: one in flight
+  };
+  img.onerror = () => { // an undecodable frame is skipped (the last good one stays up)
+    URL.revokeObjectURL(url);
+    state.videoErrors += 1;
+    img.dataset.errors = String(state.videoErrors);
+    ack();
   };
   img.src = url;
 }
