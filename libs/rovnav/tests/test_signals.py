@@ -56,7 +56,9 @@ def test_off_the_main_thread_nothing_is_installed():
 @pytest.mark.timeout(60)
 def test_a_burst_of_signals_stops_a_waiting_loop():
     """The shape of every service's main loop (``while not stop.wait(...)``) under a burst of
-    SIGINTs, as when Ctrl-C reaches it both from the terminal and from the launcher."""
+    SIGINTs, as when Ctrl-C reaches it both from the terminal and from the launcher. Signals
+    still arriving while the interpreter finalizes must not turn the clean stop into a death by
+    SIGINT (exit -2)."""
     child = textwrap.dedent("""
         import sys, threading
         from rovnav.signals import set_on_stop_signals
@@ -67,12 +69,15 @@ def test_a_burst_of_signals_stops_a_waiting_loop():
             pass
         print("stopped", flush=True)
     """)
-    for _ in range(3):
+    for _ in range(5):
         proc = subprocess.Popen([sys.executable, "-c", child], stdout=subprocess.PIPE, text=True)
         try:
             assert proc.stdout.readline().strip() == "ready"
-            for _ in range(200):
+            # Keep signalling until the process has gone, so some land during its finalization.
+            deadline = time.monotonic() + 10.0
+            while proc.poll() is None and time.monotonic() < deadline:
                 proc.send_signal(signal.SIGINT)
+                time.sleep(0.0002)
             assert proc.wait(10) == 0
             assert proc.stdout.read().strip() == "stopped"
         finally:

@@ -8,12 +8,17 @@ handler that called ``event.set()`` would then wait for a lock its own thread ho
 process would hang instead of stopping. So the handler only writes a byte to a pipe, and one
 watcher thread per process sets the events.
 
+At exit the stop signals are ignored: CPython's finalization puts back the default action of
+every signal it handled, so one more Ctrl-C landing in the last milliseconds of a clean stop
+would kill the process with SIGINT instead of letting it exit 0.
+
     stop = threading.Event()
     set_on_stop_signals(stop)      # from the main thread; later calls add more events
 """
 
 from __future__ import annotations
 
+import atexit
 import os
 import signal
 import threading
@@ -41,6 +46,12 @@ def _on_signal(_signum, _frame) -> None:
         pass
 
 
+def _ignore_stop_signals_at_exit(signals) -> None:
+    if threading.current_thread() is threading.main_thread():
+        for sig in signals:
+            signal.signal(sig, signal.SIG_IGN)
+
+
 def set_on_stop_signals(event: threading.Event, signals=STOP_SIGNALS) -> bool:
     """Have ``signals`` set ``event`` (as well as every event registered before). Only the
     main thread can install signal handlers: elsewhere nothing is installed and False is
@@ -54,6 +65,8 @@ def set_on_stop_signals(event: threading.Event, signals=STOP_SIGNALS) -> bool:
             os.set_blocking(write_fd, False)
             threading.Thread(target=_watch, args=(read_fd,), name="stop-signals", daemon=True).start()
             _wake_fd = write_fd
+            # Registered first, so among atexit hooks (run last-first) it runs last.
+            atexit.register(_ignore_stop_signals_at_exit, STOP_SIGNALS)
         _events.add(event)
     for sig in signals:
         signal.signal(sig, _on_signal)
