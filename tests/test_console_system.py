@@ -163,7 +163,7 @@ def test_mission_from_map_clicks_is_refused_then_flown(page, system):
     page.click("#login-form button")
     page.wait_for_selector("#operator:not([hidden])")
     page.click("#btn-send")
-    _wait_text(page, "#notice", "3 waypoints")
+    _wait_text(page, "#notice", "sent: 3 waypoints")
     assert wait(lambda: (s := client.get("pilot/status"))["waypoints_total"] == 3
                 and s["mission_name"] == "console-clicks", 5), client.get("pilot/status")
     sent = client.rpc("pilot", "mission")["waypoints"]

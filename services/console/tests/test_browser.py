@@ -96,7 +96,7 @@ def test_mission_refused_without_login_then_sent(page, fake_vehicle):
     assert fake_vehicle.missions == []
     log_in(page)
     page.click("#btn-send")
-    page.wait_for_function("document.getElementById('notice').textContent.includes('2 waypoints')")
+    page.wait_for_function("document.getElementById('notice').textContent.includes('sent: 2 waypoints')")
     (sent,) = fake_vehicle.missions
     assert sent["name"] == "clicked" and [w["z_m"] for w in sent["waypoints"]] == [2.5, 3.0]
     # map x is north (up): the first click is above the second, so north of it
@@ -160,7 +160,8 @@ def test_pattern_preview_then_mode_and_manual(page, fake_vehicle):
     page.click("#btn-pattern-use")
     assert page.locator("#waypoints tbody tr").count() == 5
     page.click("#btn-send")
-    page.wait_for_function("document.getElementById('notice').textContent.includes('5 waypoints')")
+    # the preview's notice also said "5 waypoints": wait for the reply to the send
+    page.wait_for_function("""document.getElementById('notice').textContent.includes('"square 6 m" sent: 5 waypoints')""")
     assert fake_vehicle.missions[-1]["name"] == "square 6 m"
     page.wait_for_function("document.querySelectorAll('#pattern-form label[data-for]:not([hidden])').length === 1")
     page.click("button[data-mode=manual]")
