@@ -14,26 +14,23 @@ from serial.urlhandler import protocol_loop
 from serial.urlhandler import protocol_socket as stock
 
 from rovnav_gateway import urlhandler
-from rovnav_gateway.testing import FakeSlcan, wait_for
+from rovnav_gateway.testing import FakeSlcan, LoopbackDevice, wait_for
 from rovnav_gateway.urlhandler import protocol_socket as buffered
 
 
-class Peer:
+class Peer(LoopbackDevice):
     """One accepted TCP connection that the test writes to (the far end of the port)."""
 
     def __init__(self):
-        self.server = socket.create_server(("127.0.0.1", 0))
-        self.url = f"socket://127.0.0.1:{self.server.getsockname()[1]}"
+        super().__init__()
+        self.url = f"socket://127.0.0.1:{self.port}"
         self.conn: socket.socket | None = None
-        threading.Thread(target=self._accept, daemon=True).start()
+        self._thread.start()
 
-    def _accept(self):
-        self.conn, _ = self.server.accept()
-
-    def close(self):
-        if self.conn is not None:
-            self.conn.close()
-        self.server.close()
+    def _session(self, conn: socket.socket) -> None:
+        self.conn = conn  # the test drives it; held open until close()
+        self._stop.wait()
+        conn.close()
 
 
 @pytest.fixture

@@ -30,7 +30,7 @@ def wait_for(pred, timeout_s: float = 3.0, step_s: float = 0.01) -> bool:
     return pred()
 
 
-class _LoopbackDevice:
+class LoopbackDevice:
     """A TCP server on a free loopback port that serves one connection at a time in a thread:
     ``_session(conn)`` serves it (``connections`` counts them). Set ``hang_up`` to end the
     current session; the next connection is accepted. A subclass sets its own state, then
@@ -78,7 +78,7 @@ class _LoopbackDevice:
         self.server.close()
 
 
-class FakeIcb(_LoopbackDevice):
+class FakeIcb(LoopbackDevice):
     """A TCP server (free loopback port, ``url`` for pyserial) answering every 8 command bytes
     with a 7-byte reply (heading 90 deg, depth_raw 1000) after about 5 ms.
 
@@ -143,7 +143,7 @@ class FakeNavModule:
         self._thread.join(1)
 
 
-class FakeSlcan(_LoopbackDevice):
+class FakeSlcan(LoopbackDevice):
     """A Lawicel/SLCAN device on a TCP socket, as python-can's ``slcan`` interface reaches it
     with ``channel=socket://127.0.0.1:PORT``. Commands are acknowledged with CR; frames the host
     transmits go to ``on_frame(frame_id, data)``; :meth:`send_frame` puts one on the host's bus.
