@@ -2,12 +2,13 @@
 
 A service's ``main()`` builds its pure core, then lets a :class:`ServiceShell` own the I/O::
 
-    with ServiceShell("estimator", opts) as shell:
+    with ServiceShell("estimator", opts, announce=False) as shell:
         pub = shell.publisher(shell.keys.estimator_state)
         shell.subscribe(shell.keys.navmodule, NavModuleSample, on_sample)
         shell.rpc("params", core.handle_params)
-        shell.run_until_stopped()
+        shell.run_until_stopped()    # declares the liveliness token, then blocks
 
+The token goes out after the RPCs are declared: a client that sees it can call them at once.
 Malformed samples are counted per key in ``shell.dropped`` and logged (rate-limited), never
 raised into Zenoh's callback thread.
 """

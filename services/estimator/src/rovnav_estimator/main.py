@@ -44,7 +44,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rovnav-estimator: {err}", file=sys.stderr)
         return 2
     try:
-        with ServiceShell("estimator", opts) as shell:
+        with ServiceShell("estimator", opts, announce=False) as shell:
             shell.install_signal_handlers()  # before any RPC can answer, so a stop is never lost
             service = wire(shell, Estimator(params), gateway_timeout_s=args.gateway_timeout_s)
             log.info("estimator up on vehicle %s (connect %s)", opts.vehicle, opts.connect)

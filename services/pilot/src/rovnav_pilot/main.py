@@ -43,12 +43,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"rovnav-pilot: {err}", file=sys.stderr)
         return 2
     try:
-        with ServiceShell("pilot", opts) as shell:
+        with ServiceShell("pilot", opts, announce=False) as shell:
             # Before the RPCs exist: a client that can reach the pilot can also stop it cleanly.
             shell.install_signal_handlers()
             node = PilotNode(shell, pilot, rate_hz=args.rate_hz, status_rate_hz=args.status_rate_hz)
             log.info("pilot up on %s (vehicle %s), mission %s", opts.connect, opts.vehicle,
                      pilot.mission.name if pilot.mission else "none")
+            shell.announce()  # alive once its RPCs answer
             node.run()
     except LinkError as err:
         print(f"rovnav-pilot: {err}", file=sys.stderr)

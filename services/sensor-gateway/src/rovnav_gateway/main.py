@@ -54,7 +54,7 @@ def main(argv: list[str] | None = None) -> int:
         bus_kwargs = None if args.no_can else \
             bus_overrides(args.can_interface, args.can_channel, args.can_bitrate, args.can_option)
         opts = options_from(args)
-        shell = ServiceShell(SERVICE, opts)
+        shell = ServiceShell(SERVICE, opts, announce=False)
     except (ConfigError, LinkError) as err:
         print(f"sensor-gateway: {err}", file=sys.stderr)
         return 2

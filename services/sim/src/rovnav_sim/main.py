@@ -69,7 +69,7 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     log = logging.getLogger("rovnav.sim")
     try:
-        with ServiceShell("sim", opts) as shell:
+        with ServiceShell("sim", opts, announce=False) as shell:
             truth_pub = shell.publisher(shell.keys.sim_truth)
             shell.rpc("environment", live.handle_environment)
             shell.rpc("reset", live.handle_reset)

@@ -62,7 +62,7 @@ def main(argv: list[str] | None = None) -> int:
         log.error("bad configuration: %s", err)
         return 2
     try:
-        shell = ServiceShell(SERVICE, opts)
+        shell = ServiceShell(SERVICE, opts, announce=False)
     except LinkError as err:
         log.error("%s", err)
         return 1
