@@ -7,10 +7,13 @@ import json
 import sys
 from pathlib import Path
 
+from rovnav import config
+from rovnav.config import parse_set_args
 from rovnav.errors import RovnavError
 from rovnav_lab import report
 from rovnav_lab.lockstep import RunOptions, run_mission
 from rovnav_lab.metrics import mission_metrics
+from rovnav_pilot.control import Gains
 from rovnav_pilot.mission import load_mission_file
 
 
@@ -32,6 +35,8 @@ def build_parser() -> argparse.ArgumentParser:
                      help="water current north,east in m/s")
     run.add_argument("--tether-length", type=float, default=None, metavar="M",
                      help="tether paid out (m)")
+    run.add_argument("--gain", action="append", default=[], metavar="KEY=VALUE",
+                     help="pilot gain change, repeatable (e.g. --gain guidance=ilos)")
     run.add_argument("--no-plots", action="store_true")
     return p
 
@@ -58,8 +63,12 @@ def main(argv: list[str] | None = None) -> int:
         sim["current_north_m_s"], sim["current_east_m_s"] = args.current
     if args.tether_length is not None:
         sim["tether_length_m"] = args.tether_length
-    options = RunOptions(seed=args.seed, max_duration_s=args.max_duration, sim_overrides=sim)
     try:
+        changed = parse_set_args(args.gain)
+        checked = config.load(Gains, overrides=changed)  # strings to typed values, ranges checked
+        gains = {key: getattr(checked, key) for key in changed}
+        options = RunOptions(seed=args.seed, max_duration_s=args.max_duration, sim_overrides=sim,
+                             gains=gains)
         metrics = run_to_report(args.file, args.report, options, plots=not args.no_plots)
     except (RovnavError, OSError) as err:
         print(f"rovnav mission: {err}", file=sys.stderr)

@@ -98,9 +98,15 @@ def test_gains_rpc_all_or_nothing(client):
     reply = call(client, "gains")
     assert reply["ok"] and reply["gains"]["yaw_kp"] == 0.30
     assert set(reply["gains"]) == {"yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge",
-                                   "yaw_gate_deg", "integral_limit"}
+                                   "yaw_gate_deg", "integral_limit", "guidance", "los_lookahead_m",
+                                   "ilos_kappa"}
     reply = call(client, "gains", {"yaw_kp": 0.5, "depth_kp": 2.0})
     assert reply["ok"] and reply["gains"]["yaw_kp"] == 0.5 and reply["gains"]["depth_kp"] == 2.0
+    reply = call(client, "gains", {"guidance": "ilos"})
+    assert reply["ok"] and reply["gains"]["guidance"] == "ilos"
+    reply = call(client, "gains", {"guidance": "zigzag", "yaw_kp": 0.7})
+    assert reply["ok"] is False and "guidance" in reply["error"]
+    assert call(client, "gains")["gains"]["yaw_kp"] == 0.5
     reply = call(client, "gains", {"yaw_kp": float("nan"), "depth_kp": 3.0})
     assert reply["ok"] is False and "yaw_kp" in reply["error"]
     reply = call(client, "gains", {"surge": 5.0})

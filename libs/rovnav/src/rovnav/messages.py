@@ -179,6 +179,8 @@ class PilotStatus:
     state_age_s: float = math.inf
     state_stale: bool = True
     reason: str = ""
+    # signed distance (m) from the current leg's line (+ = starboard of it); 0 outside AUTO
+    cross_track_error_m: float = 0.0
     extra: dict = field(default_factory=dict)
 
 

@@ -16,6 +16,8 @@ from dataclasses import dataclass
 
 from rovnav.config import param
 
+GUIDANCE_LAWS = ("thesis", "los", "ilos")
+
 
 @dataclass(frozen=True)
 class Gains:
@@ -39,6 +41,14 @@ class Gains:
     # The thesis's tether offset needed a stationary differential of about 0.2; 0.3 covers it.
     integral_limit: float = param(0.3, unit="normalized", min=0.0, max=1.0,
                                   help="clamp on each integrator's contribution (anti-windup)")
+    guidance: str = param("thesis", choices=GUIDANCE_LAWS,
+                          help="heading law: thesis (eq. 5.4, aim at the waypoint), los (follow the "
+                               "leg's line), ilos (los with an integral against current and tether)")
+    # About ten vehicle lengths: short enough to hold a 5 m lawnmower spacing, long enough that the
+    # heading demand does not chatter with the estimate's noise (reference/models.md, Fossen).
+    los_lookahead_m: float = param(3.0, unit="m", min=0.5, max=50.0, help="LOS lookahead distance Delta")
+    ilos_kappa: float = param(0.5, unit="", min=0.0, max=5.0,
+                              help="integral LOS gain kappa (Borhaug, Pavlov, Pettersen 2008)")
 
 
 def clamp(value: float, low: float, high: float) -> float:

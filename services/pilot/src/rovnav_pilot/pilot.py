@@ -23,6 +23,7 @@ from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import MODES, EstimatorState, PilotStatus, ThrusterDemand
 from rovnav_pilot.control import PI, Gains, clamp, mix, yaw_headroom
 from rovnav_pilot.guidance import Guidance, wrap_pi
+from rovnav_pilot.los import LosGuidance
 from rovnav_pilot.mission import Mission
 
 STATE_TIMEOUT_S = 0.5
@@ -65,7 +66,25 @@ class Pilot:
         if not isinstance(mission, Mission):
             raise RequestError(f"set_mission needs a Mission, got {type(mission).__name__}")
         self.mission = mission
-        self._guidance = Guidance(mission)
+        self._guidance = self._make_guidance(mission)
+
+    def _make_guidance(self, mission: Mission) -> Guidance:
+        g = self.gains
+        if g.guidance == "thesis":
+            return Guidance(mission)
+        kappa = g.ilos_kappa if g.guidance == "ilos" else 0.0
+        return LosGuidance(mission, lookahead_m=g.los_lookahead_m, kappa=kappa)
+
+    def _switch_guidance(self) -> None:
+        """After a gains change: the law (or its tuning) changes, the progress stays."""
+        old = self._guidance
+        if old is None or self.mission is None:
+            return
+        new = self._make_guidance(self.mission)
+        new.index, new.gated, new.leg_start_xy_m = old.index, old.gated, old.leg_start_xy_m
+        if isinstance(old, LosGuidance) and isinstance(new, LosGuidance):
+            new.y_int_m = old.y_int_m
+        self._guidance = new
 
     def set_mode(self, mode: str, now_s: float) -> None:
         """Switch mode; RequestError (and nothing changed) if refused."""
@@ -82,9 +101,12 @@ class Pilot:
         self._yaw_pi.reset()
         self._depth_pi.reset()
         if mode == "auto":
+            # the first leg starts where the vehicle is now
+            here = (self._state.x_m, self._state.y_m) if self._state is not None else None
             if self._guidance.complete:
-                self._guidance.restart()
-            self._guidance.regate()
+                self._guidance.restart(here)
+            else:
+                self._guidance.regate(here)
         elif mode == "hold":
             self._hold = None  # captured from the next fresh state
         elif mode == "manual":
@@ -95,7 +117,11 @@ class Pilot:
         """Apply ``changes`` all-or-nothing; ConfigError names the bad key and its range."""
         if not isinstance(changes, Mapping):
             raise ConfigError(f"gains must be a map, got {type(changes).__name__}")
+        old = self.gains
         self.gains = config.updated(self.gains, dict(changes))
+        if (old.guidance, old.los_lookahead_m, old.ilos_kappa) != (
+                self.gains.guidance, self.gains.los_lookahead_m, self.gains.ilos_kappa):
+            self._switch_guidance()
         limit = self.gains.integral_limit
         for pi in (self._yaw_pi, self._depth_pi):
             pi.integral = clamp(pi.integral, -limit, limit)
@@ -150,7 +176,7 @@ class Pilot:
 
     def _auto(self, dt_s: float, report: dict) -> tuple[float, float, float]:
         state, g = self._state, self.gains
-        out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, math.radians(g.yaw_gate_deg))
+        out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, math.radians(g.yaw_gate_deg), dt_s)
         if out is None:
             # Mission complete: keep the last waypoint's depth and the present heading.
             self.mode = "hold"
@@ -161,7 +187,7 @@ class Pilot:
         surge = g.surge if out.surge_allowed else 0.0
         report.update(yaw_setpoint_rad=out.yaw_setpoint_rad, yaw_error_rad=out.yaw_error_rad,
                       depth_setpoint_m=out.depth_setpoint_m, distance_to_waypoint_m=out.distance_m,
-                      surge=surge)
+                      cross_track_error_m=out.cross_track_m, surge=surge)
         verb = "heading to" if out.surge_allowed else "turning to"
         report["reason"] = f"{verb} waypoint {self._guidance.index}"
         return self._control(surge, out.yaw_error_rad, out.depth_setpoint_m - state.z_m, dt_s, report)
@@ -202,9 +228,12 @@ class Pilot:
             yaw_error_rad=report.get("yaw_error_rad", 0.0),
             depth_error_m=report.get("depth_error_m", 0.0),
             state_age_s=age, state_stale=stale, reason=report["reason"],
+            cross_track_error_m=report.get("cross_track_error_m", 0.0),
             extra={"surge": report.get("surge", 0.0),
                    "distance_to_waypoint_m": report.get("distance_to_waypoint_m", 0.0),
                    "yaw_integral": self._yaw_pi.integral, "depth_integral": self._depth_pi.integral,
+                   "guidance": self.gains.guidance,
+                   "los_integral_m": getattr(g, "y_int_m", 0.0),
                    "states_rejected": self.states_rejected},
         )
         return demand, status
