@@ -24,7 +24,9 @@ from rovnav_console.server import BackgroundServer
 
 PASSWORD = "test-operator-pw"
 GAIN_LIMITS = {"yaw_kp": (0, 10), "yaw_ki": (0, 5), "depth_kp": (0, 10), "depth_ki": (0, 5),
-               "surge": (0, 1), "yaw_gate_deg": (0, 180), "integral_limit": (0, 1)}
+               "surge": (0, 1), "yaw_gate_deg": (0, 180), "integral_limit": (0, 1),
+               "los_lookahead_m": (0.5, 50), "ilos_kappa": (0, 5)}
+GUIDANCE_LAWS = ("thesis", "los", "ilos")
 
 
 class FakeVehicle:
@@ -40,7 +42,8 @@ class FakeVehicle:
         self.mission = {"name": "", "waypoints": []}
         self.mode = "idle"
         self.gains = {"yaw_kp": 0.8, "yaw_ki": 0.05, "depth_kp": 1.2, "depth_ki": 0.1, "surge": 0.5,
-                      "yaw_gate_deg": 45.0, "integral_limit": 0.3}
+                      "yaw_gate_deg": 45.0, "integral_limit": 0.3, "guidance": "thesis",
+                      "los_lookahead_m": 3.0, "ilos_kappa": 0.5}
         self.params = {"q_diag": [1e-4, 1e-8, 1e-4, 1e-8, 1e-4, 1e-8], "r_diag": [0.01, 0.01, 0.02],
                        "bias_time_constant_s": 300.0, "surge_speed_m_s": 0.8, "position_sigma_growth": 0.1}
         self._stop = threading.Event()
@@ -74,6 +77,11 @@ class FakeVehicle:
     def on_gains(self, req):
         new = dict(self.gains)
         for k, v in (req or {}).items():
+            if k == "guidance":
+                if v not in GUIDANCE_LAWS:
+                    raise RequestError(f"guidance must be one of {', '.join(GUIDANCE_LAWS)}, got {v!r}")
+                new[k] = v
+                continue
             if k not in GAIN_LIMITS:
                 raise RequestError(f"unknown gain {k!r}")
             lo, hi = GAIN_LIMITS[k]

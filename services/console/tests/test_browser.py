@@ -148,6 +148,15 @@ def test_gains_round_trip_and_error_shown_verbatim(page, fake_vehicle):
     page.fill("#g-surge", "abc")
     page.click("#gains-form button[type=submit]")
     assert 'surge: "abc" is not a number' in page.text_content("#notice")
+    # the guidance law is a choice, sent as its name; the read-back selects what the pilot has
+    page.fill("#g-surge", "0.5")
+    page.select_option("#g-guidance", "ilos")
+    page.click("#gains-form button[type=submit]")
+    page.wait_for_function("document.getElementById('notice').textContent.includes('\"guidance\":\"ilos\"')")
+    assert fake_vehicle.gains["guidance"] == "ilos"
+    page.select_option("#g-guidance", "")
+    page.click("#btn-gains-read")
+    page.wait_for_function("document.getElementById('g-guidance').value === 'ilos'")
 
 
 def test_pattern_preview_then_mode_and_manual(page, fake_vehicle):

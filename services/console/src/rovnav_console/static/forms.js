@@ -4,7 +4,9 @@
 import { notice, number, numbers, rpc } from "./api.js";
 
 const $ = (id) => document.getElementById(id);
-const GAINS = ["yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_deg", "integral_limit"];
+const GAINS = ["yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_deg", "integral_limit",
+  "los_lookahead_m", "ilos_kappa"];
+const GAIN_CHOICES = ["guidance"]; // <select>s: sent as their string value
 const PARAMS = ["q_diag", "r_diag", "bias_time_constant_s", "surge_speed_m_s", "position_sigma_growth"];
 const LISTS = { q_diag: [1, 6], r_diag: [3] }; // allowed lengths
 
@@ -20,6 +22,7 @@ function fill(prefix, values) {
 function collectGains() {
   const req = {};
   for (const k of GAINS) { const v = number($(`g-${k}`), k); if (v !== undefined) req[k] = v; }
+  for (const k of GAIN_CHOICES) { const v = $(`g-${k}`).value; if (v) req[k] = v; }
   return req;
 }
 
