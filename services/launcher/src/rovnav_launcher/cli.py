@@ -29,6 +29,7 @@ DELEGATED = {
     "record": ("rovnav_recorder.main", "record_main", "rovnav-recorder"),
     "replay": ("rovnav_recorder.main", "replay_main", "rovnav-recorder"),
     "mission": ("rovnav_lab.mission", "main", "rovnav-lab"),
+    "lab": ("rovnav_lab.lab_cli", "main", "rovnav-lab"),
     "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-sensor-gateway"),
 }
 HELP = {
@@ -37,6 +38,7 @@ HELP = {
     "record": "record rov/** samples into an MCAP file",
     "replay": "publish a recording again with its original timing",
     "mission": "lockstep mission runs (rovnav mission run ...)",
+    "lab": "navigation experiments (rovnav lab montecarlo ...)",
     "navmodule": "commands to the navigation module through the gateway; "
                  "`navmodule flash FILE.hex` programs it over CAN",
     "compose": "print or check the docker compose file generated from the service table",
@@ -173,7 +175,7 @@ def build_parser() -> argparse.ArgumentParser:
                                      epilog="`rovnav COMMAND --help` shows each command's options.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
-    for name in ("run", "record", "replay", "mission", "navmodule", "compose"):
+    for name in ("run", "record", "replay", "mission", "lab", "navmodule", "compose"):
         sub.add_parser(name, help=HELP[name], add_help=False)
     return parser
 
