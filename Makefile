@@ -3,7 +3,8 @@ PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
 PACKAGES := libs/rovnav services/sim services/sensor-gateway services/estimator services/pilot \
-            services/video services/console services/recorder services/launcher lab
+            services/video services/console services/recorder services/launcher services/dvl \
+            services/usbl lab
 STAMP  := $(VENV)/.bootstrapped
 PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt
 

@@ -14,7 +14,8 @@ DEFAULT_VEHICLE = "videoray"
 ROOT = "rov"
 
 # Service names used in liveliness tokens and RPC keys.
-SERVICES = ("sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder")
+SERVICES = ("sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
+            "usbl")
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")
 
@@ -71,6 +72,14 @@ class VehicleKeys:
     @property
     def sim_truth(self) -> str:
         return f"{self.prefix}/sim/truth"
+
+    @property
+    def dvl_velocity(self) -> str:
+        return f"{self.prefix}/dvl/velocity"
+
+    @property
+    def usbl_fix(self) -> str:
+        return f"{self.prefix}/usbl/fix"
 
     def video_jpeg(self, camera: str = "front") -> str:
         return f"{self.prefix}/video/{check_chunk(camera, 'camera')}/jpeg"

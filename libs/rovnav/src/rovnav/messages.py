@@ -209,6 +209,48 @@ class SimTruth:
 
 
 @dataclass
+class DvlVelocity:
+    """One bottom-track velocity report of a DVL.
+
+    Velocity over ground in BODY (x forward, y starboard, z down), m/s, valid at ``measured_t``
+    (time of validity, s, source clock). ``fom_m_s`` is the device's figure of merit, a
+    1-sigma-like uncertainty of each component. ``valid`` false: no bottom lock, the velocity
+    and altitude must not be used.
+    """
+
+    t: float
+    seq: int
+    vx_m_s: float
+    vy_m_s: float
+    vz_m_s: float
+    valid: bool
+    fom_m_s: float
+    altitude_m: float
+    measured_t: float
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class UsblFix:
+    """One acoustic position fix (USBL or similar).
+
+    Position in the T frame (x north, y east, z down, m) at ``measured_t`` (s, source clock):
+    the fix arrives later than it was measured. ``sigma_m`` is the 1-sigma horizontal
+    uncertainty. ``valid`` false: the device reports no usable position.
+    """
+
+    t: float
+    seq: int
+    x_m: float
+    y_m: float
+    z_m: float
+    sigma_m: float
+    measured_t: float
+    valid: bool
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
 class VideoFrame:
     t: float
     seq: int
@@ -243,6 +285,8 @@ SCHEMAS = (
     EstimatorState,
     PilotStatus,
     SimTruth,
+    DvlVelocity,
+    UsblFix,
     VideoFrame,
     VideoStatus,
 )

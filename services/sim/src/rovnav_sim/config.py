@@ -37,6 +37,22 @@ class SimConfig:
     plant_dt_s: float = param(0.001, unit="s", min=1e-4, max=0.01, help="integration step")
     icb_control_window_s: float = param(5.0, unit="s", min=0.0, max=60.0,
                                         help="ICB waits this long after power-on for the PC")
+    seabed_depth_m: float = param(20.0, unit="m", min=0.5, max=1000.0,
+                                  help="flat seabed depth (T-frame z): the DVL's bottom")
+    dvl_enabled: bool = param(False, help="simulate a Water Linked DVL A50 (bottom track)")
+    dvl_invalid_fraction: float = param(0.02, min=0.0, max=1.0,
+                                        help="share of pings without bottom lock at random")
+    dvl_noise: bool = param(True, help="DVL noise, scale error and random lock losses")
+    usbl_enabled: bool = param(False, help="simulate a Water Linked Underwater GPS (USBL)")
+    usbl_rate_hz: float = param(1.0, unit="Hz", min=0.1, max=10.0, help="acoustic fix rate")
+    usbl_outlier_fraction: float = param(0.02, min=0.0, max=1.0,
+                                         help="share of fixes 10-20 m off (multipath)")
+    usbl_dropout_fraction: float = param(0.05, min=0.0, max=1.0, help="share of fixes lost")
+    usbl_noise: bool = param(True, help="USBL noise, latency jitter, outliers and dropouts")
+    usbl_topside_x_m: float = param(0.0, unit="m", help="USBL topside transceiver, north")
+    usbl_topside_y_m: float = param(0.0, unit="m", help="USBL topside transceiver, east")
+    usbl_topside_heading_deg: float = param(0.0, unit="deg", min=-360.0, max=360.0,
+                                            help="topside forward mark (acoustic x), from north")
     speed: float = param(1.0, min=0.1, max=50.0, help="live shell: simulated s per wall s")
 
     def check(self) -> None:

@@ -13,6 +13,8 @@ from typing import Callable
 
 from rovnav.errors import RequestError
 
+from rovnav_sim.aiding import DvlMeasurement
+from rovnav_sim.aiding_servers import DvlServer, UgpsServer, UgpsState
 from rovnav_sim.config import SimConfig
 from rovnav_sim.faults import parse_fault_request
 from rovnav_sim.icb_server import IcbServer
@@ -28,7 +30,9 @@ log = logging.getLogger("rovnav.sim")
 
 class LiveSim:
     def __init__(self, config: SimConfig, host: str = "127.0.0.1", can_port: int = 7600,
-                 icb_port: int = 7601, clock: Callable[[], float] = time.monotonic):
+                 icb_port: int = 7601, clock: Callable[[], float] = time.monotonic,
+                 dvl_port: int = 7603, ugps_port: int = 7604,
+                 wall_clock: Callable[[], float] = time.time):
         self.config = config
         self.world = World(config)
         self.lock = threading.Lock()
@@ -39,6 +43,19 @@ class LiveSim:
             self.icb = IcbServer(host, icb_port, self._on_icb_bytes, self._on_icb_connect)
         except Exception:
             self.can.stop()
+            raise
+        self._wall_clock = wall_clock
+        self.dvl: DvlServer | None = None
+        self.ugps: UgpsServer | None = None
+        try:  # the aiding devices exist only when enabled: otherwise nothing listens there
+            if config.dvl_enabled:
+                self.dvl = DvlServer(host, dvl_port)
+            if config.usbl_enabled:
+                self.ugps = UgpsServer(host, ugps_port, UgpsState(
+                    config.usbl_topside_x_m, config.usbl_topside_y_m,
+                    config.usbl_topside_heading_deg))
+        except Exception:
+            self.stop()
             raise
         self._wall0 = clock()
         self._sim0 = 0.0
@@ -66,9 +83,15 @@ class LiveSim:
         self._publish = publish_truth
         self.can.start()
         self.icb.start()
+        for server in (self.dvl, self.ugps):
+            if server is not None:
+                server.start()
         self._wall0, self._sim0 = self._clock(), self.world.t
 
     def stop(self) -> None:
+        for server in (self.ugps, self.dvl):
+            if server is not None:
+                server.stop()
         self.icb.stop()
         self.can.stop()
 
@@ -83,13 +106,35 @@ class LiveSim:
                 behind = 0.0
             frames = self.world.step(max(0.0, behind))
             truth = self.world.truth() if now >= self._next_truth_wall else None
+            aiding = self.world.poll_aiding()
+            world_t, s = self.world.t, self.world.plant.s
+            attitude = (s.roll_rad, s.pitch_rad, s.yaw_rad)
         for _, frame_id, data in frames:
             self.can.send_frame(frame_id, data)
+        if self.dvl is not None or self.ugps is not None:
+            self._send_aiding(aiding, world_t, attitude)
         if truth is not None and self._publish is not None:
             self._next_truth_wall = max(self._next_truth_wall + TRUTH_PERIOD_S, now)
             truth["sim_t_s"] = truth["t"]
             truth["t"] = time.time()  # live samples carry wall time (docs/api.md)
             self._publish(truth)
+
+    def _send_aiding(self, measurements: list, world_t: float,
+                     attitude: tuple[float, float, float]) -> None:
+        """Measurements out on the devices' ports, their times on the wall clock (Unix s)."""
+        wall = self._wall_clock()
+        for m in measurements:
+            if isinstance(m, DvlMeasurement):
+                if self.dvl is not None:
+                    validity = wall - (world_t - m.measured_t) / self.speed
+                    self.dvl.device.integrate(m, attitude[2], m.measured_t)
+                    self.dvl.broadcast(self.dvl.device.velocity_line(m, validity, wall))
+            elif self.ugps is not None:
+                self.ugps.state.update(m)
+        if self.dvl is not None:
+            line = self.dvl.device.dead_reckoning_line(wall, *attitude)
+            if line is not None:
+                self.dvl.broadcast(line)
 
     def pose(self) -> dict:
         """The true pose (T frame) for the camera renderer; thread-safe."""

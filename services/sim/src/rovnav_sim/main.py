@@ -26,6 +26,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--icb-port", type=int, default=7601, help="ICB RS-232 TCP port")
     parser.add_argument("--camera-port", type=int, default=7602,
                         help="camera stream TCP port (served by rovnav_sim.camera when present)")
+    parser.add_argument("--dvl-port", type=int, default=7603,
+                        help="DVL (Water Linked A50 TCP JSON) port, when dvl_enabled")
+    parser.add_argument("--ugps-port", type=int, default=7604,
+                        help="USBL (Water Linked Underwater GPS HTTP API) port, when usbl_enabled")
     parser.add_argument("--seed", type=int, help="random seed (default from config, 0)")
     parser.add_argument("--speed", type=float, help="simulated seconds per wall second")
     parser.add_argument("--config", metavar="TOML", help="settings file, section [sim]")
@@ -60,10 +64,12 @@ def main(argv: list[str] | None = None) -> int:
                       overrides=overrides)
         opts = options_from(args)
         for name, port in (("--can-port", args.can_port), ("--icb-port", args.icb_port),
-                           ("--camera-port", args.camera_port)):
+                           ("--camera-port", args.camera_port), ("--dvl-port", args.dvl_port),
+                           ("--ugps-port", args.ugps_port)):
             if not 0 <= port <= 65535:
                 raise ConfigError(f"{name} must be in [0, 65535], got {port}")
-        live = LiveSim(config, args.host, args.can_port, args.icb_port)
+        live = LiveSim(config, args.host, args.can_port, args.icb_port, dvl_port=args.dvl_port,
+                       ugps_port=args.ugps_port)
     except (ConfigError, LinkError) as err:
         print(f"rovnav-sim: {err}", file=sys.stderr)
         return 2

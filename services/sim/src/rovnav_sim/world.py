@@ -18,6 +18,8 @@ from rovnav.errors import RequestError
 from rovnav.protocol import pressure, rovcom
 from rovnav.protocol.frames import r_body_from_sensor, wrap_pi
 
+from rovnav_sim.aiding import (DvlConfig, DvlMeasurement, DvlModel, UsblConfig, UsblMeasurement,
+                               UsblModel)
 from rovnav_sim.config import SimConfig
 from rovnav_sim.firmware_module import FirmwareNavModule
 from rovnav_sim.icb_device import IcbDevice
@@ -54,6 +56,8 @@ class World:
         self.compass = Os4000Compass(random.Random(rng.getrandbits(64)), noise,
                                      rate_hz=config.compass_rate_hz)
         self.pressure = PressureSensor(random.Random(rng.getrandbits(64)), noise)
+        self.dvl, self.usbl = self._aiding_models(config, rng)
+        self._aiding_out: list[DvlMeasurement | UsblMeasurement] = []
         tether = TetherParams(diameter_m=config.tether_diameter_m,
                               normal_drag_coefficient=config.tether_normal_drag_coefficient)
         self.plant = Plant(PlantParams(buoyancy_n=config.buoyancy_n, tether=tether),
@@ -74,6 +78,23 @@ class World:
         if config.navmodule_rate_hz != self.navmodule.rate_hz:
             self.navmodule.rate_hz = config.navmodule_rate_hz  # the module's stored setting
         self._next_tick_t = 1.0 / self.navmodule.rate_hz
+
+    @staticmethod
+    def _aiding_models(config: SimConfig, rng: random.Random) -> tuple[DvlModel | None,
+                                                                         UsblModel | None]:
+        # drawn after the other streams, so enabling aiding leaves their noise as it was
+        dvl_rng, usbl_rng = random.Random(rng.getrandbits(64)), random.Random(rng.getrandbits(64))
+        dvl = DvlModel(DvlConfig(seabed_depth_m=config.seabed_depth_m,
+                                 invalid_fraction=config.dvl_invalid_fraction,
+                                 noise=config.dvl_noise), dvl_rng) if config.dvl_enabled else None
+        usbl = UsblModel(UsblConfig(rate_hz=config.usbl_rate_hz,
+                                    topside_x_m=config.usbl_topside_x_m,
+                                    topside_y_m=config.usbl_topside_y_m,
+                                    outlier_fraction=config.usbl_outlier_fraction,
+                                    dropout_fraction=config.usbl_dropout_fraction,
+                                    noise=config.usbl_noise), usbl_rng) \
+            if config.usbl_enabled else None
+        return dvl, usbl
 
     # --- device callbacks ----------------------------------------------------------------
     def _emit(self, frame_id: int, data: bytes) -> None:
@@ -115,9 +136,30 @@ class World:
             self.navmodule.on_compass_bytes(sentence)
         self.imu.update(self.t, self.plant.body_rates_rad_s(), self.plant.specific_force_body_m_s2())
         self.navmodule.tick()
+        if self.dvl is not None or self.usbl is not None:
+            self._sample_aiding()
         self._next_tick_t += 1.0 / self.navmodule.rate_hz
         if self._next_tick_t < self.t:  # the rate was raised: do not try to catch up
             self._next_tick_t = self.t + 1.0 / self.navmodule.rate_hz
+
+    def _sample_aiding(self) -> None:
+        s, e = self.plant.s, self.plant.env
+        truth = {"x_m": s.x_m, "y_m": s.y_m, "z_m": s.z_m, "roll_rad": s.roll_rad,
+                 "pitch_rad": s.pitch_rad, "yaw_rad": s.yaw_rad, "u_m_s": s.u_m_s,
+                 "v_m_s": s.v_m_s, "w_m_s": s.w_m_s, "current_north_m_s": e.current_north_m_s,
+                 "current_east_m_s": e.current_east_m_s}
+        for model in (self.dvl, self.usbl):
+            if model is not None:
+                m = model.poll(self.t, truth)
+                if m is not None:
+                    self._aiding_out.append(m)
+
+    def poll_aiding(self) -> list[DvlMeasurement | UsblMeasurement]:
+        """DVL and USBL measurements reported since the last call, in report order (empty
+        unless ``dvl_enabled``/``usbl_enabled``). Sampled on the module's ticks from the true
+        state; deterministic for a seed."""
+        out, self._aiding_out = self._aiding_out, []
+        return out
 
     def can_receive(self, frame_id: int, data: bytes) -> None:
         """A frame from the surface reaches the module (its answer comes out of ``step``)."""

@@ -1,0 +1,1 @@
+"""rovnav usbl: a Water Linked Underwater GPS topside on its HTTP API, published as UsblFix."""
