@@ -29,9 +29,11 @@ RUN pip install \
       ./services/video \
       ./services/console \
       ./services/recorder \
+      ./services/dvl \
+      ./services/usbl \
       ./services/launcher \
       ./lab \
-    && python -c "import rovnav, rovnav_launcher, rovnav_recorder" \
+    && python -c "import rovnav, rovnav_launcher, rovnav_recorder, rovnav_dvl, rovnav_usbl" \
     && python -c "from rovnav_sim.config import SimConfig; from rovnav_sim.world import World; \
 assert World(SimConfig()).step(0.1), 'the firmware sends nothing'"
 

@@ -26,6 +26,10 @@ services:
     - '7601'
     - --camera-port
     - '7602'
+    - --dvl-port
+    - '7603'
+    - --ugps-port
+    - '7604'
     environment:
       ROVNAV_CONNECT: tcp/zenoh:7447
     depends_on:
@@ -127,3 +131,39 @@ services:
     - recorder
     volumes:
     - ./recordings:/data
+  dvl:
+    image: rovnav:latest
+    build: .
+    command:
+    - python
+    - -m
+    - rovnav_dvl
+    - --host
+    - sim
+    - --port
+    - '7603'
+    environment:
+      ROVNAV_CONNECT: tcp/zenoh:7447
+    depends_on:
+    - zenoh
+    - sim
+    restart: unless-stopped
+    profiles:
+    - dvl
+  usbl:
+    image: rovnav:latest
+    build: .
+    command:
+    - python
+    - -m
+    - rovnav_usbl
+    - --url
+    - http://sim:7604
+    environment:
+      ROVNAV_CONNECT: tcp/zenoh:7447
+    depends_on:
+    - zenoh
+    - sim
+    restart: unless-stopped
+    profiles:
+    - usbl

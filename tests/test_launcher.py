@@ -233,13 +233,22 @@ def test_up_check_prints_the_plan(capsys):
     assert "tcp/127.0.0.1:7447" in by_name["router"]
     assert (
         "python -m rovnav_sim --host 127.0.0.1 --can-port 7600 --icb-port 7601 "
-        "--camera-port 7602 --seed 7 --speed 2.0 --connect tcp/127.0.0.1:7447") in by_name["sim"]
+        "--camera-port 7602 --dvl-port 7603 --ugps-port 7604 --seed 7 --speed 2.0 "
+        "--connect tcp/127.0.0.1:7447") in by_name["sim"]
     assert ("CAN_INTERFACE=slcan CAN_CHANNEL=socket://127.0.0.1:7600 CAN_BITRATE=250000 "
             "python -m rovnav_gateway --serial socket://127.0.0.1:7601 "
             "--can-option sleep_after_open=0") in by_name["sensor-gateway"]
     assert "python -m rovnav_pilot --mission m.json" in by_name["pilot"]
     assert "--http-host 127.0.0.1 --http-port 8080" in by_name["console"]
     assert "python -m rovnav_recorder out.mcap" in by_name["recorder"]
+
+
+def test_up_check_with_aiding_enables_the_sim_devices_and_starts_their_drivers(capsys):
+    assert cli.main(["up", "--check", "--aiding"]) == 0
+    by_name = {line.split(":", 1)[0]: line for line in capsys.readouterr().out.splitlines()}
+    assert "--set dvl_enabled=true --set usbl_enabled=true" in by_name["sim"]
+    assert "python -m rovnav_dvl --host 127.0.0.1 --port 7603" in by_name["dvl"]
+    assert "python -m rovnav_usbl --url http://127.0.0.1:7604" in by_name["usbl"]
 
 
 def test_up_check_hardware_and_remote_listen(capsys, monkeypatch):
@@ -320,7 +329,11 @@ def test_table_order_dependencies_and_selection():
         for dep in spec.depends_on:
             assert names.index(dep) < names.index(spec.name)
     assert "sim" not in [s.name for s in table.table(hardware=True)]
-    assert [s.name for s in table.select(table.table())] == names[:-1]  # recorder optional
+    optional = {"recorder", "dvl", "usbl"}
+    assert [s.name for s in table.select(table.table())] == [n for n in names if n not in optional]
+    assert [s.name for s in table.select(table.table(), aiding=True)] == [
+        n for n in names if n != "recorder"]
+    assert [s.name for s in table.select(table.table(), only=["dvl"])] == ["dvl"]
     assert [s.name for s in table.select(table.table(), without=["video", "gateway"])] == [
         "sim", "estimator", "pilot", "console"]
     with pytest.raises(ConfigError):

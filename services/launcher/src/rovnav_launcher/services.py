@@ -21,6 +21,8 @@ ROUTER_PORT = 7447
 CAN_PORT = 7600
 ICB_PORT = 7601
 CAMERA_PORT = 7602
+DVL_PORT = 7603
+UGPS_PORT = 7604
 HTTP_PORT = 8080
 
 
@@ -57,6 +59,8 @@ class Target:
     can_port: int = CAN_PORT
     icb_port: int = ICB_PORT
     camera_port: int = CAMERA_PORT
+    dvl_port: int = DVL_PORT
+    ugps_port: int = UGPS_PORT
     http_host: str = "127.0.0.1"
     http_port: int = HTTP_PORT
     serial_device: str = "/dev/ttyUSB0"
@@ -79,7 +83,9 @@ _SIM = ServiceSpec(
     name="sim",
     module="rovnav_sim",
     args=("--host", "{bind_host}", "--can-port", "{can_port}", "--icb-port", "{icb_port}",
-          "--camera-port", "{camera_port}"),
+          "--camera-port", "{camera_port}", "--dvl-port", "{dvl_port}",
+          "--ugps-port", "{ugps_port}"),
+    # the DVL and UGPS ports listen only when the sim's aiding is enabled: not waited for
     ports=("{can_port}", "{icb_port}", "{camera_port}"),
 )
 
@@ -123,8 +129,20 @@ _CONSOLE = ServiceSpec(name="console", module="rovnav_console",
 _RECORDER = ServiceSpec(name="recorder", module="rovnav_recorder", args=("{record_file}",),
                         optional=True)
 
+# Aiding drivers: optional, started with the simulator's DVL/USBL (`rovnav up --aiding`). They
+# retry until the device answers, so they need not wait for it.
+_DVL_SIM = ServiceSpec(name="dvl", module="rovnav_dvl",
+                       args=("--host", "{sim_host}", "--port", "{dvl_port}"),
+                       depends_on=("sim",), optional=True)
+_USBL_SIM = ServiceSpec(name="usbl", module="rovnav_usbl",
+                        args=("--url", "http://{sim_host}:{ugps_port}"),
+                        depends_on=("sim",), optional=True)
+AIDING = ("dvl", "usbl")
+# Sim settings that go with the aiding drivers.
+AIDING_SIM_ARGS = ("--set", "dvl_enabled=true", "--set", "usbl_enabled=true")
+
 SIMULATION: tuple[ServiceSpec, ...] = (_SIM, _GATEWAY_SIM, _ESTIMATOR, _PILOT, _VIDEO_SIM,
-                                       _CONSOLE, _RECORDER)
+                                       _CONSOLE, _RECORDER, _DVL_SIM, _USBL_SIM)
 HARDWARE: tuple[ServiceSpec, ...] = (_GATEWAY_HW, _ESTIMATOR, _PILOT, _VIDEO_HW, _CONSOLE,
                                      _RECORDER)
 
@@ -174,8 +192,11 @@ def resolve(spec: ServiceSpec, target: Target) -> Launch:
 
 
 def select(specs: tuple[ServiceSpec, ...], only: list[str] | None = None,
-           without: list[str] | None = None, record: bool = False) -> list[ServiceSpec]:
-    """Services to start, in table order. Dependencies left out are simply not waited for."""
+           without: list[str] | None = None, record: bool = False,
+           aiding: bool = False) -> list[ServiceSpec]:
+    """Services to start, in table order. Dependencies left out are simply not waited for.
+    Optional services: the recorder with ``record``, the aiding drivers with ``aiding``, any
+    of them when named in ``only``."""
     known = {s.name for s in specs}
     only_n = [ALIASES.get(n, n) for n in (only or [])]
     without_n = [ALIASES.get(n, n) for n in (without or [])]
@@ -188,7 +209,8 @@ def select(specs: tuple[ServiceSpec, ...], only: list[str] | None = None,
             continue
         if spec.name in without_n:
             continue
-        if spec.optional and not record and spec.name not in only_n:
+        if spec.optional and spec.name not in only_n and not (
+                record if spec.name == "recorder" else aiding if spec.name in AIDING else False):
             continue
         if spec.name == "recorder" and not record and only_n:
             raise ConfigError("the recorder needs --record FILE")

@@ -33,6 +33,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--speed", type=float, help="simulator speed factor")
     p.add_argument("--mission", metavar="FILE", help="mission file passed to the pilot")
     p.add_argument("--record", metavar="FILE.mcap", help="also run the recorder into FILE")
+    p.add_argument("--aiding", action="store_true",
+                   help="simulated DVL and USBL in the sim, and their drivers (dvl, usbl)")
     p.add_argument("--check", action="store_true", help="print the plan and start nothing")
     p.add_argument("--can-port", type=int, default=table.CAN_PORT, help="simulator SLCAN port")
     p.add_argument("--icb-port", type=int, default=table.ICB_PORT, help="simulator ICB port")
@@ -75,10 +77,13 @@ def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
         sim_extra += ["--seed", str(args.seed)]
     if args.speed is not None:
         sim_extra += ["--speed", repr(args.speed)]
+    aiding = bool(getattr(args, "aiding", False))
+    if aiding:
+        sim_extra += list(table.AIDING_SIM_ARGS)
     target.extra_args = {"sim": sim_extra,
                          "pilot": ["--mission", args.mission] if args.mission else []}
     specs = table.select(table.table(args.hardware), _names(args.only), _names(args.without),
-                         record=bool(args.record))
+                         record=bool(args.record), aiding=aiding)
     listen = args.listen or [DEFAULT_LISTEN]
     session_args = ["--connect", connect_endpoint(listen[0])]
     if args.vehicle:
