@@ -153,7 +153,11 @@ class DvlModel:
         c = self.c
         altitude = self.altitude_m(truth)
         locked = self._lock(t_s, altitude, truth)
-        self._next_ping_t = t_s + 1.0 / (c.rate_hz(altitude) if locked else c.search_rate_hz)
+        period = 1.0 / (c.rate_hz(altitude) if locked else c.search_rate_hz)
+        # keep the device's own schedule (not the poll's): the rate stays exact
+        self._next_ping_t += period
+        if self._next_ping_t <= t_s:
+            self._next_ping_t = t_s + period
         self.pings += 1
         if not locked:
             return DvlMeasurement(0.0, 0.0, 0.0, False, 0.0, -1.0, t_s, {})
