@@ -100,7 +100,9 @@ class DvlDevice:
         """The 5 Hz position report when due, else None."""
         if t_unix_s < self._next_dr_t:
             return None
-        self._next_dr_t = max(self._next_dr_t + DEAD_RECKONING_PERIOD_S, t_unix_s)
+        self._next_dr_t += DEAD_RECKONING_PERIOD_S
+        if self._next_dr_t <= t_unix_s:  # first report, or after a stall: no burst
+            self._next_dr_t = t_unix_s + DEAD_RECKONING_PERIOD_S
         dr = self.dr
         rel_yaw = 0.0 if dr.yaw0_rad is None else yaw_rad - dr.yaw0_rad
         return wl.dvl_line(wl.dvl_position_json(wl.DvlPositionReport(
