@@ -3,14 +3,14 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 
 import pytest
-from system import ServiceProcess, free_ports, listening, wait
-
 from rovnav.keys import VehicleKeys
 from rovnav.messages import DvlVelocity, UsblFix, decode
+from system import ServiceProcess, free_ports, listening, wait
 
 pytestmark = pytest.mark.slow
 
@@ -64,7 +64,7 @@ def test_sim_devices_reach_zenoh_through_the_drivers(zenoh_router, session_facto
             assert math.hypot(fix.x_m - 30.0, fix.y_m - 40.0) < 27.0
             assert fix.measured_t < fix.t
         times = [f.t for f in usbl]
-        assert all(0.5 < b - a < 2.6 for a, b in zip(times, times[1:]))  # ~1 Hz, 5 % lost
+        assert all(0.5 < b - a < 2.6 for a, b in itertools.pairwise(times))  # ~1 Hz, 5 % lost
     finally:
         for s in subs:
             s.undeclare()

@@ -7,7 +7,6 @@ import json
 import math
 
 import pytest
-
 from rovnav.errors import MessageError
 from rovnav.protocol import waterlinked as wl
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import pytest
-
 from rovnav.messages import DvlVelocity, decode, encode
 from rovnav_dvl.driver import DvlDriver
 

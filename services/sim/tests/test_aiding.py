@@ -7,8 +7,7 @@ import random
 import statistics
 
 import pytest
-
-from rovnav_sim.aiding import (DvlConfig, DvlModel, UsblConfig, UsblModel, ground_velocity_body)
+from rovnav_sim.aiding import DvlConfig, DvlModel, UsblConfig, UsblModel, ground_velocity_body
 from rovnav_sim.config import SimConfig
 from rovnav_sim.world import World
 

@@ -10,7 +10,6 @@ import urllib.error
 import urllib.request
 
 import pytest
-
 from rovnav.protocol import waterlinked as wl
 from rovnav_sim.aiding import DvlMeasurement, UsblMeasurement
 from rovnav_sim.aiding_servers import DvlServer, UgpsServer, UgpsState
@@ -76,7 +75,7 @@ def read_lines(sock: socket.socket, n: int, timeout_s: float = 5.0) -> list[byte
     while buf.count(b"\n") < n and time.monotonic() < end:
         try:
             buf += sock.recv(65536)
-        except socket.timeout:
+        except TimeoutError:
             pass
     return buf.split(b"\n")[:n]
 

@@ -6,7 +6,6 @@ import json
 import math
 
 import pytest
-
 from rovnav.messages import UsblFix, decode, encode
 from rovnav_usbl.driver import UsblDriver, UsblDriverConfig
 

@@ -24,7 +24,7 @@ class Topside:
         topside = self
 
         class Handler(BaseHTTPRequestHandler):
-            def do_GET(self):  # noqa: N802
+            def do_GET(self):
                 topside.paths.append(self.path)
                 status, body = topside.replies.pop(0) if len(topside.replies) > 1 \
                     else topside.replies[0]

@@ -37,7 +37,7 @@ class DvlDriver:
         buf = self._buf + data
         *lines, rest = buf.split(b"\n")
         if len(rest) > wl.MAX_LINE_BYTES:
-            self._bad("line longer than %d bytes" % wl.MAX_LINE_BYTES)
+            self._bad(f"line longer than {wl.MAX_LINE_BYTES} bytes")
             rest = b""
         self._buf = rest
         out = []

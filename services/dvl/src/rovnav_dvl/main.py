@@ -12,7 +12,7 @@ import socket
 import sys
 import threading
 import time
-from typing import Callable
+from collections.abc import Callable
 
 from rovnav.errors import ConfigError, LinkError
 from rovnav.protocol.waterlinked import DVL_TCP_PORT
@@ -56,7 +56,7 @@ def run_link(host: str, port: int, driver: DvlDriver, publish: Callable, stop: t
             while not stop.is_set():
                 try:
                     data = sock.recv(65536)
-                except socket.timeout:
+                except TimeoutError:
                     continue
                 except OSError as err:
                     log.info("DVL read failed: %s", err)

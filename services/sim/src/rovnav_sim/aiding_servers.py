@@ -37,7 +37,7 @@ class DvlServer:
                                          self._on_disconnect)
         self.host, self.port = self._server.host, self._server.port
 
-    def start(self) -> "DvlServer":
+    def start(self) -> DvlServer:
         self._server.start()
         return self
 
@@ -117,7 +117,7 @@ class UgpsServer:
         self.state = state
 
         class Handler(BaseHTTPRequestHandler):
-            def do_GET(self) -> None:  # noqa: N802 - http.server's name
+            def do_GET(self) -> None:
                 code, body = state.get(self.path.split("?", 1)[0])
                 data = json.dumps(body).encode()
                 self.send_response(code)
@@ -138,7 +138,7 @@ class UgpsServer:
         self._thread = threading.Thread(target=self._httpd.serve_forever, kwargs={
             "poll_interval": 0.1}, name="sim-ugps", daemon=True)
 
-    def start(self) -> "UgpsServer":
+    def start(self) -> UgpsServer:
         self._thread.start()
         return self
 

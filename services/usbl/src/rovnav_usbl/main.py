@@ -13,7 +13,7 @@ import threading
 import time
 import urllib.error
 import urllib.request
-from typing import Callable
+from collections.abc import Callable
 
 from rovnav.errors import ConfigError, LinkError
 from rovnav.protocol import waterlinked as wl

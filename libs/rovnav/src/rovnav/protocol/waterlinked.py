@@ -30,7 +30,6 @@ from __future__ import annotations
 import json
 import math
 from dataclasses import dataclass, field
-from typing import Any
 
 from rovnav.errors import MessageError
 
@@ -174,8 +173,8 @@ def dvl_velocity_json(r: DvlVelocityReport) -> dict:
         "altitude": r.altitude_m, "transducers": r.transducers,
         "velocity_valid": r.velocity_valid, "status": r.status, "tracking_mode": "bottom",
         "format": r.format, "type": "velocity",
-        "time_of_validity": int(round(r.time_of_validity_s * 1e6)),
-        "time_of_transmission": int(round(r.time_of_transmission_s * 1e6)),
+        "time_of_validity": round(r.time_of_validity_s * 1e6),
+        "time_of_transmission": round(r.time_of_transmission_s * 1e6),
     }
 
 
