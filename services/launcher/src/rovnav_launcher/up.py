@@ -40,6 +40,10 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--icb-port", type=int, default=table.ICB_PORT, help="simulator ICB port")
     p.add_argument("--camera-port", type=int, default=table.CAMERA_PORT,
                    help="simulator camera port")
+    p.add_argument("--dvl-port", type=int, default=table.DVL_PORT,
+                   help="simulator DVL (TCP JSON) port, with --aiding")
+    p.add_argument("--ugps-port", type=int, default=table.UGPS_PORT,
+                   help="simulator Underwater GPS (HTTP) port, with --aiding")
     p.add_argument("--http-port", type=int, default=table.HTTP_PORT, help="console HTTP port")
     p.add_argument("--http-host", default="127.0.0.1",
                    help="console HTTP address (0.0.0.0 serves other machines)")
@@ -67,6 +71,7 @@ def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
     """The children to start and the session flags each gets."""
     target = table.Target(
         can_port=args.can_port, icb_port=args.icb_port, camera_port=args.camera_port,
+        dvl_port=args.dvl_port, ugps_port=args.ugps_port,
         http_host=args.http_host, http_port=args.http_port, serial_device=args.serial, video_source=args.video_source,
         can_interface=os.environ.get("CAN_INTERFACE", "slcan"),
         can_channel=os.environ.get("CAN_CHANNEL", "/dev/ttyACM0"),

@@ -87,6 +87,9 @@ def main(argv: list[str] | None = None) -> int:
                 log.info("sim up: SLCAN on %s:%d, ICB on %s:%d, seed %d, speed %.1f",
                          live.can.host, live.can.port, live.icb.host, live.icb.port,
                          config.seed, config.speed)
+                for name, server in (("DVL A50 JSON API", live.dvl), ("UGPS HTTP API", live.ugps)):
+                    if server is not None:
+                        log.info("%s on %s:%d", name, server.host, server.port)
                 shell.run_until_stopped(live.tick, period_s=0.002)
             finally:
                 if camera is not None:
