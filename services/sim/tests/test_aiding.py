@@ -85,12 +85,13 @@ def test_dvl_random_invalid_reports_and_lock_loss_bursts():
     assert 20 <= runs <= 65  # ~40 bursts in 20 minutes
 
 
-@pytest.mark.parametrize("state", [truth(z_m=-40.0), truth(z_m=19.99), truth(pitch_rad=0.5),
-                                   truth(roll_rad=-0.5)])
-def test_dvl_has_no_lock_out_of_range_or_tilted_and_keeps_searching(state):
+@pytest.mark.parametrize("state, hz", [(truth(z_m=-40.0), 4.0), (truth(z_m=19.99), 4.0),
+                                       (truth(pitch_rad=0.5), 5.5), (truth(roll_rad=-0.5), 5.5)])
+def test_dvl_has_no_lock_out_of_range_or_tilted_and_keeps_reporting(state, hz):
     reports = run(DvlModel(DvlConfig(), random.Random(2)), state, 10.0)
     assert reports and not any(m.valid for _, m in reports)
-    assert len(reports) / 10.0 == pytest.approx(4.0, rel=0.1)  # the search rate
+    # out of range it searches (4 Hz); tilted it keeps its range mode's rate
+    assert len(reports) / 10.0 == pytest.approx(hz, rel=0.1)
 
 
 def test_dvl_reports_after_its_processing_latency_and_is_deterministic():

@@ -103,7 +103,7 @@ class DvlConfig:
     invalid_fraction: float = 0.02
     lock_loss_rate_hz: float = 1.0 / 60.0
     lock_loss_mean_s: float = 2.0
-    search_rate_hz: float = 4.0  # reports while it has no bottom lock
+    search_rate_hz: float = 4.0  # reports while no bottom is within range
     noise: bool = True
 
     def rate_hz(self, altitude_m: float) -> float:
@@ -153,7 +153,9 @@ class DvlModel:
         c = self.c
         altitude = self.altitude_m(truth)
         locked = self._lock(t_s, altitude, truth)
-        period = 1.0 / (c.rate_hz(altitude) if locked else c.search_rate_hz)
+        # no bottom in range: the device cycles through its range modes at the search rate
+        in_range = c.min_altitude_m <= altitude <= c.max_altitude_m
+        period = 1.0 / (c.rate_hz(altitude) if in_range else c.search_rate_hz)
         # keep the device's own schedule (not the poll's): the rate stays exact
         self._next_ping_t += period
         if self._next_ping_t <= t_s:
