@@ -143,6 +143,8 @@ def test_bad_files_and_speeds_are_refused(tmp_path, session_factory):
 def test_schema_lookup_by_key():
     assert schema_class("rov/r2/gateway/navmodule").__name__ == "NavModuleSample"
     assert schema_class("rov/r2/video/front/jpeg").__name__ == "VideoFrame"
+    assert schema_class("rov/r2/dvl/velocity").__name__ == "DvlVelocity"
+    assert schema_class("rov/r2/usbl/fix").__name__ == "UsblFix"
     assert schema_class("rov/r2/something/else") is None
     assert schema_class("other/thing") is None
 
