@@ -7,7 +7,8 @@ import random
 import statistics
 
 import pytest
-from rovnav_sim.aiding import DvlConfig, DvlModel, UsblConfig, UsblModel, ground_velocity_body
+from rovnav.messages import DvlVelocity, UsblFix, decode, encode
+from rovnav_sim.aiding import DvlConfig, DvlModel, UsblConfig, UsblModel, as_message, ground_velocity_body
 from rovnav_sim.config import SimConfig
 from rovnav_sim.world import World
 
@@ -170,3 +171,12 @@ def test_world_dvl_sees_the_current_as_ground_velocity():
 def test_enabling_aiding_leaves_the_other_sensors_noise_alone():
     a, b = world(3), world(3, dvl_enabled=True, usbl_enabled=True)
     assert a.step(0.5) == b.step(0.5)
+
+
+def test_measurements_become_the_published_payloads():
+    a = collect(world(5, dvl_enabled=True, usbl_enabled=True), 3.0)
+    msgs = [as_message(m, t, seq=i) for i, (t, m) in enumerate(a)]
+    assert {type(x) for x in msgs} == {DvlVelocity, UsblFix}
+    for (t, m), msg in zip(a, msgs, strict=True):
+        back = decode(type(msg), encode(msg))
+        assert back.t == t and back.measured_t == m.measured_t and back.valid == m.valid

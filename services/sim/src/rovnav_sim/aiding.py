@@ -32,7 +32,9 @@ import math
 import random
 from collections import deque
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
+
+from rovnav.messages import DvlVelocity, UsblFix
 
 SPEED_OF_SOUND_M_S = 1500.0  # the A50's default
 
@@ -62,6 +64,14 @@ class UsblMeasurement:
     measured_t: float
     valid: bool
     extra: dict
+
+
+def as_message(m: DvlMeasurement | UsblMeasurement, t_s: float, seq: int = 0) -> DvlVelocity | UsblFix:
+    """The payload a driver would publish for ``m`` reported at ``t_s`` (lockstep runs)."""
+    fields = asdict(m)
+    fields["extra"] = dict(m.extra)
+    cls = DvlVelocity if isinstance(m, DvlMeasurement) else UsblFix
+    return cls(t=t_s, seq=seq, **fields)
 
 
 def rotation_t_from_body(roll: float, pitch: float, yaw: float) -> list[list[float]]:
