@@ -15,8 +15,10 @@ def test_the_specs_velocity_report_becomes_a_body_frame_message(spec):
     assert msg.vz_m_s == pytest.approx(2.4990416932269e-05)
     assert msg.valid and msg.fom_m_s == pytest.approx(0.00016016385052353144)
     assert msg.altitude_m == pytest.approx(0.4949815273284912)
-    assert msg.measured_t == pytest.approx(1638191471.563017)  # time of validity, s
+    # receipt time less the report's own age (transmission - validity: 189.319 ms)
+    assert msg.measured_t == pytest.approx(1638191471.8 - 0.189319, abs=1e-6)
     assert msg.t == 1638191471.8
+    assert msg.extra["device_time_of_validity_s"] == pytest.approx(1638191471.563017)
     assert msg.extra["time_of_transmission_s"] == pytest.approx(1638191471.752336)
     assert msg.extra["beams_valid"] == [True] * 4
     again = decode(DvlVelocity, encode(msg))  # the published payload is the schema
@@ -64,3 +66,18 @@ def test_water_tracking_reports_are_not_bottom_track(spec):
     d = DvlDriver()
     line = spec.velocity.replace(b'"type":"velocity"', b'"type":"velocity_water"')
     assert d.feed(line, now_s=0.0) == [] and d.counts["other_reports"] == 1
+
+
+def test_device_time_source_takes_the_dvls_time_of_validity(spec):
+    (msg,) = DvlDriver("device").feed(spec.velocity, now_s=5.0)  # an unsynced surface clock
+    assert msg.measured_t == pytest.approx(1638191471.563017)
+    with pytest.raises(ValueError):
+        DvlDriver("gps")
+
+
+def test_a_report_stamped_out_of_order_counts_and_keeps_the_receipt_time(spec):
+    d = DvlDriver()
+    line = spec.velocity.replace(b'"time_of_transmission":1638191471752336',
+                                 b'"time_of_transmission":1638191471000000')
+    (msg,) = d.feed(line, now_s=100.0)
+    assert msg.measured_t == 100.0 and d.counts["bad_time_stamps"] == 1

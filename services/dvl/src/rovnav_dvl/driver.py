@@ -5,6 +5,13 @@ reports become messages (invalid ones too, with ``valid`` false, so a consumer s
 loss); dead-reckoning reports and command responses are counted; anything malformed (not JSON,
 truncated, NaN, a missing field, an over-long line) is counted in ``bad_lines`` and dropped.
 
+Time of validity: the DVL's clock is only as good as its NTP sync (before it, its time stamps
+count from "some arbitrary time in the past", Water Linked's "Time" page). So by default
+(``time_source="receipt"``) ``measured_t`` is the receipt time less the report's own age,
+``time_of_transmission - time_of_validity``: a difference of two stamps of the same clock, right
+whatever that clock's offset (TCP adds ~4 ms, the manufacturer's figure). ``"device"`` takes
+``time_of_validity`` as it is, for a DVL synchronized to the surface's time server.
+
 Frames: the DVL's vehicle frame (x forward, y right, z down) is BODY for a DVL mounted level
 with transducers down and its mounting rotation offset set, so velocities pass unchanged.
 """
@@ -21,8 +28,15 @@ from rovnav.protocol import waterlinked as wl
 log = logging.getLogger("rovnav.dvl")
 
 
+TIME_SOURCES = ("receipt", "device")
+
+
 class DvlDriver:
-    def __init__(self) -> None:
+    def __init__(self, time_source: str = "receipt") -> None:
+        if time_source not in TIME_SOURCES:
+            raise ValueError(f"time_source must be one of {', '.join(TIME_SOURCES)}, "
+                             f"got {time_source!r}")
+        self.time_source = time_source
         self._buf = b""
         self.counts: Counter[str] = Counter()
         self.last_error = ""
@@ -76,6 +90,15 @@ class DvlDriver:
             self._bad(str(err))
         return None
 
+    def _measured_t(self, r: wl.DvlVelocityReport, now_s: float) -> float:
+        if self.time_source == "device":
+            return r.time_of_validity_s
+        age_s = r.time_of_transmission_s - r.time_of_validity_s
+        if not 0.0 <= age_s <= 10.0:  # stamps out of order: the report's age is unknown
+            self.counts["bad_time_stamps"] += 1
+            age_s = 0.0
+        return now_s - age_s
+
     def _velocity(self, r: wl.DvlVelocityReport, now_s: float) -> DvlVelocity:
         self.counts["velocity"] += 1
         if not r.velocity_valid:
@@ -83,7 +106,8 @@ class DvlDriver:
         return DvlVelocity(
             t=now_s, seq=0, vx_m_s=r.vx_m_s, vy_m_s=r.vy_m_s, vz_m_s=r.vz_m_s,
             valid=r.velocity_valid, fom_m_s=r.fom_m_s, altitude_m=r.altitude_m,
-            measured_t=r.time_of_validity_s,
-            extra={"time_of_transmission_s": r.time_of_transmission_s, "status": r.status,
+            measured_t=self._measured_t(r, now_s),
+            extra={"device_time_of_validity_s": r.time_of_validity_s,
+                   "time_of_transmission_s": r.time_of_transmission_s, "status": r.status,
                    "beams_valid": [bool(t.get("beam_valid")) for t in r.transducers],
                    "bad_lines": self.counts["bad_lines"], "format": r.format})

@@ -19,7 +19,7 @@ from rovnav.protocol.waterlinked import DVL_TCP_PORT
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, options_from
 
-from rovnav_dvl.driver import DvlDriver
+from rovnav_dvl.driver import TIME_SOURCES, DvlDriver
 
 log = logging.getLogger("rovnav.dvl")
 RETRY_MIN_S, RETRY_MAX_S = 0.5, 5.0
@@ -32,6 +32,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--host", default="192.168.194.95",
                    help="DVL address (the A50's factory address; 127.0.0.1 for the simulator)")
     p.add_argument("--port", type=int, default=DVL_TCP_PORT, help="TCP JSON API port")
+    p.add_argument("--time-source", choices=TIME_SOURCES, default="receipt",
+                   help="measured_t from the receipt time less the report's own age (receipt, "
+                   "right for any DVL clock) or the DVL's time_of_validity (device: NTP-synced)")
     p.add_argument("--log-level", default="INFO")
     return p
 
@@ -80,7 +83,7 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, LinkError) as err:
         print(f"rovnav-dvl: {err}", file=sys.stderr)
         return 2
-    driver = DvlDriver()
+    driver = DvlDriver(args.time_source)
     try:
         pub = shell.publisher(shell.keys.dvl_velocity)
         shell.announce()

@@ -36,9 +36,6 @@ from dataclasses import asdict, dataclass
 
 from rovnav.messages import DvlVelocity, UsblFix
 
-SPEED_OF_SOUND_M_S = 1500.0  # the A50's default
-
-
 @dataclass
 class DvlMeasurement:
     """As :class:`rovnav.messages.DvlVelocity` without ``t``/``seq`` (BODY, m/s)."""
@@ -66,7 +63,8 @@ class UsblMeasurement:
     extra: dict
 
 
-def as_message(m: DvlMeasurement | UsblMeasurement, t_s: float, seq: int = 0) -> DvlVelocity | UsblFix:
+def as_message(m: DvlMeasurement | UsblMeasurement, t_s: float,
+               seq: int = 0) -> DvlVelocity | UsblFix:
     """The payload a driver would publish for ``m`` reported at ``t_s`` (lockstep runs)."""
     fields = asdict(m)
     fields["extra"] = dict(m.extra)
@@ -95,8 +93,10 @@ def ground_velocity_t(truth: Mapping) -> tuple[float, float, float]:
 def ground_velocity_body(truth: Mapping) -> tuple[float, float, float]:
     """What a body-fixed DVL sees: R^T times the ground velocity in T."""
     r = rotation_t_from_body(truth["roll_rad"], truth["pitch_rad"], truth["yaw_rad"])
-    vt = ground_velocity_t(truth)
-    return tuple(sum(r[i][j] * vt[i] for i in range(3)) for j in range(3))  # type: ignore
+    vn, ve, vd = ground_velocity_t(truth)
+    return (r[0][0] * vn + r[1][0] * ve + r[2][0] * vd,
+            r[0][1] * vn + r[1][1] * ve + r[2][1] * vd,
+            r[0][2] * vn + r[1][2] * ve + r[2][2] * vd)
 
 
 @dataclass
@@ -134,7 +134,6 @@ class DvlModel:
         self.scale = 1.0 + (rng.gauss(0.0, config.scale_error_sigma) if config.noise else 0.0)
         self._next_ping_t = 0.0
         self._lock_lost_until_t = -math.inf
-        self._last_t = 0.0
         self._pending: deque[tuple[float, DvlMeasurement]] = deque()
         self.pings = 0
 
