@@ -1,4 +1,5 @@
-# rovnav: `make up` runs the whole system on the simulator, `make test` runs every test.
+# rovnav: `make up` runs the whole system on the simulator, `make test` runs every test,
+# `make lint` and `make typecheck` check the code (settings in pyproject.toml).
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
@@ -8,7 +9,7 @@ PACKAGES := libs/rovnav services/sim services/sensor-gateway services/estimator 
 STAMP  := $(VENV)/.bootstrapped
 PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt
 
-.PHONY: bootstrap up test test-fast bench firmware firmware-budget clean
+.PHONY: bootstrap up test test-fast lint typecheck bench firmware firmware-budget clean
 
 bootstrap: $(STAMP)
 
@@ -27,6 +28,12 @@ test: bootstrap
 test-fast: bootstrap
 	$(BIN)/python -m pytest -m "not slow"
 
+lint: bootstrap
+	$(BIN)/ruff check .
+
+typecheck: bootstrap
+	$(BIN)/mypy
+
 bench: bootstrap
 	$(BIN)/python -m rovnav_lab.bench
 
@@ -37,4 +44,4 @@ firmware-budget:
 	$(MAKE) -C firmware budget
 
 clean:
-	rm -rf $(VENV) .pytest_cache
+	rm -rf $(VENV) .pytest_cache .mypy_cache .ruff_cache

@@ -8,7 +8,6 @@ import socket
 import subprocess
 import sys
 import threading
-import time
 from pathlib import Path
 
 from rovnav_lab.procs import ServiceProcess, stop_process
@@ -80,7 +79,7 @@ class System:
         self.lines: list[str] = []
         self.proc: subprocess.Popen | None = None
 
-    def start(self) -> "System":
+    def start(self) -> System:
         rovnav = Path(sys.executable).with_name("rovnav")
         self.proc = subprocess.Popen([str(rovnav), "up", *self.args], stdout=subprocess.PIPE,
                                      stderr=subprocess.STDOUT, text=True, env=self.env,

@@ -170,7 +170,7 @@ def test_up_starts_all_restarts_a_crash_and_stops_on_sigint(standins):
         # The crash was seen and the estimator came back after its backoff.
         out.wait_for("[rovnav] estimator exited with code 3; restarting in 0.5 s")
         out.wait_for("[estimator] standin estimator crashing")
-        assert sum("[estimator] standin estimator up" in l for l in out.lines) == 1
+        assert sum("[estimator] standin estimator up" in line for line in out.lines) == 1
         out.wait_for("[rovnav] console: http://127.0.0.1:")
         # Logs are prefixed and the children got the router endpoint and the table's args.
         gw = out.wait_for("[sensor-gateway] standin sensor-gateway argv=")
@@ -182,7 +182,7 @@ def test_up_starts_all_restarts_a_crash_and_stops_on_sigint(standins):
         assert took_s < 5.0, took_s
         out._thread.join(2)
         for name in MODULES.values():
-            assert any(l == f"[{name}] standin {name} stopped" for l in out.lines), name
+            assert any(line == f"[{name}] standin {name} stopped" for line in out.lines), name
         assert out.lines[-1] == "[rovnav] stopped"
     finally:
         kill_group(proc)
@@ -203,7 +203,7 @@ def test_up_only_subset_and_sigterm(standins):
         assert seen == {"estimator", "pilot"}
         proc.send_signal(signal.SIGTERM)
         assert proc.wait(timeout=10) == 0
-        assert not any(l.startswith("[sim]") for l in out.lines)
+        assert not any(line.startswith("[sim]") for line in out.lines)
     finally:
         kill_group(proc)
 

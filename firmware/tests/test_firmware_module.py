@@ -126,7 +126,7 @@ def test_rate_setter_validates(fw):
     assert fw.module.rate_hz == 905.0
 
 
-S, I, C, R = nm.MSG_CONFIG_SAMPLING, nm.MSG_CONFIG_IMU, nm.MSG_CONFIG_COMPASS, nm.MSG_RESET
+S, I, C, R = nm.MSG_CONFIG_SAMPLING, nm.MSG_CONFIG_IMU, nm.MSG_CONFIG_COMPASS, nm.MSG_RESET  # noqa: E741
 # (command, signals, expected ACK result, expected ACK VALUE): README "Frames and commands"
 COMMANDS = [
     (S, {"TOKEN": 1, "RATE_HZ": 905}, "accepted", 905),
@@ -134,9 +134,12 @@ COMMANDS = [
     (S, {"TOKEN": 3, "RATE_HZ": 0}, "out_of_range", 905),
     (S, {"TOKEN": 4, "RATE_HZ": 1}, "accepted", 1),
     (I, {"TOKEN": 5, "GYRO_RANGE": 2, "FILTER_TAPS_LOG2": 3, "BIAS_NULL": 1, "SMPL_PRD": 1}, "accepted", 75),
-    (I, {"TOKEN": 6, "GYRO_RANGE": 3, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 1}, "out_of_range", 75),
-    (I, {"TOKEN": 7, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 5, "BIAS_NULL": 0, "SMPL_PRD": 1}, "out_of_range", 75),
-    (I, {"TOKEN": 8, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 0}, "out_of_range", 75),
+    (I, {"TOKEN": 6, "GYRO_RANGE": 3, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 1},
+     "out_of_range", 75),
+    (I, {"TOKEN": 7, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 5, "BIAS_NULL": 0, "SMPL_PRD": 1},
+     "out_of_range", 75),
+    (I, {"TOKEN": 8, "GYRO_RANGE": 1, "FILTER_TAPS_LOG2": 0, "BIAS_NULL": 0, "SMPL_PRD": 0},
+     "out_of_range", 75),
     (C, {"TOKEN": 9, "ACTION": 1, "ARG": 0}, "accepted", 0),
     (C, {"TOKEN": 10, "ACTION": 2, "ARG": 0}, "accepted", 0),
     (C, {"TOKEN": 11, "ACTION": 3, "ARG": 40}, "accepted", 40),

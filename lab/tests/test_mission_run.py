@@ -44,7 +44,8 @@ def test_runs_are_deterministic_per_seed():
     c = run_mission(mission, RunOptions(seed=4))
     assert (a.log["true_x_m"] == b.log["true_x_m"]).all()
     assert (a.log["est_yaw_rad"] == b.log["est_yaw_rad"]).all()
-    assert a.log["true_x_m"].shape != c.log["true_x_m"].shape or (a.log["true_x_m"] != c.log["true_x_m"]).any()
+    assert (a.log["true_x_m"].shape != c.log["true_x_m"].shape
+            or (a.log["true_x_m"] != c.log["true_x_m"]).any())
 
 
 def test_position_uncertainty_grows_while_dead_reckoning():
@@ -61,8 +62,10 @@ def test_a_current_pushes_the_true_track_off_the_plan():
     mission = load_mission_file(MISSIONS / "thesis-square.toml")
     calm = run_mission(mission, RunOptions(seed=1))
     pushed = run_mission(mission, RunOptions(seed=1, sim_overrides={"current_east_m_s": 0.1}))
-    m_calm = mission_metrics(calm.log, calm.planned_xy, 4, calm.waypoints_reached, calm.mission_complete, calm.duration_s)
-    m_push = mission_metrics(pushed.log, pushed.planned_xy, 4, pushed.waypoints_reached, pushed.mission_complete, pushed.duration_s)
+    m_calm = mission_metrics(calm.log, calm.planned_xy, 4, calm.waypoints_reached, calm.mission_complete,
+                             calm.duration_s)
+    m_push = mission_metrics(pushed.log, pushed.planned_xy, 4, pushed.waypoints_reached,
+                             pushed.mission_complete, pushed.duration_s)
     assert m_push["final_position_error_m"] > m_calm["final_position_error_m"]
 
 

@@ -80,7 +80,7 @@ class _Log:
             status.yaw_setpoint_rad, status.waypoint_index, cmd.port, cmd.starboard, cmd.vertical))
 
     def arrays(self) -> dict:
-        cols = list(zip(*self.rows)) if self.rows else [[] for _ in self.NAMES]
+        cols: list = list(zip(*self.rows)) if self.rows else [[] for _ in self.NAMES]
         return {name: np.asarray(col, dtype=float) for name, col in zip(self.NAMES, cols)}
 
 

@@ -47,13 +47,17 @@ def mission_metrics(log: dict, planned_xy: np.ndarray, waypoints_total: int,
         "waypoints_reached": int(waypoints_reached),
         "mission_complete": bool(mission_complete),
         "duration_s": float(duration_s),
-        "roll_rms_error_deg": math.degrees(rms(wrap_pi(np.subtract(log["est_roll_rad"], log["true_roll_rad"])))),
-        "pitch_rms_error_deg": math.degrees(rms(wrap_pi(np.subtract(log["est_pitch_rad"], log["true_pitch_rad"])))),
-        "yaw_rms_error_deg": math.degrees(rms(wrap_pi(np.subtract(log["est_yaw_rad"], log["true_yaw_rad"])))),
+        "roll_rms_error_deg":
+            math.degrees(rms(wrap_pi(np.subtract(log["est_roll_rad"], log["true_roll_rad"])))),
+        "pitch_rms_error_deg":
+            math.degrees(rms(wrap_pi(np.subtract(log["est_pitch_rad"], log["true_pitch_rad"])))),
+        "yaw_rms_error_deg":
+            math.degrees(rms(wrap_pi(np.subtract(log["est_yaw_rad"], log["true_yaw_rad"])))),
         "depth_rms_error_m": rms(np.subtract(log["est_z_m"], log["true_z_m"])),
         "final_position_error_m": float(pos_err[-1]) if pos_err.size else float("nan"),
         "max_position_error_m": float(pos_err.max()) if pos_err.size else float("nan"),
         "cross_track_rms_m": rms(distance_to_polyline(np.column_stack([tx, ty]), planned_xy)),
         "estimated_cross_track_rms_m": rms(distance_to_polyline(np.column_stack([ex, ey]), planned_xy)),
-        "final_position_sigma_m": float(log["est_sigma_m"][-1]) if len(log.get("est_sigma_m", [])) else float("nan"),
+        "final_position_sigma_m":
+            float(log["est_sigma_m"][-1]) if len(log.get("est_sigma_m", [])) else float("nan"),
     }

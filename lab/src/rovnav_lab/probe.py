@@ -37,8 +37,9 @@ def main(argv: list[str] | None = None) -> int:
     vehicle = "videoray"
     session = open_session(SessionOptions(mode="client", connect=[endpoint]), wait=True)
     lock = threading.Lock()
-    lat = {"navmodule": [], "gateway_internal": [], "state": [], "estimator_internal": []}
-    seqs = {"navmodule": [], "state": []}
+    lat: dict[str, list[float]] = {"navmodule": [], "gateway_internal": [], "state": [],
+                                   "estimator_internal": []}
+    seqs: dict[str, list[int]] = {"navmodule": [], "state": []}
 
     def on_nav(sample) -> None:
         now = time.time()

@@ -7,7 +7,7 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Sequence
+from typing import IO, Sequence
 
 
 class ServiceProcess:
@@ -18,10 +18,10 @@ class ServiceProcess:
         self.module, self.args, self.log_path = module, list(args), log_path
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
         self.proc: subprocess.Popen | None = None
-        self._log = None
+        self._log: IO[bytes] | None = None
 
-    def start(self) -> "ServiceProcess":
-        self._log = open(self.log_path, "ab")
+    def start(self) -> ServiceProcess:
+        self._log = open(self.log_path, "ab")  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen([sys.executable, "-m", self.module, *self.args],
                                      stdout=self._log, stderr=subprocess.STDOUT, env=self.env)
         return self
@@ -35,7 +35,7 @@ class ServiceProcess:
 
     def kill(self) -> None:
         """SIGKILL: the harshest way a service can die."""
-        if self.alive():
+        if self.proc is not None and self.proc.poll() is None:
             self.proc.send_signal(signal.SIGKILL)
             self.proc.wait(5)
 

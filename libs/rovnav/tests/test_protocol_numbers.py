@@ -176,7 +176,8 @@ def test_rovcom_exchange_timing_limits_rate_to_64_per_second():
     assert int(rovcom.MAX_EXCHANGE_RATE_HZ) == 64
 
 
-@pytest.mark.parametrize("orientation,heading", [(0, 270), (90, 180), (180, 90), (270, 0), (271, 359), (359, 271)])
+@pytest.mark.parametrize("orientation,heading",
+                         [(0, 270), (90, 180), (180, 90), (270, 0), (271, 359), (359, 271)])
 def test_orientation_mirror_and_shift(orientation, heading):
     assert rovcom.orientation_to_heading_deg(orientation) == heading
     assert rovcom.heading_to_orientation(heading) == orientation % 360

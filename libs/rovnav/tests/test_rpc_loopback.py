@@ -3,7 +3,7 @@ import time
 from rovnav import rpc
 from rovnav.errors import RequestError
 from rovnav.keys import VehicleKeys
-from rovnav.messages import EstimatorState, decode
+from rovnav.messages import EstimatorState
 from rovnav.service import ServiceShell
 from rovnav.session import SessionOptions
 
@@ -25,7 +25,8 @@ def test_rpc_replies_ok_error_and_internal(session_factory, zenoh_router):
     time.sleep(0.3)
     assert rpc.call(client, keys.rpc("pilot", "mission")) == {"ok": True, "value": 1}
     assert rpc.call(client, keys.rpc("pilot", "mission"), {"a": 2}) == {"ok": True, "echo": {"a": 2}}
-    assert rpc.call(client, keys.rpc("pilot", "mission"), {"bad": True}) == {"ok": False, "error": "bad request"}
+    assert rpc.call(client, keys.rpc("pilot", "mission"), {"bad": True}) == {"ok": False,
+                                                                             "error": "bad request"}
     reply = rpc.call(client, keys.rpc("pilot", "mission"), {"boom": True})
     assert reply["ok"] is False and "kaput" in reply["error"]
     q.undeclare()

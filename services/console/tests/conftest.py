@@ -113,7 +113,7 @@ class FakeVehicle:
         return {}
 
     # --- samples -------------------------------------------------------------------------
-    def start(self) -> "FakeVehicle":
+    def start(self) -> FakeVehicle:
         k, s = self.keys, self.session
         for name, fn in (("mission", self.on_mission), ("mode", self.on_mode), ("gains", self.on_gains),
                          ("pattern", self.on_pattern), ("manual", self.on_manual)):

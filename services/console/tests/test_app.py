@@ -67,7 +67,8 @@ def login(c) -> None:
 def test_page_and_static_files_are_served(client):
     r = client.get("/")
     assert r.status_code == 200 and "rovnav" in r.text
-    for name in ("app.js", "map.js", "gauges.js", "mission.js", "manual.js", "forms.js", "api.js", "style.css"):
+    for name in ("app.js", "map.js", "gauges.js", "mission.js", "manual.js", "forms.js", "api.js",
+                 "style.css"):
         assert client.get(f"/static/{name}").status_code == 200, name
 
 
@@ -95,7 +96,8 @@ def test_commands_need_login(client):
 def test_bearer_token_works(client):
     token = client.post("/api/login", json={"password": "pw"}).json()["token"]
     client.cookies.clear()
-    r = client.post("/api/rpc/pilot/mode", json={"mode": "hold"}, headers={"Authorization": f"Bearer {token}"})
+    r = client.post("/api/rpc/pilot/mode", json={"mode": "hold"},
+                    headers={"Authorization": f"Bearer {token}"})
     assert r.status_code == 200
 
 

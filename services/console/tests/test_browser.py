@@ -109,7 +109,8 @@ def test_mission_files_save_and_load(page, tmp_path):
     toml.write_text('name = "survey"\n' + "".join(
         f"[[waypoints]]\nx_m = {i}.0\ny_m = 1.0\nz_m = 2.0\nradius_m = 1.5\n" for i in range(3)))
     page.set_input_files("#mission-file", str(toml))
-    page.wait_for_function("document.getElementById('notice').textContent.includes('loaded survey.toml: 3 waypoints')")
+    page.wait_for_function(
+        "document.getElementById('notice').textContent.includes('loaded survey.toml: 3 waypoints')")
     assert page.input_value("#mission-name") == "survey"
     assert page.locator("#waypoints tbody tr").count() == 3
     with page.expect_download() as dl:
@@ -143,7 +144,8 @@ def test_gains_round_trip_and_error_shown_verbatim(page, fake_vehicle):
     page.wait_for_function("document.getElementById('g-yaw_kp').value === '1.25'")
     page.fill("#g-surge", "7")
     page.click("#gains-form button[type=submit]")
-    page.wait_for_function("document.getElementById('notice').textContent.includes('surge must be between 0 and 1')")
+    page.wait_for_function(
+        "document.getElementById('notice').textContent.includes('surge must be between 0 and 1')")
     assert fake_vehicle.gains["surge"] == 0.5
     page.fill("#g-surge", "abc")
     page.click("#gains-form button[type=submit]")
@@ -170,9 +172,11 @@ def test_pattern_preview_then_mode_and_manual(page, fake_vehicle):
     assert page.locator("#waypoints tbody tr").count() == 5
     page.click("#btn-send")
     # the preview's notice also said "5 waypoints": wait for the reply to the send
-    page.wait_for_function("""document.getElementById('notice').textContent.includes('"square 6 m" sent: 5 waypoints')""")
+    page.wait_for_function(
+        """document.getElementById('notice').textContent.includes('"square 6 m" sent: 5 waypoints')""")
     assert fake_vehicle.missions[-1]["name"] == "square 6 m"
-    page.wait_for_function("document.querySelectorAll('#pattern-form label[data-for]:not([hidden])').length === 1")
+    page.wait_for_function(
+        "document.querySelectorAll('#pattern-form label[data-for]:not([hidden])').length === 1")
     page.click("button[data-mode=manual]")
     page.wait_for_function("document.getElementById('mode-pill').textContent.startsWith('MANUAL')")
     page.keyboard.down("w")

@@ -112,7 +112,8 @@ def test_run_position_and_calibrate_rpcs(running, rest_samples):
     assert service.estimator.position.x_m == 5.0
 
     assert rpc.call(client, KEYS.rpc("estimator", "run"), {"running": "no"})["ok"] is False
-    assert rpc.call(client, KEYS.rpc("estimator", "run"), {"running": False}) == {"ok": True, "running": False}
+    assert rpc.call(client, KEYS.rpc("estimator", "run"), {"running": False}) == {"ok": True,
+                                                                                   "running": False}
     n = len(states)
     publish(client, rest_samples(10, t0=20.0))
     time.sleep(0.3)

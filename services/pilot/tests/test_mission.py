@@ -84,11 +84,11 @@ def test_thesis_square_is_the_chapter_7_tank_test():
 
 def test_bad_files_give_config_errors_naming_the_file(tmp_path):
     missing = tmp_path / "nope.toml"
-    with pytest.raises(ConfigError, match="nope.toml"):
+    with pytest.raises(ConfigError, match=r"nope\.toml"):
         load_mission_file(missing)
     garbage = tmp_path / "garbage.toml"
     garbage.write_bytes(b"\xff\x00 not toml [[[")
-    with pytest.raises(ConfigError, match="garbage.toml"):
+    with pytest.raises(ConfigError, match=r"garbage\.toml"):
         load_mission_file(garbage)
     both = tmp_path / "both.toml"
     both.write_text('[mission]\nname="x"\n[pattern]\ntype="line"\n[[waypoints]]\nx_m=1\n')

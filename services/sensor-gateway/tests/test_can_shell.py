@@ -107,7 +107,8 @@ def test_navmodule_rpc_waits_for_the_matching_ack(rig):
         ok = rpc.call(client, KEYS.rpc(SERVICE, "navmodule"), {"command": "config_sampling", "rate_hz": 100})
         assert ok == {"ok": True, "command": "config_sampling", "result": "accepted", "value": 100,
                       "token": ok["token"]}
-        refused = rpc.call(client, KEYS.rpc(SERVICE, "navmodule"), {"command": "config_sampling", "rate_hz": 900})
+        refused = rpc.call(client, KEYS.rpc(SERVICE, "navmodule"),
+                           {"command": "config_sampling", "rate_hz": 900})
         assert not refused["ok"] and refused["error"]
         assert refused["result"] == "out_of_range"
         reset = rpc.call(client, KEYS.rpc(SERVICE, "navmodule"), {"command": "reset"})

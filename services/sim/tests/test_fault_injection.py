@@ -46,7 +46,7 @@ def read_lines(raw: socket.socket, n: int, timeout_s: float = 2.0) -> list[bytes
     while buf.count(b"\r") < n and time.monotonic() < end:
         try:
             buf += raw.recv(65536)
-        except socket.timeout:
+        except TimeoutError:
             pass
     return buf.split(b"\r")
 

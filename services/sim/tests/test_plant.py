@@ -10,7 +10,7 @@ DT = 0.001
 
 
 def run(plant: Plant, seconds: float, port: float, stbd: float, vert: float = 0.0, hook=None):
-    for i in range(round(seconds / DT)):
+    for _ in range(round(seconds / DT)):
         if hook is not None:
             port, stbd, vert = hook(plant)
         plant.step(DT, port, stbd, vert)

@@ -134,7 +134,7 @@ def test_each_adapter_has_its_own_state(live):
             end = time.monotonic() + 2.0
             while buf.count(b"\r") < 6 and time.monotonic() < end:
                 buf += raw.recv(4096)
-            line = [ln for ln in buf.split(b"\r") if ln.startswith(b"t101")][0]
+            line = next(ln for ln in buf.split(b"\r") if ln.startswith(b"t101"))
             assert len(line) == 5 + 12 + 4  # this adapter asked for timestamps
         recv_until(bus, lambda m: m.arbitration_id == nm.NAV_AUX)  # unaffected by it leaving
     finally:

@@ -139,7 +139,7 @@ def test_frames_only_while_subscribed(start_service, session_factory, video_file
 
 
 def test_settings_rpc_round_trip_and_validation(start_service, session_factory, video_file):
-    service = start_service(OpenCvSource(video_file), source=video_file)
+    start_service(OpenCvSource(video_file), source=video_file)
     client = session_factory()
     key = KEYS.rpc("video", "settings")
     assert rpc.call(client, key) == {"ok": True, "quality": 80, "rate_hz": 25.0}

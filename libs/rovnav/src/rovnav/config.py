@@ -16,11 +16,14 @@ import os
 import tomllib
 import typing
 from pathlib import Path
-from typing import Any, Mapping, TypeVar
+from typing import TYPE_CHECKING, Any, Mapping, TypeVar
 
 from rovnav.errors import ConfigError
 
-C = TypeVar("C")
+if TYPE_CHECKING:
+    from _typeshed import DataclassInstance
+
+C = TypeVar("C", bound="DataclassInstance")
 
 
 def param(default: Any, *, unit: str = "", min: float | None = None, max: float | None = None,
@@ -28,7 +31,7 @@ def param(default: Any, *, unit: str = "", min: float | None = None, max: float 
     """A config field with its unit, range and description."""
     meta = {"unit": unit, "min": min, "max": max, "choices": choices, "help": help}
     if isinstance(default, (list, dict)):
-        return dataclasses.field(default_factory=lambda d=default: type(d)(d), metadata=meta)
+        return dataclasses.field(default_factory=lambda: type(default)(default), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
 
 
@@ -37,7 +40,7 @@ def describe(cls: type) -> list[dict]:
     hints = typing.get_type_hints(cls)
     out = []
     for f in dataclasses.fields(cls):
-        default = f.default if f.default is not dataclasses.MISSING else f.default_factory()
+        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
         out.append({"name": f.name, "type": getattr(hints[f.name], "__name__", str(hints[f.name])),
                     "default": default, **{k: v for k, v in f.metadata.items() if v not in (None, "")}})
     return out
@@ -90,7 +93,7 @@ def _check(name: str, value: Any, hint: Any, meta: Mapping[str, Any]) -> Any:
     unit = f" {meta['unit']}" if meta.get("unit") else ""
     if choices is not None and value not in choices:
         raise ConfigError(f"{name} must be one of {', '.join(map(str, choices))}, got {value!r}")
-    if lo is not None and value < lo or hi is not None and value > hi:
+    if (lo is not None and value < lo) or (hi is not None and value > hi):
         rng = f"[{lo if lo is not None else '-inf'}, {hi if hi is not None else 'inf'}]{unit}"
         raise ConfigError(f"{name} must be in {rng}, got {value!r}")
     return value

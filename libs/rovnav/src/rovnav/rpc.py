@@ -58,7 +58,7 @@ def _json_default(value: Any) -> Any:
 
 def handle(handler: Handler, raw: bytes | None) -> tuple[dict, bool]:
     """Run one request through ``handler``; never raises."""
-    is_json = bool(raw) and raw[:1] == b"{"
+    is_json = raw is not None and raw[:1] == b"{"
     try:
         request, is_json = parse_request(raw)
         result = handler(request) or {}
@@ -89,7 +89,7 @@ def call(session: zenoh.Session, key: str, request: dict | None = None,
          timeout_s: float = 3.0) -> dict:
     """Send one request and return the first reply map; LinkError if nobody answers."""
     payload = pack(request) if request is not None else None
-    kwargs = {"timeout": timeout_s}
+    kwargs: dict[str, Any] = {"timeout": timeout_s}
     if payload is not None:
         kwargs["payload"] = payload
     for reply in session.get(key, **kwargs):

@@ -164,7 +164,7 @@ class ServiceShell:
         if self._owns_session:
             self.session.close()
 
-    def __enter__(self) -> "ServiceShell":
+    def __enter__(self) -> ServiceShell:
         return self
 
     def __exit__(self, *exc: Any) -> None:

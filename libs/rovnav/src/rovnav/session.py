@@ -36,7 +36,7 @@ class SessionOptions:
     listen: list[str] = field(default_factory=list)
     vehicle: str = DEFAULT_VEHICLE
 
-    def validate(self) -> "SessionOptions":
+    def validate(self) -> SessionOptions:
         if self.mode not in MODES:
             raise ConfigError(f"mode must be one of {', '.join(MODES)}, got {self.mode!r}")
         for ep in self.connect + self.listen:

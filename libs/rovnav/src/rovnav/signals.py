@@ -27,7 +27,7 @@ import weakref
 STOP_SIGNALS = (signal.SIGINT, signal.SIGTERM)
 
 _lock = threading.Lock()  # never taken by the handler itself
-_events: "weakref.WeakSet[threading.Event]" = weakref.WeakSet()
+_events: weakref.WeakSet[threading.Event] = weakref.WeakSet()
 _wake_fd: int | None = None
 
 
@@ -40,6 +40,8 @@ def _watch(read_fd: int) -> None:
 
 
 def _on_signal(_signum, _frame) -> None:
+    if _wake_fd is None:  # installed only after the pipe exists
+        return
     try:
         os.write(_wake_fd, b"\0")
     except OSError:  # pipe full: the watcher has bytes to read already

@@ -225,5 +225,5 @@ async def _send_loop(websocket: WebSocket, box, wake: asyncio.Event, bridge: Bri
             continue
         try:
             await asyncio.wait_for(wake.wait(), timeout=wait_s)
-        except asyncio.TimeoutError:
+        except TimeoutError:
             pass

@@ -13,7 +13,7 @@ import hmac
 import os
 import secrets
 import time
-from typing import Callable
+from typing import Callable, Mapping
 
 from rovnav.errors import ConfigError
 
@@ -26,7 +26,7 @@ def generate_password() -> str:
     return "-".join(secrets.token_hex(2) for _ in range(4))
 
 
-def resolve_password(flag: str | None, env: dict[str, str] | None = None) -> tuple[str, bool]:
+def resolve_password(flag: str | None, env: Mapping[str, str] | None = None) -> tuple[str, bool]:
     """The operator password from the flag, else the environment, else a new one.
 
     Returns ``(password, generated)``; ConfigError for an empty password.
@@ -85,8 +85,8 @@ class OperatorAuth:
         now = self._clock()
         key = _digest(token)
         # Tokens are looked up by their SHA-256, so lookup timing says nothing about the token.
-        for stored, expiry in list(self._tokens.items()):
-            if expiry < now:
+        for stored, stored_expiry in list(self._tokens.items()):
+            if stored_expiry < now:
                 del self._tokens[stored]
         expiry = self._tokens.get(key)
         if expiry is None:

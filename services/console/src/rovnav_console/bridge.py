@@ -87,7 +87,7 @@ class Bridge:
         self._video_all = False  # a '*' subscriber exists: the per-vehicle ones stay quiet
 
     # --- lifetime ------------------------------------------------------------------------
-    def start(self) -> "Bridge":
+    def start(self) -> Bridge:
         self._declared.append(self.session.declare_subscriber(NON_VIDEO_SAMPLES, self._on_sample))
         self._declared.append(self.session.liveliness().declare_subscriber(
             ALL_VEHICLES_ALIVE, self._on_token, history=True))

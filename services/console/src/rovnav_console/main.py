@@ -76,7 +76,7 @@ def main(argv: list[str] | None = None) -> int:
             threading.Thread(target=stop_server_on_signal, name="console-stop", daemon=True).start()
             try:
                 server.run()
-            except SystemExit as exc:  # uvicorn exits when it cannot bind the port
+            except SystemExit:  # uvicorn exits when it cannot bind the port
                 print(f"rovnav-console: could not serve on {args.http_host}:{args.http_port}",
                       file=sys.stderr)
                 return 1

@@ -72,7 +72,7 @@ def _toml_string(s: str) -> str:
     return json.dumps(s, ensure_ascii=False)  # a JSON string is a valid TOML basic string
 
 
-def format_toml(mission: dict) -> str:
+def format_toml(mission: Any) -> str:
     """TOML text of a (validated) mission."""
     m = validate_mission(mission)
     lines = [f"name = {_toml_string(m['name'])}", ""]
@@ -83,5 +83,5 @@ def format_toml(mission: dict) -> str:
     return "\n".join(lines)
 
 
-def format_json(mission: dict) -> str:
+def format_json(mission: Any) -> str:
     return json.dumps(validate_mission(mission), indent=2) + "\n"

@@ -35,7 +35,7 @@ class BackgroundServer:
     def url(self) -> str:
         return f"http://{self.host}:{self.port}"
 
-    def start(self, timeout_s: float = 10.0) -> "BackgroundServer":
+    def start(self, timeout_s: float = 10.0) -> BackgroundServer:
         self._thread.start()
         deadline = time.monotonic() + timeout_s
         while not self.server.started:
@@ -48,7 +48,7 @@ class BackgroundServer:
         self.server.should_exit = True
         self._thread.join(timeout=5.0)
 
-    def __enter__(self) -> "BackgroundServer":
+    def __enter__(self) -> BackgroundServer:
         return self.start()
 
     def __exit__(self, *exc) -> None:

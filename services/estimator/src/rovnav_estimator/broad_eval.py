@@ -150,7 +150,7 @@ def evaluate(path: str | Path, params: EstimatorParams | None = None) -> dict:
     q_nb = quat_from_euler_zyx(rpy[:, 0], rpy[:, 1], rpy[:, 2])
     q_est = quat_multiply(quat_multiply(Q_ENU_FROM_NED, q_nb), Q_BODY_FROM_IMU)
     q_ref, movement = data["opt_quat"], data["movement"]
-    result = {"trial": Path(path).stem, "samples": int(len(rpy)),
+    result = {"trial": Path(path).stem, "samples": len(rpy),
               "movement_samples": int(movement.sum()), **broad_errors_deg(q_est, q_ref, movement)}
     fixed = broad_errors_deg(remove_heading_offset(q_est, q_ref, movement), q_ref, movement)
     result.update({f"{k}_offset_removed": v for k, v in fixed.items()})

@@ -23,7 +23,8 @@ def build_parser() -> argparse.ArgumentParser:
     add_session_args(parser)
     parser.add_argument("--config", metavar="FILE", help="TOML file; settings in its [estimator] table")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
-                        help="override one estimator parameter (repeatable), e.g. q_diag=0.01,0,0.01,0,0.01,0")
+                        help="override one estimator parameter (repeatable), "
+                             "e.g. q_diag=0.01,0,0.01,0,0.01,0")
     parser.add_argument("--gateway-timeout-s", type=float, default=1.0,
                         help="use pilot/thrusters when gateway/thrusters is silent this long (default 1.0)")
     parser.add_argument("--log-level", default="INFO", help="logging level (default INFO)")

@@ -105,7 +105,7 @@ class EstimatorService:
             self.estimator.fix_position(x_m, y_m, sigma_m)
         return {}
 
-    def handle_calibrate(self, request: dict | None, wait: Callable[[float], None] = time.sleep) -> dict:
+    def handle_calibrate(self, request: dict | None, wait: Callable[[float], object] = time.sleep) -> dict:
         """Collect ``duration_s`` of live samples (blocking this RPC only), then calibrate."""
         request = request or {}
         duration_s = _number(request, "duration_s", 2.0)

@@ -14,7 +14,7 @@ import sys
 import threading
 import time
 from dataclasses import dataclass, field
-from typing import Callable, TextIO
+from typing import Callable, TextIO, cast
 
 from rovnav_launcher.backoff import Backoff
 from rovnav_launcher.services import Launch
@@ -69,7 +69,7 @@ class Supervisor:
                  python: str = sys.executable, ready_timeout_s: float = 10.0,
                  backoff: Callable[[], Backoff] = Backoff,
                  clock: Callable[[], float] = time.monotonic):
-        self.children = [Child(l, backoff=backoff()) for l in launches]
+        self.children = [Child(launch, backoff=backoff()) for launch in launches]
         self.session_args = list(session_args)
         self.log = log
         self.python = python
@@ -95,7 +95,7 @@ class Supervisor:
             errors="replace")
         child.started_at = self.clock()
         child.restart_at = None
-        child.pump = self.log.pump(launch.name, child.process.stdout)
+        child.pump = self.log.pump(launch.name, cast(TextIO, child.process.stdout))  # stdout=PIPE
         self.log.line("rovnav", f"started {launch.name} (pid {child.process.pid})")
 
     def _wait_ready(self, child: Child, stop: threading.Event) -> None:
@@ -146,22 +146,22 @@ class Supervisor:
     def stop_all(self, timeout_s: float = 5.0) -> None:
         """SIGINT everyone (dependents first), then SIGTERM, then SIGKILL after ``timeout_s``."""
         self.stopping = True
-        running = [c for c in reversed(self.children)
+        running = [(c, c.process) for c in reversed(self.children)
                    if c.process is not None and c.process.poll() is None]
         for sig in (signal.SIGINT, signal.SIGTERM, signal.SIGKILL):
-            for child in running:
-                if child.process.poll() is None:
+            for _, proc in running:
+                if proc.poll() is None:
                     try:
-                        child.process.send_signal(sig)
+                        proc.send_signal(sig)
                     except ProcessLookupError:
                         pass
             deadline = self.clock() + timeout_s
-            while self.clock() < deadline and any(c.process.poll() is None for c in running):
+            while self.clock() < deadline and any(p.poll() is None for _, p in running):
                 time.sleep(0.02)
-            running = [c for c in running if c.process.poll() is None]
+            running = [(c, p) for c, p in running if p.poll() is None]
             if not running:
                 break
-            names = ", ".join(c.launch.name for c in running)
+            names = ", ".join(c.launch.name for c, _ in running)
             self.log.line("rovnav", f"still running after {sig.name}: {names}")
         for child in self.children:
             if child.pump is not None:

@@ -72,7 +72,8 @@ def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
     target = table.Target(
         can_port=args.can_port, icb_port=args.icb_port, camera_port=args.camera_port,
         dvl_port=args.dvl_port, ugps_port=args.ugps_port,
-        http_host=args.http_host, http_port=args.http_port, serial_device=args.serial, video_source=args.video_source,
+        http_host=args.http_host, http_port=args.http_port, serial_device=args.serial,
+        video_source=args.video_source,
         can_interface=os.environ.get("CAN_INTERFACE", "slcan"),
         can_channel=os.environ.get("CAN_CHANNEL", "/dev/ttyACM0"),
         can_bitrate=os.environ.get("CAN_BITRATE", "250000"),
@@ -137,13 +138,13 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         return 1
     log.line("rovnav", f"router listening on {', '.join(listen)}")
     # A missing package would only crash and restart forever: say so once and leave it out.
-    for launch in [l for l in launches if not installed(l.module)]:
+    for launch in [la for la in launches if not installed(la.module)]:
         log.line("rovnav", f"{launch.module} is not installed; not starting {launch.name}")
         launches.remove(launch)
     supervisor = Supervisor(launches, session_args, log)
     try:
         supervisor.start_all(stop)
-        if any(l.name == "console" for l in launches):
+        if any(la.name == "console" for la in launches):
             host = "127.0.0.1" if args.http_host in ("0.0.0.0", "::") else args.http_host
             log.line("rovnav", f"console: http://{host}:{args.http_port}/")
         while not stop.is_set():

@@ -100,7 +100,7 @@ class Pilot:
             return
         self._yaw_pi.reset()
         self._depth_pi.reset()
-        if mode == "auto":
+        if mode == "auto" and self._guidance is not None:  # refused above without one
             # the first leg starts where the vehicle is now
             here = (self._state.x_m, self._state.y_m) if self._state is not None else None
             if self._guidance.complete:
@@ -176,6 +176,8 @@ class Pilot:
 
     def _auto(self, dt_s: float, report: dict) -> tuple[float, float, float]:
         state, g = self._state, self.gains
+        if state is None or self._guidance is None or self.mission is None:
+            return 0.0, 0.0, 0.0  # not reached: auto needs a fresh state and a mission
         out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, math.radians(g.yaw_gate_deg), dt_s)
         if out is None:
             # Mission complete: keep the last waypoint's depth and the present heading.
@@ -194,6 +196,8 @@ class Pilot:
 
     def _hold_step(self, dt_s: float, report: dict) -> tuple[float, float, float]:
         state = self._state
+        if state is None:
+            return 0.0, 0.0, 0.0  # not reached: hold runs on a fresh state only
         if self._hold is None:
             self._hold = (state.yaw_rad, state.z_m)
         yaw_sp, depth_sp = self._hold

@@ -35,7 +35,7 @@ class RecordingWriter:
 
     def __init__(self, path: str | Path):
         self.path = Path(path)
-        self._file: BinaryIO = open(self.path, "wb")
+        self._file: BinaryIO = open(self.path, "wb")  # noqa: SIM115 - closed in close()
         self._writer = Writer(self._file, compression=CompressionType.ZSTD
                               if _has_zstd() else CompressionType.NONE)
         self._writer.start(profile=PROFILE, library="rovnav-recorder")

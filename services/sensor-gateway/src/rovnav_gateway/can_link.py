@@ -160,7 +160,8 @@ class CanLink:
     def counters(self) -> dict:
         return {"connected": self.connected, "bus": self.bus_kwargs or "python-can config",
                 "frames_received": self.frames_received, "frames_sent": self.frames_sent,
-                "frames_ignored": self.frames_ignored, "frames_garbled": self.frames_garbled, "opens": self.opens, "failures": self.failures,
+                "frames_ignored": self.frames_ignored, "frames_garbled": self.frames_garbled,
+                "opens": self.opens, "failures": self.failures,
                 "last_error": self.last_error, **self.decoder.counters()}
 
     # --- receive thread ------------------------------------------------------------------

@@ -60,7 +60,7 @@ class Gateway:
         self._navmodule_q = serve_in_workers(shell.session, keys.rpc(SERVICE, "navmodule"),
                                              self.rpc.navmodule, self._pool)
 
-    def start(self) -> "Gateway":
+    def start(self) -> Gateway:
         if self.can is not None:
             self.can.start()
         if self.icb is not None:

@@ -40,8 +40,8 @@ class GatewayRpc:
 
     def navmodule(self, request: dict | None) -> dict:
         # validate before taking a token, so a bad request costs nothing and sends nothing
-        command_frame(request, 0)
-        token = self.waiter.expect(request["command"])
+        command = command_frame(request, 0).command
+        token = self.waiter.expect(command)
         frame = command_frame(request, token)
         try:
             self.send(frame.frame_id, frame.data)
@@ -73,7 +73,7 @@ class GatewayRpc:
 
 def answer(handler: rpc.Handler, raw: bytes | None) -> tuple[dict, bool]:
     """Like :func:`rovnav.rpc.handle`, but a module refusal also carries ``result``/``value``."""
-    is_json = bool(raw) and raw[:1] == b"{"
+    is_json = raw is not None and raw[:1] == b"{"
     try:
         request, is_json = rpc.parse_request(raw)
         return {"ok": True, **(handler(request) or {})}, is_json

@@ -145,12 +145,12 @@ class IcbLink:
         try:
             self.on_status(self.core.status(now, self.wall()))
             if self.last_written is not None:
-                self.on_written(self._written(now))
+                self.on_written(self._written(now, self.last_written))
         except Exception:  # noqa: BLE001 - a publish failure must not stop the link
             self.log.exception("publishing ICB status failed")
 
-    def _written(self, now: float) -> ThrustersWritten:
-        decision, raw = self.last_written
+    def _written(self, now: float, written: tuple[Decision, bytes]) -> ThrustersWritten:
+        decision, raw = written
         cmd = rovcom.decode_command(raw)  # what the ICB understands: after quantization
         with self.thrust_lock:
             age = self.thrust.decide(now).demand_age_s

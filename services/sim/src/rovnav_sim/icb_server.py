@@ -32,7 +32,7 @@ class IcbServer:
         self._server = SingleClientServer("icb", host, port, self._on_data, self._on_connect)
         self.host, self.port = self._server.host, self._server.port
 
-    def start(self) -> "IcbServer":
+    def start(self) -> IcbServer:
         self._server.start()
         return self
 

@@ -190,7 +190,8 @@ class Plant:
         v_dot = (-p.m_surge_kg * u * r - (p.yv + p.yvv * abs(v)) * v + ty) / p.m_sway_kg
         w_dot = (-(p.zw + p.zww * abs(w)) * w + z_force) / p.m_heave_kg
         r_dot = (-(p.nr + p.nrr * abs(r)) * r + n_moment) / p.izz_kg_m2
-        s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s = u + u_dot * dt_s, v + v_dot * dt_s, w + w_dot * dt_s, r + r_dot * dt_s
+        s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s = (u + u_dot * dt_s, v + v_dot * dt_s, w + w_dot * dt_s,
+                                                r + r_dot * dt_s)
         s.u_dot, s.v_dot, s.w_dot = u_dot, v_dot, w_dot
 
         # roll/pitch pendulum modes, excited by turning and surge acceleration

@@ -73,7 +73,7 @@ class SlcanServer:
                                          self._on_disconnect)
         self.host, self.port = self._server.host, self._server.port
 
-    def start(self) -> "SlcanServer":
+    def start(self) -> SlcanServer:
         self._server.start()
         return self
 

@@ -9,7 +9,7 @@ import logging
 import selectors
 import socket
 import threading
-from typing import Callable, Self
+from typing import Callable, Self, cast
 
 from rovnav.errors import LinkError
 
@@ -73,7 +73,7 @@ class _ListeningServer:
                     self._accept()
                     continue
                 try:
-                    data = key.fileobj.recv(4096)
+                    data = cast(socket.socket, key.fileobj).recv(4096)  # only sockets registered
                 except OSError:
                     data = b""
                 if not data:

@@ -155,7 +155,7 @@ class CapturePolicy:
 
     def problem(self, now: float) -> str:
         """Why the source is not delivering, or "" (for the status ``error`` field)."""
-        if self.stalled(now):
+        if self.stalled(now) and self._last_frame_t is not None:
             return f"no frame for {now - self._last_frame_t:.1f} s"
         return self.error
 

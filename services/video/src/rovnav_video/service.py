@@ -91,7 +91,7 @@ class VideoService:
             return {name: getattr(self.cfg, name) for name in RUNTIME_SETTINGS}
 
     # --- lifetime ------------------------------------------------------------------------
-    def start(self) -> "VideoService":
+    def start(self) -> VideoService:
         self._threads = [threading.Thread(target=self._capture_loop, name="video-capture", daemon=True),
                          threading.Thread(target=self._status_loop, name="video-status", daemon=True)]
         for t in self._threads:

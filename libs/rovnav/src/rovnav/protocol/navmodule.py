@@ -45,10 +45,13 @@ ACK_RESULT_CODES = {v: k for k, v in ACK_RESULTS.items()}
 
 @functools.lru_cache(maxsize=1)
 def database() -> cantools.database.can.Database:
-    return cantools.database.load_file(str(DBC_PATH))
+    db = cantools.database.load_file(str(DBC_PATH))
+    if not isinstance(db, cantools.database.can.Database):  # a .dbc file always loads as CAN
+        raise TypeError(f"{DBC_PATH} is not a CAN database")
+    return db
 
 
-@functools.lru_cache(maxsize=None)
+@functools.cache
 def _message(frame_id: int):
     return database().get_message_by_frame_id(frame_id)
 
@@ -231,7 +234,8 @@ def encode_config_imu(token: int, gyro_range_code: int, filter_taps_log2: int = 
 
 
 def encode_config_compass(token: int, action: int, arg: int = 0) -> tuple[int, bytes]:
-    return MSG_CONFIG_COMPASS, encode(MSG_CONFIG_COMPASS, {"TOKEN": token & 0xFF, "ACTION": action, "ARG": arg})
+    return MSG_CONFIG_COMPASS, encode(MSG_CONFIG_COMPASS,
+                                      {"TOKEN": token & 0xFF, "ACTION": action, "ARG": arg})
 
 
 @dataclass(frozen=True)

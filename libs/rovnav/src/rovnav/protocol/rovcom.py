@@ -176,7 +176,8 @@ class ReplyFramer:
             start = self._buf.find(REPLY_HEADER)
             if start < 0:
                 # keep a possible header prefix at the end
-                keep = 2 if self._buf[-2:] == REPLY_HEADER[:2] else 1 if self._buf[-1:] == REPLY_HEADER[:1] else 0
+                keep = (2 if self._buf[-2:] == REPLY_HEADER[:2]
+                        else 1 if self._buf[-1:] == REPLY_HEADER[:1] else 0)
                 drop = len(self._buf) - keep
                 if drop:
                     self.bytes_discarded += drop

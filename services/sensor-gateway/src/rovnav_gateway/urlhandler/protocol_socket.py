@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import errno
 import select
+import socket
 
 from serial.serialutil import PortNotOpenError, SerialException, Timeout
 from serial.urlhandler import protocol_socket as stock
@@ -23,6 +24,8 @@ _RETRY_ERRNOS = (errno.EAGAIN, errno.EALREADY, errno.EWOULDBLOCK, errno.EINPROGR
 
 class Serial(stock.Serial):
     """pyserial's ``socket://`` port with received bytes buffered in user space."""
+
+    _socket: socket.socket  # pyserial's connection, set by open()
 
     def __init__(self, *args, **kwargs):
         self._rx = bytearray()
@@ -60,7 +63,7 @@ class Serial(stock.Serial):
         if not self.is_open:
             raise PortNotOpenError()
         if len(self._rx) < size:
-            timeout = Timeout(self._timeout)
+            timeout = Timeout(self.timeout)  # type: ignore[arg-type]  # None (block) is valid here
             while len(self._rx) < size:
                 self._fill(timeout.time_left())
                 if timeout.expired():

@@ -117,7 +117,7 @@ class CameraRenderer:
 
     def render(self, pose: Mapping[str, float]) -> np.ndarray:
         """The image for ``pose`` (keys of POSE_FIELDS), (H, W, 3) uint8 BGR."""
-        cam, sc = self.camera, self.scene
+        sc = self.scene
         r_tc, position = self._camera_frame(pose)
         depth_m = float(np.clip(position[2], 0.0, sc.seabed_depth_m - 0.05))
         # T-frame ray per pixel: R @ [1, u, v], written out per component because a BLAS
@@ -139,7 +139,6 @@ class CameraRenderer:
         half = self._texels / 2.0
         map_col = (s * dy + float(position[1])) * inv_res + half
         map_row = half - (s * dx + float(position[0])) * inv_res
-        h, w = cam.height, cam.width
         seabed = cv2.remap(self._texture, map_col, map_row, cv2.INTER_LINEAR,
                            borderMode=cv2.BORDER_WRAP)
         # Water colour: daylight fades with depth; rays looking up see the brighter surface.

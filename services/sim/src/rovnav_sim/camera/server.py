@@ -86,7 +86,7 @@ class CameraServer:
     def clients(self) -> int:
         return self._hub.clients
 
-    def start(self) -> "CameraServer":
+    def start(self) -> CameraServer:
         """Bind and start serving (returns at once); LinkError if the port cannot be bound."""
         if self._httpd is not None:
             return self
@@ -130,7 +130,7 @@ class CameraServer:
             t.join(timeout=2.0)
         self._threads = []
 
-    def __enter__(self) -> "CameraServer":
+    def __enter__(self) -> CameraServer:
         return self.start()
 
     def __exit__(self, *exc: Any) -> None:
