@@ -9,6 +9,8 @@
    the 64/s limit.
 3. Console: state updates delivered to 5 concurrent browsers (WebSocket clients), added latency.
 4. Video: frames per second end to end from the simulator's camera through the video service.
+5. CPU: the gateway's decoder, the lockstep world and the camera renderer in one process
+   (:mod:`rovnav_lab.cpu_bench`): the speed figures that tests do not assert.
 
 Machines are shared and noisy: read the ratios (achieved / offered) more than the absolutes.
 """
@@ -24,11 +26,15 @@ import tempfile
 import threading
 import time
 from pathlib import Path
+from typing import IO, cast
+
+import zenoh
 
 from rovnav.messages import IcbStatus, decode
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
 from rovnav.session import SessionOptions, open_session
+from rovnav_lab import console_bench, cpu_bench, video_bench
 from rovnav_lab.procs import ServiceProcess, wait_until
 from rovnav_sim.icb_device import IcbDevice
 from rovnav_sim.icb_server import IcbServer
@@ -93,7 +99,7 @@ class Pipeline:
             "--can-port", str(self.slcan.port), "--icb-port", str(self.icb.port),
             "--camera-port", str(free_port()), "--http-port", str(free_port())],
             str(logdir / "rovnav-up.log"))
-        self.session = None
+        self.session: zenoh.Session | None = None
         self.icb_status: IcbStatus | None = None
 
     def _now(self) -> float:
@@ -112,11 +118,11 @@ class Pipeline:
         self.up.start()
         if not wait_until(lambda: self.slcan.connected, 60):
             raise RuntimeError(f"the gateway did not open the SLCAN device (see {self.logdir})")
-        self.session = open_session(SessionOptions(mode="client", connect=[self.endpoint]),
-                                    wait=True)
-        self._sub = self.session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb)
+        session = open_session(SessionOptions(mode="client", connect=[self.endpoint]), wait=True)
+        self.session = session
+        self._sub = session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb)
         self._last_state_at = time.monotonic()
-        self._state_sub = self.session.declare_subscriber(
+        self._state_sub = session.declare_subscriber(
             "rov/videoray/estimator/state", lambda _s: setattr(self, "_last_state_at", time.monotonic()))
 
     def drain(self, quiet_s: float = 1.0, timeout_s: float = 60.0) -> None:
@@ -133,12 +139,13 @@ class Pipeline:
         self.drain(quiet_s=0.3)
         probe = subprocess.Popen([sys.executable, "-m", "rovnav_lab.probe", self.endpoint,
                                   str(seconds + 1.5)], stdout=subprocess.PIPE, text=True)
-        probe.stdout.readline()  # {"ready": true}
+        probe_out = cast(IO[str], probe.stdout)  # stdout=PIPE
+        probe_out.readline()  # {"ready": true}
         time.sleep(0.5)
         feeder = Feeder(self.slcan, rate_hz, seconds)
         feeder.start()
         feeder.join()
-        stats = json.loads(probe.stdout.readline())
+        stats = json.loads(probe_out.readline())
         probe.wait(10)
         state = stats["state"]
         return {"offered_hz": rate_hz, "sent": feeder.sent, "delivered": state["n"],
@@ -218,25 +225,38 @@ def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
     return out
 
 
-def bench_console(seconds: float) -> dict:
-    from rovnav_console import bench as console_bench
+def _figures(r: dict) -> str:
+    """The scalar entries of a result, floats rounded, as one JSON line."""
+    return json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in r.items()
+                       if not isinstance(v, (list, dict))})
 
+
+def bench_console(seconds: float) -> dict:
     endpoint = f"tcp/127.0.0.1:{free_port()}"
     router = open_session(SessionOptions(mode="router", connect=[], listen=[endpoint]))
     try:
         r = console_bench.measure(endpoint, browsers=5, seconds=seconds)
     finally:
         router.close()
-    print(f"console: 5 browsers, {json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in r.items() if not isinstance(v, (list, dict))})}", flush=True)
+    print(f"console: 5 browsers, {_figures(r)}", flush=True)
     return r
 
 
 def bench_video(seconds: float) -> dict:
-    from rovnav_video import bench as video_bench
-
     r = video_bench.measure_fps("sim", seconds)
-    print(f"video: sim camera -> video service -> Zenoh: "
-          f"{json.dumps({k: (round(v, 2) if isinstance(v, float) else v) for k, v in r.items() if not isinstance(v, (list, dict))})}", flush=True)
+    print(f"video: sim camera -> video service -> Zenoh: {_figures(r)}", flush=True)
+    return r
+
+
+def bench_cpu() -> dict:
+    r = cpu_bench.measure()
+    d, ls, rn = r["decode"], r["lockstep"], r["render"]
+    print(f"decode: {d['us_per_triplet']:.1f} us per triplet ({d['x_bus_limit']:.0f}x the 905/s bus limit)",
+          flush=True)
+    print(f"lockstep: {ls['sim_s']:.0f} s of world with the firmware in {ls['wall_s']:.1f} s "
+          f"({ls['x_real_time']:.0f}x real time)", flush=True)
+    print(f"render: {rn['width']}x{rn['height']} camera frame {rn['cpu_ms_per_frame']:.1f} ms of CPU "
+          f"({rn['of_pal_period']:.0%} of the 40 ms PAL period)", flush=True)
     return r
 
 
@@ -245,10 +265,10 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=60.0, help="duration of each CAN run")
     p.add_argument("--probe-seconds", type=float, default=8.0, help="duration of each rate probe")
-    p.add_argument("--only", choices=("can", "console", "video"), action="append")
+    p.add_argument("--only", choices=("can", "console", "video", "cpu"), action="append")
     p.add_argument("--json", type=Path, help="also write the figures here")
     args = p.parse_args(argv)
-    only = set(args.only or ("can", "console", "video"))
+    only = set(args.only or ("can", "console", "video", "cpu"))
     results: dict = {}
     with tempfile.TemporaryDirectory(prefix="rovnav-bench-") as tmp:
         if "can" in only:
@@ -257,6 +277,8 @@ def main(argv: list[str] | None = None) -> int:
             results["console"] = bench_console(min(args.seconds, 10.0))
         if "video" in only:
             results["video"] = bench_video(min(args.seconds, 10.0))
+        if "cpu" in only:
+            results["cpu"] = bench_cpu()
     if args.json:
         args.json.write_text(json.dumps(results, indent=2, default=str) + "\n")
     return 0

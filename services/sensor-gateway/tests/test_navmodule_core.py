@@ -129,11 +129,3 @@ def test_ack_and_hello_frames():
                                                             "RATE_HZ_DIV4": 50}), 3.0)
     assert (hello.command, hello.value, hello.extra["reset_cause"]) == ("hello", 200, 8)
     assert dec.counters()["acks"] == 2 and dec.counters()["hellos"] == 1
-
-
-def test_bench_support_decodes_every_triplet():
-    from rovnav_gateway.bench_support import run_decode, triplet_frames
-
-    result = run_decode(triplet_frames(300))
-    assert result.triplets == 300
-    assert result.us_per_triplet > 0

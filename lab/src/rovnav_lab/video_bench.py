@@ -4,7 +4,7 @@
 video service on it and a subscriber in a separate session, and counts the frames received
 during ``seconds`` (after the first frame arrived). ``source="sim"`` serves the simulator's
 rendered camera (:class:`rovnav_sim.camera.CameraServer`, turning slowly) on a free port.
-Run ``python -m rovnav_video.bench --source sim --seconds 5``.
+Run ``python -m rovnav_lab.video_bench --source sim --seconds 5``.
 """
 
 from __future__ import annotations
@@ -21,6 +21,7 @@ from rovnav.messages import VideoFrame, decode
 from rovnav.service import ServiceShell
 from rovnav.session import SessionOptions, open_session
 
+from rovnav_sim.camera import CameraServer
 from rovnav_video.config import VideoConfig
 from rovnav_video.service import VideoService
 
@@ -32,8 +33,6 @@ def _free_port() -> int:
 
 
 def _sim_camera() -> Any:
-    from rovnav_sim.camera import CameraServer  # only the bench needs the simulator
-
     t0 = time.monotonic()
 
     def pose() -> dict:

@@ -5,7 +5,7 @@ HTTP on a free loopback port) on the Zenoh router at ``endpoint``, publishes ``e
 ``publish_hz`` with ``t`` = wall-clock publish time, connects ``browsers`` WebSocket clients and
 measures, per client, the rate of state updates received and ``receipt time - t`` (publish to
 receipt through Zenoh, the bridge, the outbox and the WebSocket). Run it alone with
-``python -m rovnav_console.bench`` (starts its own router unless ``--connect`` is given).
+``python -m rovnav_lab.console_bench`` (starts its own router unless ``--connect`` is given).
 """
 
 from __future__ import annotations
@@ -147,7 +147,7 @@ def measure(endpoint: str, browsers: int = 5, seconds: float = 5.0, publish_hz: 
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m rovnav_console.bench", description=__doc__)
+    parser = argparse.ArgumentParser(prog="python -m rovnav_lab.console_bench", description=__doc__)
     parser.add_argument("--connect", help="router endpoint (default: start a private router)")
     parser.add_argument("--browsers", type=int, default=5)
     parser.add_argument("--seconds", type=float, default=5.0)
