@@ -175,12 +175,11 @@ def test_up_starts_all_restarts_a_crash_and_stops_on_sigint(standins):
         # Logs are prefixed and the children got the router endpoint and the table's args.
         gw = out.wait_for("[sensor-gateway] standin sensor-gateway argv=")
         assert f"'--connect', '{endpoint}'" in gw and "can=socket://127.0.0.1:" in gw
-        started = time.monotonic()
         proc.send_signal(signal.SIGINT)
-        assert proc.wait(timeout=10) == 0
-        took_s = time.monotonic() - started
-        assert took_s < 5.0, took_s
+        assert proc.wait(timeout=30) == 0
         out._thread.join(2)
+        # every child stopped on the SIGINT: none needed the SIGTERM that follows after 5 s
+        assert not any("still running after SIGINT" in line for line in out.lines), out.lines
         for name in MODULES.values():
             assert any(line == f"[{name}] standin {name} stopped" for line in out.lines), name
         assert out.lines[-1] == "[rovnav] stopped"

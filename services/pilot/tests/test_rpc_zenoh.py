@@ -171,9 +171,12 @@ def test_auto_with_live_states_then_stale_stop(client, pilot_node):
     call(client, "mission", {"name": "live", "waypoints": [WP]})
     stop = threading.Event()
 
+    last_put_wall = [0.0]
+
     def feed():
         while not stop.is_set():
             pub.put(encode(state))
+            last_put_wall[0] = time.time()
             stop.wait(0.02)
 
     feeder = threading.Thread(target=feed, daemon=True)
@@ -189,9 +192,10 @@ def test_auto_with_live_states_then_stale_stop(client, pilot_node):
     finally:
         stop.set()
         feeder.join()
-    t_stop = time.monotonic()
     d = wait_for(tq, lambda d: d.port == 0.0 and d.vertical == 0.0)
-    assert time.monotonic() - t_stop < 0.5 + 0.5  # 0.5 s staleness plus loop and delivery slack
+    # neutral because the state went stale: not before 0.5 s without one (how soon after is the
+    # pilot's clock-driven logic, tested in test_pilot; wall time on a shared machine is not)
+    assert d.t - last_put_wall[0] >= 0.5 - 0.05
     s = wait_for(sq, lambda s: s.state_stale)
     assert s.mode == "auto" and "stale" in s.reason
     assert pilot_node.shell.dropped[KEYS.estimator_state] >= 1

@@ -133,7 +133,7 @@ def test_navmodule_rpc_times_out_without_an_ack(rig):
         t0 = time.monotonic()
         r = rpc.call(client, KEYS.rpc(SERVICE, "navmodule"), {"command": "reset"})
         assert not r["ok"] and "no MSG_ACK" in r["error"]
-        assert 0.45 < time.monotonic() - t0 < 2.0
+        assert time.monotonic() - t0 > 0.45  # the RPC waited out the ACK timeout
         assert len(module.commands) == 1
     finally:
         module.close()

@@ -56,8 +56,14 @@ def test_truth_rpcs_liveliness_and_clean_shutdown(sim_process, session_factory):
             first = got[-1]
         n0, t0 = len(got), time.monotonic()
         time.sleep(1.0)
-        rate = (len(got) - n0) / (time.monotonic() - t0)
-        assert 15 <= rate <= 25
+        with lock:
+            newer = got[n0:]
+        window_s = time.monotonic() - t0
+        # truth keeps coming in simulated-time order, never faster than its 20 Hz (a loaded
+        # machine may make it slower: no lower bound on the rate)
+        assert 1 <= len(newer) <= 20 * window_s + 2
+        sim_t = [s.extra["sim_t_s"] for s in newer]
+        assert sim_t == sorted(sim_t) and len(set(sim_t)) == len(sim_t)
         assert first.z_m >= 0.0 and "sim_t_s" in first.extra
 
         alive = list(session.liveliness().get(keys.alive("sim"), timeout=2.0))

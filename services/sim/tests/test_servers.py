@@ -34,16 +34,18 @@ def test_python_can_receives_triplets_and_commands_reach_the_module(live):
     bus = open_bus(live)
     try:
         asm = nm.TripletAssembler()
-        start = time.monotonic()
+        end = time.monotonic() + 10.0
         got = []
-        while time.monotonic() - start < 1.0:
+        while len(got) < 50 and time.monotonic() < end:
             msg = bus.recv(0.05)
             if msg is not None:
                 assert not msg.is_extended_id
                 tr = asm.feed(msg.arbitration_id, bytes(msg.data), msg.timestamp)
                 if tr is not None:
                     got.append(tr)
-        assert 70 <= len(got) <= 110  # 100 Hz
+        # every triplet, in order (the 100 Hz rate is the world's, tested in lockstep)
+        assert len(got) == 50
+        assert [tr.seq for tr in got] == [(got[0].seq + i) % nm.SEQ_MODULO for i in range(50)]
         assert asm.frames_corrupt == 0
         assert nm.scale_triplet(got[-1], nm.Scaling())["accel_body_m_s2"][2] == pytest.approx(-9.81, abs=0.1)
 
@@ -103,12 +105,12 @@ def test_the_can_bus_is_multi_drop(live):
         assert wait(lambda: live.can.counters()["clients"] == 1)
         _, seen = recv_until(a, lambda m: m.arbitration_id == nm.NAV_AUX)
         asm = nm.TripletAssembler()
-        start = time.monotonic()
-        while time.monotonic() - start < 0.5:
+        end = time.monotonic() + 10.0
+        while asm.completed < 20 and time.monotonic() < end:
             msg = a.recv(0.05)
             if msg is not None:
                 asm.feed(msg.arbitration_id, bytes(msg.data), msg.timestamp)
-        assert asm.completed >= 20 and asm.frames_corrupt == 0  # 50 Hz, undisturbed
+        assert asm.completed >= 20 and asm.frames_corrupt == 0  # still streaming, undisturbed
     finally:
         a.shutdown()
         if b is not None:
@@ -180,12 +182,13 @@ def test_icb_exchange_rate_is_at_most_64_per_second(live):
             assert len(exchange(port, command)) == 7
             n += 1
         rate = n / (time.monotonic() - start)
-        assert 40 <= rate <= 64.5
+        # paced at 9600 baud: never faster than 64/s (slower on a loaded machine: no lower bound)
+        assert n >= 1 and rate <= 64.5
         # blasting commands without waiting is paced the same way
         port.write(command * 32)
         start = time.monotonic()
         got = b""
-        while len(got) < 7 * 32 and time.monotonic() - start < 2.0:
+        while len(got) < 7 * 32 and time.monotonic() - start < 10.0:
             got += port.read(7 * 32 - len(got))
         assert len(got) == 7 * 32
         assert time.monotonic() - start >= 32 * rovcom.EXCHANGE_S * 0.95

@@ -161,16 +161,14 @@ def test_deterministic_for_a_seed():
     assert fa == fb and fa != fc
 
 
-def test_lockstep_runs_much_faster_than_real_time():
-    import time
+def test_two_minutes_of_lockstep_give_every_frame():
+    # how much faster than real time this runs is a figure of `make bench` (rovnav_lab.cpu_bench)
     w = world()
-    t0 = time.perf_counter()
     n = 0
     while w.t < 120.0 - 1e-6:
         n += len(w.step(0.05))
     assert n == 3 * 12000 + 1
-    # a 10-minute mission must take well under a minute: at least 20x real time here
-    assert time.perf_counter() - t0 < 6.0
+    assert w.t == pytest.approx(120.0)
 
 
 def test_rate_from_config_and_out_of_range_refused():

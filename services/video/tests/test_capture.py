@@ -17,16 +17,21 @@ def test_parse_source_kinds():
 
 
 def test_file_plays_at_its_rate_and_loops(video_file):
-    src = OpenCvSource(video_file)
+    now_s = [100.0]  # the source's clock; its sleeps advance it, so pacing is exact
+
+    def sleep(seconds: float) -> None:
+        now_s[0] += seconds
+
+    src = OpenCvSource(video_file, clock=lambda: now_s[0], sleep=sleep)
     src.open()
     try:
-        t0 = time.monotonic()
+        t0 = now_s[0]
         frames = [src.read() for _ in range(30)]  # the clip has 20: it must loop
-        elapsed = time.monotonic() - t0
+        elapsed = now_s[0] - t0
     finally:
         src.close()
     assert all(f.shape == (120, 160, 3) for f in frames)
-    assert 0.9 < elapsed < 2.0  # 30 frames at 25 fps is 1.16 s
+    assert elapsed == pytest.approx(29 * 0.04, abs=1e-6)  # 30 frames at 25 fps, the first at once
     assert abs(int(frames[20][60, 100, 0]) - int(frames[0][60, 100, 0])) < 8  # back to the start
 
 
@@ -45,7 +50,7 @@ def test_unreachable_stream_is_a_link_error(port):
     t0 = time.monotonic()
     with pytest.raises(LinkError):
         src.open()
-    assert time.monotonic() - t0 < 3.0
+    assert time.monotonic() - t0 < 15.0  # its own 1 s timeout, not OpenCV's 30 s
 
 
 def test_mjpeg_stream_from_the_camera_server(small_renderer, port):

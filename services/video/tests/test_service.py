@@ -155,11 +155,12 @@ def test_settings_rpc_round_trip_and_validation(start_service, session_factory, 
 
     frames = Collector(client, KEYS.video_jpeg("front"), VideoFrame)
     frames.wait_count(1)
-    t0 = time.monotonic()
+    n0, t0 = len(frames.items), time.monotonic()
     time.sleep(1.5)
     got = list(frames.items)
-    rate = (len(got) - 1) / (time.monotonic() - t0)
-    assert 2.0 < rate < 6.0, rate
+    window_s = time.monotonic() - t0
+    # paced at the new 4 Hz: never more than 4/s plus the pacer's burst (slower under load)
+    assert 1 <= len(got) - n0 <= 4 * window_s + 3, len(got) - n0
     assert got[-1].extra["quality"] == 30
     status = Collector(client, KEYS.video_status, VideoStatus).wait_for(lambda s: True)[0]
     assert (status.quality, status.rate_hz) == (30, 4.0)
