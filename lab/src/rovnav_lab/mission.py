@@ -10,7 +10,6 @@ from pathlib import Path
 from rovnav import config
 from rovnav.config import parse_set_args
 from rovnav.errors import RovnavError
-from rovnav_lab import report
 from rovnav_lab.lockstep import RunOptions, run_mission
 from rovnav_lab.metrics import mission_metrics
 from rovnav_pilot.control import Gains
@@ -50,6 +49,8 @@ def run_to_report(file: Path, out_dir: Path, options: RunOptions, plots: bool = 
     out_dir.mkdir(parents=True, exist_ok=True)
     (out_dir / "metrics.json").write_text(json.dumps(metrics, indent=2) + "\n")
     if plots:
+        from rovnav_lab import report  # matplotlib costs seconds to import: only when plotting
+
         radii = [w.radius_m for w in mission.waypoints]
         metrics["plots"] = report.write_all(result.log, result.planned_xy, radii, out_dir,
                                             f"{mission.name} (seed {options.seed})")
