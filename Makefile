@@ -7,6 +7,7 @@ PACKAGES := libs/rovnav services/sim services/sensor-gateway services/estimator 
             services/video services/console services/recorder services/launcher services/dvl \
             services/usbl lab
 STAMP  := $(VENV)/.bootstrapped
+SRC_DIRS := $(wildcard libs/*/src services/*/src lab/src)
 PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt
 
 .PHONY: bootstrap up test test-fast lint typecheck bench firmware firmware-budget clean
@@ -32,7 +33,7 @@ lint: bootstrap
 	$(BIN)/ruff check .
 
 typecheck: bootstrap
-	$(BIN)/mypy
+	MYPYPATH=$(subst $(eval) ,:,$(SRC_DIRS)) $(BIN)/mypy
 
 bench: bootstrap
 	$(BIN)/python -m rovnav_lab.bench

@@ -45,7 +45,8 @@ def montecarlo_main(args: argparse.Namespace) -> int:
         extra_c, extra_v = mc.load_plan(args.plan)
         conditions.update(extra_c)
         variants.update(extra_v)
-    for kind, wanted, known in (("condition", args.conditions, conditions), ("variant", args.variants, variants)):
+    for kind, wanted, known in (("condition", args.conditions, conditions),
+                                ("variant", args.variants, variants)):
         missing = [n for n in wanted if n not in known]
         if missing:
             print(f"rovnav lab: unknown {kind}(s) {', '.join(missing)}; known: {', '.join(known)}",
@@ -55,7 +56,8 @@ def montecarlo_main(args: argparse.Namespace) -> int:
         print("rovnav lab: --seeds must be at least 1", file=sys.stderr)
         return 2
     jobs = [mc.Job(str(f), conditions[c], variants[v], seed, args.max_duration)
-            for f in args.missions for c in args.conditions for v in args.variants for seed in range(args.seeds)]
+            for f in args.missions for c in args.conditions for v in args.variants
+            for seed in range(args.seeds)]
     started = time.monotonic()
     rows = mc.run_all(jobs, args.jobs)
     summary = mc.summarize(rows)

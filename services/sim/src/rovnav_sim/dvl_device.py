@@ -137,8 +137,8 @@ class DvlDevice:
                 raise MessageError("set_config needs 'parameters'")
             known = vars(self.config)
             for key, value in params.items():
-                if key not in known or type(value) is not type(known[key]) and not (
-                        isinstance(known[key], float) and isinstance(value, int)):
+                if key not in known or (type(value) is not type(known[key]) and not (
+                        isinstance(known[key], float) and isinstance(value, int))):
                     raise MessageError(f"bad parameter {key!r}")
             for key, value in params.items():
                 setattr(self.config, key, value)
