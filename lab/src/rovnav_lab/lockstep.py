@@ -1,17 +1,23 @@
-"""Deterministic lockstep mission runs: the live system's cores, wired as the services wire them,
-advanced by one simulated clock instead of wall time and Zenoh.
+"""Deterministic lockstep mission runs: the live system without the network, advanced by one
+simulated clock instead of wall time and Zenoh.
 
     World (plant, sensors, navigation module) --CAN frames--> NavModuleDecoder (gateway core)
-      --NavModuleSample--> Estimator --EstimatorState--> Pilot (20 Hz) --ThrusterDemand-->
-      ThrustLink (gateway policy) --8 RS-232 bytes every 15.6 ms--> World's ICB
+      --NavModuleSample--> EstimatorFeed + Estimator --EstimatorState--> PilotTicker + Pilot
+      --ThrusterDemand--> ThrustLink (gateway policy) --8 RS-232 bytes every 15.6 ms--> World's ICB
+      ... and gateway/thrusters (what was written, every 0.1 s) back to the EstimatorFeed
 
-The bytes on both wires go through the real codecs (DBC frames, ROVCOM), so a run exercises the
-same code as ``rovnav up``. Runs are seeded and reproducible, and much faster than real time.
+Not only the cores are the live ones: so is the services' glue. The pilot's cadence, status
+decimation and stop are :class:`PilotTicker`'s, its mode switch is the ``mode`` RPC handler;
+the estimator's thruster selection and calibration window are :class:`EstimatorFeed`'s; the
+same objects run inside ``rovnav-pilot`` and ``rovnav-estimator``. The bytes on both wires go
+through the real codecs (DBC frames, ROVCOM). Runs are seeded and reproducible, and much faster
+than real time; ``tests/test_lockstep_live.py`` flies a mission both ways and compares the tracks.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -19,16 +25,19 @@ import numpy as np
 from rovnav.messages import NavModuleSample
 from rovnav.protocol import rovcom
 from rovnav_estimator.core import Estimator
+from rovnav_estimator.feed import EstimatorFeed
 from rovnav_estimator.params import EstimatorParams
+from rovnav_gateway.icb_link import PUBLISH_PERIOD_S
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import ThrustLink
 from rovnav_pilot.mission import Mission
 from rovnav_pilot.pilot import Pilot
+from rovnav_pilot.rpcs import PilotRpcs
+from rovnav_pilot.ticker import CONTROL_RATE_HZ, STATUS_RATE_HZ, PilotTicker
 from rovnav_sim.config import SimConfig
 from rovnav_sim.world import World
 
 TICK_S = 0.005  # lockstep resolution: finer than every period below
-PILOT_PERIOD_S = 1.0 / 20.0  # the pilot service's control loop
 EXCHANGE_PERIOD_S = rovcom.EXCHANGE_S  # one 8+7 byte RS-232 exchange at 9600 baud
 LOG_PERIOD_S = 0.1
 
@@ -36,7 +45,9 @@ LOG_PERIOD_S = 0.1
 @dataclass
 class RunOptions:
     seed: int = 0
+    idle_s: float = 0.0  # at rest before the calibration starts (e.g. a live run's start-up)
     calibrate_s: float = 3.0  # at rest at the surface before AUTO, as an operator would
+    pilot_rate_hz: float = CONTROL_RATE_HZ  # the pilot's --rate-hz
     max_duration_s: float | None = None  # default: from the mission's length
     sim_overrides: dict = field(default_factory=dict)  # SimConfig fields
     estimator_overrides: dict = field(default_factory=dict)  # EstimatorParams changes
@@ -84,63 +95,98 @@ class _Log:
         return {name: np.asarray(col, dtype=float) for name, col in zip(self.NAMES, cols)}
 
 
+class _GatewayIcb:
+    """The gateway's RS-232 side: an exchange every ``EXCHANGE_PERIOD_S`` with the command
+    :class:`ThrustLink` decides, and the ``gateway/thrusters`` report (what was written, after
+    quantization) every ``PUBLISH_PERIOD_S``, as ``IcbLink`` publishes it."""
+
+    def __init__(self, world: World, link: ThrustLink):
+        self.world, self.link = world, link
+        self.written = rovcom.NEUTRAL
+        self._next_exchange_s = 0.0
+        self._next_publish_s = 0.0
+
+    def step(self, t: float) -> rovcom.Command | None:
+        """Run the exchange if one is due at ``t``; the report when one is published."""
+        if t < self._next_exchange_s:
+            return None
+        raw = rovcom.encode_command(self.link.decide(t).command)
+        self.world.icb_exchange(raw)
+        self.written = rovcom.decode_command(raw)  # quantized, as the gateway reports it
+        self._next_exchange_s += EXCHANGE_PERIOD_S
+        if t < self._next_publish_s:
+            return None
+        self._next_publish_s = t + PUBLISH_PERIOD_S
+        return self.written
+
+
 def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResult:
-    """Fly ``mission`` from the origin and return the log and outcome (no files written)."""
+    """Fly ``mission`` from the origin and return the log and outcome (no files written).
+
+    At rest for ``idle_s``, then a ``calibrate`` of ``calibrate_s`` as the operator would ask
+    for, then the ``mode`` RPC's switch to AUTO until the mission completes or time runs out.
+    """
     opts = options or RunOptions()
     world = World(SimConfig(**{"seed": opts.seed, **opts.sim_overrides}), seed=opts.seed)
     decoder = NavModuleDecoder()
     link = ThrustLink()
+    icb = _GatewayIcb(world, link)
     estimator = Estimator(EstimatorParams())
     if opts.estimator_overrides:
         estimator.set_params(opts.estimator_overrides)
+    feed = EstimatorFeed(estimator)
     pilot = Pilot()
     if opts.gains:
         pilot.set_gains(opts.gains)
     pilot.set_mission(mission)
+    ticker = PilotTicker(pilot, opts.pilot_rate_hz, min(STATUS_RATE_HZ, opts.pilot_rate_hz))
+    pilot_rpcs = PilotRpcs(pilot, threading.Lock(), clock=lambda: world.t)
     start_xy = (world.truth()["x_m"], world.truth()["y_m"])
     limit_s = opts.max_duration_s or default_time_limit_s(mission, start_xy)
 
     log = _Log()
-    calib: list[NavModuleSample] = []
     state = None
     status = None
-    written = rovcom.NEUTRAL
+    calibration_started = False
     auto_t: float | None = None
     complete_t: float | None = None
-    next_pilot = next_exchange = next_log = 0.0
+    next_log = 0.0
+    ticker.start(0.0)
     t = 0.0
-    end_t = opts.calibrate_s + limit_s
+    end_t = opts.idle_s + opts.calibrate_s + limit_s
     while t < end_t:
+        if not calibration_started and t >= opts.idle_s:
+            feed.begin_calibration({"duration_s": opts.calibrate_s}, t)
+            calibration_started = True
         for frame_t, frame_id, data in world.step(TICK_S):
             msg = decoder.feed(frame_id, data, frame_t)
             if not isinstance(msg, NavModuleSample):
                 continue
-            if auto_t is None and frame_t < opts.calibrate_s:
-                calib.append(msg)
-            state = estimator.update(msg)
-            pilot.on_state(state, frame_t)
+            published = feed.on_navmodule(msg, frame_t)
+            if published is not None:
+                state = published
+                pilot.on_state(state, frame_t)
         t = world.t
-        if auto_t is None and t >= opts.calibrate_s:
-            estimator.calibrate(calib)
+        if feed.calibration_due(t):
+            feed.finish_calibration()
             decoder.set_surface_pa(estimator.params.surface_pa)
-            pilot.set_mode("auto", t)
+            pilot_rpcs.mode({"mode": "auto"})
             auto_t = t
-        if t >= next_pilot:
-            demand, status = pilot.step(t)
-            link.on_demand(demand, t)
-            next_pilot += PILOT_PERIOD_S
-        if t >= next_exchange:
-            raw = rovcom.encode_command(link.decide(t).command)
-            world.icb_exchange(raw)
-            written = rovcom.decode_command(raw)  # quantized, as the gateway reports it
-            estimator.set_thrusters(written.port, written.starboard)
-            next_exchange += EXCHANGE_PERIOD_S
+        if ticker.due(t):
+            tick = ticker.tick(t)
+            status = tick.status
+            link.on_demand(tick.demand, t)
+            feed.on_demand(tick.demand.port, tick.demand.starboard, t)
+        report = icb.step(t)
+        if report is not None:
+            feed.on_written(report.port, report.starboard, t)
         if t >= next_log and state is not None and status is not None:
-            log.add(t, world.truth(), state, status, written)
+            log.add(t, world.truth(), state, status, icb.written)
             next_log += LOG_PERIOD_S
         if status is not None and status.mission_complete and complete_t is None:
             complete_t = t
             break
+    link.on_demand(ticker.stop(t).demand, t)  # as the pilot leaves it: idle, neutral
 
     planned = np.array([start_xy] + [(w.x_m, w.y_m) for w in mission.waypoints])
     finished_at = complete_t if complete_t is not None else t
@@ -150,7 +196,9 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
         mission_complete=complete_t is not None,
         duration_s=finished_at - (auto_t if auto_t is not None else 0.0),
         counters={"gateway": decoder.counters(), "thrust_link": link.counters(),
-                  "estimator_dropped": dict(estimator.dropped)},
+                  "estimator_dropped": dict(estimator.dropped),
+                  "estimator_thrusters_refused": feed.thrusters.refused,
+                  "pilot_steps": ticker.steps, "pilot_steps_skipped": ticker.steps_skipped},
     )
 
 

@@ -17,9 +17,10 @@ from rovnav.messages import EstimatorState, NavModuleSample, ThrusterDemand, Thr
 from rovnav.service import ServiceShell
 
 from rovnav_estimator.core import Estimator
+from rovnav_estimator.feed import (CALIBRATE_MAX_S, CALIBRATE_MIN_S, GATEWAY_TIMEOUT_S,
+                                   EstimatorFeed)
 
-CALIBRATE_MIN_S = 0.05
-CALIBRATE_MAX_S = 60.0
+__all__ = ["CALIBRATE_MAX_S", "CALIBRATE_MIN_S", "EstimatorService", "wire"]
 
 
 def _number(request: dict, name: str, default: float | None = None) -> float:
@@ -30,48 +31,40 @@ def _number(request: dict, name: str, default: float | None = None) -> float:
 
 
 class EstimatorService:
-    """Thread-safe glue between Zenoh callbacks and one :class:`Estimator`.
+    """Thread-safe glue between Zenoh callbacks and one :class:`EstimatorFeed`.
 
-    ``publish(state)`` is called for every accepted navmodule sample while running.
-    ``gateway_timeout_s``: pilot thrusters are used only when the gateway published none for
-    this long (the gateway's own report of what it wrote is preferred).
+    ``publish(state)`` is called for every accepted navmodule sample while running. Which
+    thrusters the dead reckoning uses, and how calibration samples are collected, are the
+    feed's rules (shared with the lab's lockstep runs); ``clock`` is the receipt clock.
     """
 
     def __init__(self, estimator: Estimator, publish: Callable[[EstimatorState], None],
-                 gateway_timeout_s: float = 1.0, clock: Callable[[], float] = time.monotonic):
+                 gateway_timeout_s: float = GATEWAY_TIMEOUT_S,
+                 clock: Callable[[], float] = time.monotonic):
+        self.feed = EstimatorFeed(estimator, gateway_timeout_s)
         self.estimator = estimator
         self.publish = publish
-        self.gateway_timeout_s = gateway_timeout_s
         self.clock = clock
-        self.running = True
         self._lock = threading.Lock()
-        self._gateway_seen_at: float | None = None
-        self._collecting: list[NavModuleSample] | None = None
-        self._calibrating = threading.Lock()  # one calibration at a time
+
+    @property
+    def running(self) -> bool:
+        return self.feed.running
 
     # --- subscriptions -------------------------------------------------------------------
     def on_navmodule(self, sample: NavModuleSample, _key: str = "") -> None:
         with self._lock:
-            if self._collecting is not None:
-                self._collecting.append(sample)
-            if not self.running:
-                return
-            before = self.estimator.samples_dropped
-            state = self.estimator.update(sample)
-            if self.estimator.samples_dropped != before:
-                return  # refused (counted in the core): nothing new to say
-        self.publish(state)
+            state = self.feed.on_navmodule(sample, self.clock())
+        if state is not None:
+            self.publish(state)
 
     def on_gateway_thrusters(self, msg: ThrustersWritten, _key: str = "") -> None:
         with self._lock:
-            self._gateway_seen_at = self.clock()
-            self.estimator.set_thrusters(msg.port, msg.starboard)
+            self.feed.on_written(msg.port, msg.starboard, self.clock())
 
     def on_pilot_thrusters(self, msg: ThrusterDemand, _key: str = "") -> None:
         with self._lock:
-            seen = self._gateway_seen_at
-            if seen is None or self.clock() - seen > self.gateway_timeout_s:
-                self.estimator.set_thrusters(msg.port, msg.starboard)
+            self.feed.on_demand(msg.port, msg.starboard, self.clock())
 
     # --- RPCs ----------------------------------------------------------------------------
     def handle_params(self, request: dict | None) -> dict:
@@ -89,8 +82,8 @@ class EstimatorService:
                 running = request.get("running")
                 if not isinstance(running, bool):
                     raise RequestError(f"running must be true or false, got {running!r}")
-                self.running = running
-            return {"running": self.running}
+                self.feed.running = running
+            return {"running": self.feed.running}
 
     def handle_position(self, request: dict | None) -> dict:
         if not request:
@@ -107,30 +100,20 @@ class EstimatorService:
 
     def handle_calibrate(self, request: dict | None, wait: Callable[[float], object] = time.sleep) -> dict:
         """Collect ``duration_s`` of live samples (blocking this RPC only), then calibrate."""
-        request = request or {}
-        duration_s = _number(request, "duration_s", 2.0)
-        if not CALIBRATE_MIN_S <= duration_s <= CALIBRATE_MAX_S:
-            raise RequestError(f"duration_s must be in [{CALIBRATE_MIN_S}, {CALIBRATE_MAX_S}] s, "
-                               f"got {duration_s}")
-        reset = request.get("reset_position", True)
-        if not isinstance(reset, bool):
-            raise RequestError(f"reset_position must be true or false, got {reset!r}")
-        if not self._calibrating.acquire(blocking=False):
-            raise RequestError("a calibration is already running")
+        with self._lock:
+            window = self.feed.begin_calibration(request, self.clock())
         try:
+            wait(max(0.0, window.end_s - self.clock()))
             with self._lock:
-                self._collecting = []
-            wait(duration_s)
-            with self._lock:
-                samples, self._collecting = self._collecting or [], None
-                return self.estimator.calibrate(samples, reset_position=reset)
+                return self.feed.finish_calibration()
         finally:
             with self._lock:
-                self._collecting = None
-            self._calibrating.release()
+                if self.feed.window is window:
+                    self.feed.cancel_calibration()
 
 
-def wire(shell: ServiceShell, estimator: Estimator, gateway_timeout_s: float = 1.0) -> EstimatorService:
+def wire(shell: ServiceShell, estimator: Estimator,
+         gateway_timeout_s: float = GATEWAY_TIMEOUT_S) -> EstimatorService:
     """Declare the estimator's publisher, subscriptions and RPCs on ``shell``."""
     pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True)
     service = EstimatorService(estimator, pub.put, gateway_timeout_s=gateway_timeout_s)

@@ -1,5 +1,7 @@
-"""The pilot's thin shell: Zenoh subscriptions, RPCs and the 20 Hz control loop around a Pilot.
+"""The pilot's thin shell: Zenoh subscriptions, RPCs and the control loop around a Pilot.
 
+The cadence, the status decimation and the neutral-on-stop are :class:`PilotTicker`'s (shared
+with the lab's lockstep runs); this shell only reads the clocks, holds the lock and publishes.
 The core is driven with a monotonic receipt clock (staleness must not depend on wall-clock jumps
 or on the estimator's clock); published samples carry wall time in ``t`` as docs/api.md says.
 """
@@ -14,9 +16,9 @@ from rovnav.messages import EstimatorState
 from rovnav.service import ServiceShell
 from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
+from rovnav_pilot.ticker import CONTROL_RATE_HZ, STATUS_RATE_HZ, PilotTicker, Tick
 
-CONTROL_RATE_HZ = 20.0
-STATUS_RATE_HZ = 5.0
+__all__ = ["CONTROL_RATE_HZ", "STATUS_RATE_HZ", "PilotNode"]
 
 
 class PilotNode:
@@ -27,16 +29,18 @@ class PilotNode:
                  status_rate_hz: float = STATUS_RATE_HZ, clock: Callable[[], float] = time.monotonic,
                  wall: Callable[[], float] = time.time):
         self.shell, self.pilot = shell, pilot
-        self.period_s = 1.0 / rate_hz
-        self.status_every = max(1, round(rate_hz / status_rate_hz))
+        self.ticker = PilotTicker(pilot, rate_hz, status_rate_hz)
         self.clock, self.wall = clock, wall
         self.lock = threading.Lock()
-        self.steps = 0
         self._thrusters = shell.publisher(shell.keys.pilot_thrusters)
         self._status = shell.publisher(shell.keys.pilot_status)
         shell.subscribe(shell.keys.estimator_state, EstimatorState, self._on_state)
         for name, handler in PilotRpcs(pilot, self.lock, clock).handlers().items():
             shell.rpc(name, handler)
+
+    @property
+    def steps(self) -> int:
+        return self.ticker.steps
 
     def _on_state(self, state: EstimatorState, _key: str) -> None:
         with self.lock:
@@ -45,25 +49,26 @@ class PilotNode:
             self.shell.dropped[self.shell.keys.estimator_state] += 1
 
     def tick(self) -> None:
-        """One control step: publish the demand, and the status every few steps."""
+        """One control step: publish the demand, and the status when the ticker says so."""
         with self.lock:
-            demand, status = self.pilot.step(self.clock())
-        demand.t = status.t = self.wall()
-        self._thrusters.put(demand)
-        if self.steps % self.status_every == 0:
-            self._status.put(status)
-        self.steps += 1
+            out = self.ticker.tick(self.clock())
+        self._publish(out)
+
+    def _publish(self, out: Tick) -> None:
+        out.demand.t = out.status.t = self.wall()
+        self._thrusters.put(out.demand)
+        if out.publish_status:
+            self._status.put(out.status)
 
     def run(self) -> None:
-        """Tick at the control rate until the shell's stop event; leave the thrusters neutral."""
-        next_s = self.clock()
+        """Tick on the ticker's grid until the shell's stop event; leave the thrusters neutral."""
+        with self.lock:
+            self.ticker.start(self.clock())
         while not self.shell.stop_event.is_set():
             self.tick()
-            next_s += self.period_s
-            delay = next_s - self.clock()
-            if delay < -self.period_s:  # fell behind (paused process): do not burst to catch up
-                next_s, delay = self.clock(), 0.0
-            self.shell.stop_event.wait(max(0.0, delay))
+            with self.lock:
+                delay_s = self.ticker.delay_s(self.clock())
+            self.shell.stop_event.wait(max(0.0, delay_s))
         with self.lock:
-            self.pilot.set_mode("idle", self.clock())
-        self.tick()
+            out = self.ticker.stop(self.clock())
+        self._publish(out)
