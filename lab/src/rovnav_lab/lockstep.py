@@ -63,6 +63,8 @@ class RunResult:
     mission_complete: bool
     duration_s: float  # from AUTO to completion (or to the time limit)
     counters: dict
+    auto_t_s: float | None = None  # when the mode switched to AUTO (simulated s)
+    first_auto_step_t_s: float | None = None  # the pilot's first step in AUTO
 
 
 def default_time_limit_s(mission: Mission, start_xy=(0.0, 0.0)) -> float:
@@ -149,6 +151,7 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
     status = None
     calibration_started = False
     auto_t: float | None = None
+    first_auto_step_t: float | None = None
     complete_t: float | None = None
     next_log = 0.0
     ticker.start(0.0)
@@ -175,6 +178,8 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
         if ticker.due(t):
             tick = ticker.tick(t)
             status = tick.status
+            if first_auto_step_t is None and tick.demand.mode == "auto":
+                first_auto_step_t = t
             link.on_demand(tick.demand, t)
             feed.on_demand(tick.demand.port, tick.demand.starboard, t)
         report = icb.step(t)
@@ -199,6 +204,7 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
                   "estimator_dropped": dict(estimator.dropped),
                   "estimator_thrusters_refused": feed.thrusters.refused,
                   "pilot_steps": ticker.steps, "pilot_steps_skipped": ticker.steps_skipped},
+        auto_t_s=auto_t, first_auto_step_t_s=first_auto_step_t,
     )
 
 
