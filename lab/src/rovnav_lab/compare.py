@@ -13,11 +13,11 @@ import numpy as np
 
 
 def _track(t_s, x_m, y_m, name: str) -> tuple[np.ndarray, np.ndarray]:
-    t = np.asarray(t_s, dtype=float)
-    xy = np.column_stack([np.asarray(x_m, dtype=float), np.asarray(y_m, dtype=float)])
-    if t.ndim != 1 or xy.shape != (t.size, 2) or t.size < 2:
+    t, x, y = (np.asarray(v, dtype=float) for v in (t_s, x_m, y_m))
+    if t.ndim != 1 or x.shape != t.shape or y.shape != t.shape or t.size < 2:
         raise ValueError(f"{name}: need matching 1-D t, x, y with at least 2 points, "
-                         f"got t {t.shape} and xy {xy.shape}")
+                         f"got shapes {t.shape}, {x.shape}, {y.shape}")
+    xy = np.column_stack([x, y])
     if not (np.all(np.isfinite(t)) and np.all(np.isfinite(xy))):
         raise ValueError(f"{name}: t, x and y must be finite")
     if np.any(np.diff(t) <= 0):

@@ -71,6 +71,7 @@ class ThrusterSelection:
             self.refused += 1
             return False
         self._written = (*pair, now_s)
+        self.select(now_s)  # what is held if nothing fresh follows
         return True
 
     def on_demand(self, port: object, starboard: object, now_s: float) -> bool:
@@ -80,6 +81,7 @@ class ThrusterSelection:
             self.refused += 1
             return False
         self._demand = (*pair, now_s)
+        self.select(now_s)
         return True
 
     def _fresh(self, entry: tuple[float, float, float] | None, now_s: float) -> bool:
@@ -160,10 +162,12 @@ class EstimatorFeed:
         return state
 
     def on_written(self, port: object, starboard: object, now_s: float) -> None:
+        """``gateway/thrusters`` received at ``now_s``."""
         if self.thrusters.on_written(port, starboard, now_s):
             self._apply_thrusters(now_s)
 
     def on_demand(self, port: object, starboard: object, now_s: float) -> None:
+        """``pilot/thrusters`` received at ``now_s``."""
         if self.thrusters.on_demand(port, starboard, now_s):
             self._apply_thrusters(now_s)
 

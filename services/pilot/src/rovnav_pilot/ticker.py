@@ -69,7 +69,7 @@ class PilotTicker:
             return 0.0
         behind_s = now_s - self.next_s
         if behind_s > self.period_s:
-            self.steps_skipped += int(behind_s // self.period_s)
+            self.steps_skipped += int(behind_s / self.period_s + 1e-9)
             self.next_s = now_s
         return self.next_s - now_s
 
