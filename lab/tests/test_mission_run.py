@@ -81,3 +81,18 @@ def test_every_pattern_mission_completes(name, tmp_path):
     mission = load_mission_file(MISSIONS / f"{name}.toml")
     r = run_mission(mission, RunOptions(seed=0))
     assert r.mission_complete, f"{name}: reached {r.waypoints_reached}/{len(mission.waypoints)}"
+
+
+def test_lockstep_runs_the_pilots_own_cadence():
+    """The pilot steps at its service's rate (PilotTicker), its first AUTO step within a period
+    of the switch; another rate is another run."""
+    mission = load_mission_file(MISSIONS / "thesis-square.toml")
+    r = run_mission(mission, RunOptions(seed=0))
+    flown_s = r.auto_t_s + r.duration_s
+    assert r.counters["pilot_steps"] / flown_s == pytest.approx(20.0, rel=0.01)
+    assert r.counters["pilot_steps_skipped"] == 0
+    assert 0.0 <= r.first_auto_step_t_s - r.auto_t_s < 0.05
+    slow = run_mission(mission, RunOptions(seed=0, pilot_rate_hz=5.0))
+    assert slow.counters["pilot_steps"] / (slow.auto_t_s + slow.duration_s) == pytest.approx(5.0, rel=0.02)
+    assert (slow.log["true_x_m"].shape != r.log["true_x_m"].shape
+            or (slow.log["true_x_m"] != r.log["true_x_m"]).any())

@@ -177,7 +177,7 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
             auto_t = t
         if ticker.due(t):
             tick = ticker.tick(t)
-            status = tick.status
+            status = tick.status  # the run's observer reads every step's, published or not
             if first_auto_step_t is None and tick.demand.mode == "auto":
                 first_auto_step_t = t
             link.on_demand(tick.demand, t)
