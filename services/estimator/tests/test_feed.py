@@ -13,7 +13,8 @@ def test_written_thrusters_win_and_the_demand_is_only_a_fallback():
     sel = ThrusterSelection(gateway_timeout_s=1.0)
     assert sel.select(0.0).source == "none" and sel.select(0.0).port == 0.0
     sel.on_demand(0.4, 0.4, 0.0)  # nothing from the gateway yet
-    assert sel.select(0.0) == (s := sel.select(0.0)) and (s.port, s.source) == (0.4, "demand")
+    s = sel.select(0.0)
+    assert (s.port, s.source) == (0.4, "demand")
     sel.on_written(0.1, 0.2, 0.1)
     sel.on_demand(0.4, 0.4, 0.2)  # the gateway is fresh: the demand is ignored
     s = sel.select(0.2)
