@@ -119,7 +119,7 @@ class CalibrationWindow:
         self.samples: list[NavModuleSample] = []
 
     @classmethod
-    def from_request(cls, request: dict | None, now_s: float) -> "CalibrationWindow":
+    def from_request(cls, request: dict | None, now_s: float) -> CalibrationWindow:
         """The ``calibrate`` RPC's request (``duration_s``, ``reset_position``), checked."""
         request = request or {}
         if not isinstance(request, dict):
