@@ -101,6 +101,8 @@ class IcbStatus:
     bad_replies: int = 0  # replies with a wrong header, counted and resynchronised past
     timeouts: int = 0
     bytes_discarded: int = 0
+    # age of the last acknowledged command's content at its reply (None before the first)
+    command_age_s: float | None = None
     extra: dict = field(default_factory=dict)
 
 

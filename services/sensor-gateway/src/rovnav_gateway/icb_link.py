@@ -2,8 +2,14 @@
 
 ``serial.serial_for_url(url, baudrate=9600)`` takes ``/dev/ttyUSB0``, ``socket://host:port``
 or ``rfc2217://``, so the simulator's ICB is reached through the same code as the real one.
-On open the first command is always neutral (it also puts the ICB in computer-control mode);
-on stop a last neutral is written. A port that goes away is reopened.
+The logic of each step (which command, when to write, neutral first after an open) is
+:class:`~rovnav_gateway.icb_exchange.IcbExchange`; this thread only does its I/O. On stop a
+last neutral is written. A port that goes away (open or read failure, peer closed) is
+reopened; a peer that is slow is not a failure: a write that times out counts as an exchange
+timeout (buffers discarded, latest command next), so a slow peer cannot cause a reconnect
+storm. (With the 1 s write timeout used before, pyserial's ``socket://`` port raised
+``SerialTimeoutException`` whenever the socket stayed unwritable for a second, even for a
+write that had gone out, and each one reopened the port.)
 """
 
 from __future__ import annotations
@@ -15,17 +21,19 @@ from typing import Callable
 
 import serial
 
-from rovnav.errors import ProtocolError
 from rovnav.messages import IcbStatus, ThrustersWritten
 from rovnav.protocol import rovcom
 
-from rovnav_gateway.icb_core import IcbCore
+from rovnav_gateway.icb_core import REPLY_TIMEOUT_S, IcbCore
+from rovnav_gateway.icb_exchange import IcbExchange
 from rovnav_gateway.thrust_link import Decision, ThrustLink
 
 READ_TIMEOUT_S = 0.01
+# 8 bytes take 8.3 ms on the wire; a port that cannot take them within a reply timeout is a
+# slow peer (the exchange times out and starts clean), not a failed port
+WRITE_TIMEOUT_S = REPLY_TIMEOUT_S
 PUBLISH_PERIOD_S = 0.1
 RETRY_S = 1.0
-NEUTRAL_BYTES = rovcom.encode_command(rovcom.NEUTRAL)
 
 
 class IcbLink:
@@ -46,19 +54,26 @@ class IcbLink:
         self.url = url
         self.thrust, self.thrust_lock = thrust, thrust_lock
         self.on_status, self.on_written = on_status, on_written
-        self.core = core or IcbCore()
+        self.exchange = IcbExchange(thrust, core)
+        self.core = self.exchange.core
         self.publish_period_s, self.retry_s = publish_period_s, retry_s
         self.serial_factory, self.monotonic, self.wall = serial_factory, monotonic, wall
         self.log = log or logging.getLogger("rovnav.sensor-gateway.icb")
         self.opens = 0
         self.failures = 0
         self.last_error = ""
-        self.last_written: tuple[Decision, bytes] | None = None
+        self.write_timeouts = 0
+        self.buffer_resets = 0
         self._port: serial.SerialBase | None = None
         self._started_s = monotonic()
         self._next_publish_s = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="gateway-icb", daemon=True)
+
+    @property
+    def last_written(self) -> tuple[Decision, bytes] | None:
+        """(Decision, the 8 bytes) of the last write, or None."""
+        return self.exchange.last_written
 
     @property
     def connected(self) -> bool:
@@ -79,6 +94,7 @@ class IcbLink:
         now = self.monotonic()
         return {"connected": self.connected, "url": self.url, "opens": self.opens,
                 "failures": self.failures, "last_error": self.last_error,
+                "write_timeouts": self.write_timeouts, "buffer_resets": self.buffer_resets,
                 **self.core.counters(now), **self.thrust.counters()}
 
     # --- link thread ---------------------------------------------------------------------
@@ -86,10 +102,11 @@ class IcbLink:
         while not self._stop.is_set():
             try:
                 self._port = self.serial_factory(self.url, baudrate=rovcom.BAUD, timeout=READ_TIMEOUT_S,
-                                                 write_timeout=1.0)
+                                                 write_timeout=WRITE_TIMEOUT_S)
                 self.opens += 1
                 self.log.info("ICB port open: %s", self.url)
-                self.core.reconnected()
+                with self.thrust_lock:
+                    self.exchange.opened()
                 self._exchange(self._port)
             except (serial.SerialException, OSError, ValueError) as err:
                 self._fail(err)
@@ -102,38 +119,42 @@ class IcbLink:
                 self._stop.wait(self.retry_s)
 
     def _exchange(self, port: serial.SerialBase) -> None:
-        first = True
+        rx = b""
         while not self._stop.is_set():
-            # read(7) returns as soon as a reply is in, or after READ_TIMEOUT_S
-            rx = b"" if first else port.read(rovcom.REPLY_LEN)
             now = self.monotonic()
             with self.thrust_lock:
-                decision = self.thrust.decide(now)
-            if first:
-                # Neutral first, whatever the demand: it also enters computer-control mode.
-                reason = "startup" if decision.reason == "demand" else decision.reason
-                decision = Decision(rovcom.NEUTRAL, reason, decision.demand_age_s)
-            try:
-                command = rovcom.encode_command(decision.command)
-            except ProtocolError:  # ThrustLink refuses NaN, so this means a bug: stay safe
-                command, decision = NEUTRAL_BYTES, Decision(rovcom.NEUTRAL, "stale", decision.demand_age_s)
-            out = self.core.step(now, rx, command)
-            first = False
-            if out is not None:
-                port.write(out)
-                self.last_written = (decision, out)
+                step = self.exchange.step(now, rx)
+            if step.write is not None:
+                if step.discard_pending:
+                    # the reply timed out: a command still queued is out of date and a late
+                    # reply would be taken for the next command's
+                    port.reset_output_buffer()
+                    port.reset_input_buffer()
+                    self.buffer_resets += 1
+                self._write(port, step.write)
             self._publish(now)
+            # read(7) returns as soon as a reply is in, or after READ_TIMEOUT_S
+            rx = port.read(rovcom.REPLY_LEN)
         self._write_shutdown(port)
 
-    def _write_shutdown(self, port: serial.SerialBase) -> None:
-        with self.thrust_lock:
-            decision = self.thrust.decide(self.monotonic())
+    def _write(self, port: serial.SerialBase, data: bytes) -> None:
         try:
-            port.write(NEUTRAL_BYTES)
+            port.write(data)
+        except serial.SerialTimeoutException:
+            # The peer is not taking bytes: the exchange will time out and start clean.
+            self.write_timeouts += 1
+            if self.write_timeouts % 100 == 1:
+                self.log.warning("ICB write timed out (%d so far): the peer is slow", self.write_timeouts)
+
+    def _write_shutdown(self, port: serial.SerialBase) -> None:
+        try:
+            with self.thrust_lock:
+                command = self.exchange.shutdown_command(self.monotonic())
+            port.reset_output_buffer()
+            port.write(command)
             port.flush()
-            self.last_written = (Decision(rovcom.NEUTRAL, "shutdown", decision.demand_age_s), NEUTRAL_BYTES)
             # collect the answer so the final status reflects it; the ICB is already safe
-            self.core.step(self.monotonic(), port.read(rovcom.REPLY_LEN), NEUTRAL_BYTES)
+            self.exchange.shutdown_reply(self.monotonic(), port.read(rovcom.REPLY_LEN))
         except (serial.SerialException, OSError) as err:
             self.log.warning("could not write the shutdown neutral: %s", err)
         self._publish(self.monotonic(), force=True)

@@ -5,8 +5,13 @@ stock ``socket://`` port answers each with a ``select()`` and a ``recv()`` of on
 ``in_waiting`` says only 0 or 1. At the bus limit (905 triplets/s, about 49 000 SLCAN bytes/s)
 that is some 100 000 system calls a second and most of the gateway's CPU. This port takes
 whatever the socket holds in one ``recv()`` into a buffer, serves ``read()`` from it and counts
-it in ``in_waiting``; opening, writing, timeouts and the "socket disconnected" error are
-pyserial's own.
+it in ``in_waiting``; opening, timeouts and the "socket disconnected" error are pyserial's own.
+
+Writing differs from pyserial's in one way: pyserial's ``write`` with a write timeout waits for
+the socket to be writable again *after* sending, and raises ``SerialTimeoutException`` if it is
+not within the timeout even when every byte went out; here the wait (and the timeout) applies
+only while bytes remain unsent. ``reset_output_buffer`` has nothing to discard: this port keeps
+no output of its own, and what the kernel holds cannot be recalled (pyserial's logs "ignored").
 """
 
 from __future__ import annotations
@@ -15,7 +20,7 @@ import errno
 import select
 import socket
 
-from serial.serialutil import PortNotOpenError, SerialException, Timeout
+from serial.serialutil import PortNotOpenError, SerialException, SerialTimeoutException, Timeout, to_bytes
 from serial.urlhandler import protocol_socket as stock
 
 RECV_CHUNK_BYTES = 65536
@@ -71,6 +76,34 @@ class Serial(stock.Serial):
         out = bytes(self._rx[:size])
         del self._rx[:size]
         return out
+
+    def write(self, data) -> int:
+        """Send ``data``; wait (up to the write timeout) only while the socket has no room."""
+        if not self.is_open:
+            raise PortNotOpenError()
+        view = memoryview(to_bytes(data))
+        total = len(view)
+        timeout = Timeout(self._write_timeout)
+        while view:
+            try:
+                view = view[self._socket.send(view):]
+                continue
+            except OSError as err:
+                if err.errno not in _RETRY_ERRNOS:
+                    raise SerialException(f"write failed: {err}") from err
+            if timeout.is_non_blocking:
+                return total - len(view)
+            if timeout.expired():
+                raise SerialTimeoutException("Write timeout")
+            _, ready, _ = select.select([], [self._socket], [], timeout.time_left())
+            if not ready:
+                raise SerialTimeoutException("Write timeout")
+        return total
+
+    def reset_output_buffer(self) -> None:
+        """Nothing to discard (see the module docstring)."""
+        if not self.is_open:
+            raise PortNotOpenError()
 
     def reset_input_buffer(self) -> None:
         self._rx.clear()
