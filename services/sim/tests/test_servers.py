@@ -184,14 +184,22 @@ def test_icb_exchange_rate_is_at_most_64_per_second(live):
         rate = n / (time.monotonic() - start)
         # paced at 9600 baud: never faster than 64/s (slower on a loaded machine: no lower bound)
         assert n >= 1 and rate <= 64.5
-        # blasting commands without waiting is paced the same way
-        port.write(command * 32)
-        start = time.monotonic()
+
+
+def test_icb_acts_on_the_latest_command_of_a_burst_and_holds_no_backlog(live):
+    with serial.serial_for_url(f"socket://127.0.0.1:{live.icb.port}", timeout=0.3) as port:
+        assert len(exchange(port, rovcom.encode_command(rovcom.NEUTRAL))) == 7
+        overrun0 = live.icb.counters()["bytes_overrun"]
+        # 32 commands at once, faster than any 9600-baud line: only the newest gets through
+        burst = b"".join(rovcom.encode_command(rovcom.Command(port=i / 40)) for i in range(1, 33))
+        port.write(burst)
         got = b""
-        while len(got) < 7 * 32 and time.monotonic() - start < 10.0:
-            got += port.read(7 * 32 - len(got))
-        assert len(got) == 7 * 32
-        assert time.monotonic() - start >= 32 * rovcom.EXCHANGE_S * 0.95
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            got += port.read(64)
+        assert len(got) == 7  # one reply: the ICB is never more than one command behind
+        assert live.world.icb.command.port == pytest.approx(32 / 40, abs=0.005)
+        assert live.icb.counters()["bytes_overrun"] - overrun0 == 31 * 8
 
 
 def test_icb_ignores_a_pc_that_comes_too_late(live):

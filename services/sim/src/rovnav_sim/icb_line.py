@@ -1,0 +1,106 @@
+"""The PC -> ICB RS-232 line in real time, clock-injected and pure: what a socket must not be.
+
+A TCP socket is a queue: bytes written while the far end is not reading wait there, in order,
+for as long as it takes. The wire between a PC and the VideoRay ICB stores nothing, and the
+ICB's UART holds only a few bytes, so the ICB acts on what the PC sends *now*. This model puts
+the socket's bytes back on such a line, keyed on the time each chunk arrived:
+
+* **The line** carries one byte per :data:`BYTE_S` (10 bits at 9600 baud). Bytes of a chunk
+  are serialised from its arrival (or from when the line is next free), so a command's eighth
+  byte completes 8.3 ms after it arrived.
+* **The ICB reads nothing while it answers** (it polls): a reply's 7 bytes take 7.3 ms to shift
+  out, and the next received byte completes no earlier. An exchange is thus at least 15.6 ms
+  (at most 64 per second), as on the real link.
+* **Receive FIFO with overrun**: at most :data:`RX_FIFO_BYTES` bytes can be waiting for the ICB
+  (in flight on the wire or in its UART). Bytes beyond that arrived faster than a 9600-baud line
+  can carry them: the PC wrote without waiting for the reply, or they sat in the socket while
+  the simulator was not running. On the real line they would not be waiting: each would have
+  been received in its time and superseded by the next (or, from a PC that outruns the line,
+  never sent on time). The model drops the *oldest* such bytes (counted in ``bytes_overrun``),
+  so that what the ICB receives next is the newest the PC wrote, and the ICB can never be more
+  than one command behind the PC. (The device resynchronises on the command header, so a
+  command cut by the drop is discarded, not misread as a whole one.)
+
+Replies are due at a time (:meth:`IcbLine.next_due_s`), never produced by blocking: the server
+reads its socket eagerly and lets a timer send what :meth:`IcbLine.advance` returns.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from typing import Callable
+
+from rovnav.protocol import rovcom
+
+BYTE_S = 10.0 / rovcom.BAUD
+RX_FIFO_BYTES = rovcom.COMMAND_LEN  # one command: the ICB is never more than one behind
+
+
+class IcbLine:
+    """``receive(bytes) -> reply bytes`` is the ICB (called for each byte as it completes).
+
+    Call :meth:`arrive` for each chunk read from the socket and :meth:`advance` at (or after)
+    :meth:`next_due_s`; :meth:`advance` returns the replies whose last bit is out by then."""
+
+    def __init__(self, receive: Callable[[bytes], bytes], rx_fifo_bytes: int = RX_FIFO_BYTES):
+        if rx_fifo_bytes < 1:
+            raise ValueError(f"rx_fifo_bytes must be >= 1, got {rx_fifo_bytes!r}")
+        self._receive = receive
+        self.rx_fifo_bytes = rx_fifo_bytes
+        self.bytes_in = 0
+        self.bytes_overrun = 0  # dropped: more than the FIFO was waiting (oldest first)
+        self.replies_out = 0
+        self._pending: deque[tuple[float, int]] = deque()  # (arrival_s, byte) not yet received
+        self._line_free_s = 0.0  # when the ICB can complete the next byte
+        self._replies: deque[tuple[float, bytes]] = deque()  # (due_s, reply bytes)
+
+    def reset(self) -> None:
+        """A new connection: nothing on the line, nothing due."""
+        self._pending.clear()
+        self._replies.clear()
+        self._line_free_s = 0.0
+
+    def arrive(self, now_s: float, data: bytes) -> None:
+        """``data`` read from the socket at ``now_s``."""
+        self._complete(now_s)
+        self.bytes_in += len(data)
+        self._pending.extend((now_s, b) for b in data)
+        excess = len(self._pending) - self.rx_fifo_bytes
+        if excess > 0:  # (pending bytes have not occupied the line yet: no timing to undo)
+            self.bytes_overrun += excess
+            for _ in range(excess):
+                self._pending.popleft()
+
+    def next_due_s(self) -> float | None:
+        """When :meth:`advance` next has something to do (None: nothing pending)."""
+        times = []
+        if self._replies:
+            times.append(self._replies[0][0])
+        if self._pending:
+            # every pending byte completes by then unless a reply intervenes (then: later)
+            start = max(self._line_free_s, self._pending[0][0])
+            times.append(start + len(self._pending) * BYTE_S)
+        return min(times) if times else None
+
+    def advance(self, now_s: float) -> list[bytes]:
+        """Receive the bytes complete by ``now_s``; the replies fully sent by ``now_s``."""
+        self._complete(now_s)
+        out = []
+        while self._replies and self._replies[0][0] <= now_s:
+            out.append(self._replies.popleft()[1])
+        self.replies_out += len(out)
+        return out
+
+    def _complete(self, now_s: float) -> None:
+        while self._pending:
+            arrival_s, byte = self._pending[0]
+            done_s = max(self._line_free_s, arrival_s) + BYTE_S
+            if done_s > now_s:
+                return
+            self._pending.popleft()
+            self._line_free_s = done_s
+            reply = self._receive(bytes([byte]))
+            if reply:
+                # shifted out after the command's last byte; nothing is read meanwhile
+                self._line_free_s = done_s + len(reply) * BYTE_S
+                self._replies.append((self._line_free_s, reply))
