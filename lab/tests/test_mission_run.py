@@ -46,6 +46,12 @@ def test_runs_are_deterministic_per_seed():
     assert (a.log["est_yaw_rad"] == b.log["est_yaw_rad"]).all()
     assert (a.log["true_x_m"].shape != c.log["true_x_m"].shape
             or (a.log["true_x_m"] != c.log["true_x_m"]).any())
+    # the ICB exchange is the gateway's, over the simulated line: one command in flight, each
+    # answered, so no timeouts, nothing overrun, and the vehicle acts on fresh demands
+    icb = a.counters["icb"]
+    assert icb["timeouts"] == 0 and icb["bytes_overrun"] == 0 and icb["unexpected_replies"] == 0
+    assert icb["exchanges"] >= 40 * a.duration_s  # the line's 64/s at the runner's 5 ms ticks
+    assert icb["command_age_s"] < 0.1
 
 
 def test_position_uncertainty_grows_while_dead_reckoning():

@@ -3,7 +3,9 @@ simulated clock instead of wall time and Zenoh.
 
     World (plant, sensors, navigation module) --CAN frames--> NavModuleDecoder (gateway core)
       --NavModuleSample--> EstimatorFeed + Estimator --EstimatorState--> PilotTicker + Pilot
-      --ThrusterDemand--> ThrustLink (gateway policy) --8 RS-232 bytes every 15.6 ms--> World's ICB
+      --ThrusterDemand--> IcbExchange (the gateway's RS-232 step: ThrustLink's command, one in
+      flight, neutral first) --byte stream through IcbLine (the simulator's 9600-baud line)-->
+      World's ICB --7-byte replies back--> IcbExchange
       ... and gateway/thrusters (what was written, every 0.1 s) back to the EstimatorFeed
 
 Not only the cores are the live ones: so is the services' glue. The pilot's cadence, status
@@ -27,6 +29,7 @@ from rovnav.protocol import rovcom
 from rovnav_estimator.core import Estimator
 from rovnav_estimator.feed import EstimatorFeed
 from rovnav_estimator.params import EstimatorParams
+from rovnav_gateway.icb_exchange import IcbExchange
 from rovnav_gateway.icb_link import PUBLISH_PERIOD_S
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import ThrustLink
@@ -35,10 +38,10 @@ from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
 from rovnav_pilot.ticker import CONTROL_RATE_HZ, STATUS_RATE_HZ, PilotTicker
 from rovnav_sim.config import SimConfig
+from rovnav_sim.icb_line import IcbLine
 from rovnav_sim.world import World
 
 TICK_S = 0.005  # lockstep resolution: finer than every period below
-EXCHANGE_PERIOD_S = rovcom.EXCHANGE_S  # one 8+7 byte RS-232 exchange at 9600 baud
 LOG_PERIOD_S = 0.1
 
 
@@ -98,28 +101,31 @@ class _Log:
 
 
 class _GatewayIcb:
-    """The gateway's RS-232 side: an exchange every ``EXCHANGE_PERIOD_S`` with the command
-    :class:`ThrustLink` decides, and the ``gateway/thrusters`` report (what was written, after
-    quantization) every ``PUBLISH_PERIOD_S``, as ``IcbLink`` publishes it."""
+    """The gateway's RS-232 side as ``IcbLink`` runs it: :class:`IcbExchange` (the command
+    :class:`ThrustLink` decides, one in flight, neutral first) over the simulator's 9600-baud line
+    model to the World's ICB and its replies back; and the ``gateway/thrusters`` report (what was
+    written, after quantization) every ``PUBLISH_PERIOD_S``, as ``IcbLink`` publishes it."""
 
     def __init__(self, world: World, link: ThrustLink):
-        self.world, self.link = world, link
+        self.exchange = IcbExchange(link)
+        self.line = IcbLine(world.icb_receive, on_overrun=world.icb.overrun)
         self.written = rovcom.NEUTRAL
-        self._next_exchange_s = 0.0
         self._next_publish_s = 0.0
 
     def step(self, t: float) -> rovcom.Command | None:
-        """Run the exchange if one is due at ``t``; the report when one is published."""
-        if t < self._next_exchange_s:
-            return None
-        raw = rovcom.encode_command(self.link.decide(t).command)
-        self.world.icb_exchange(raw)
-        self.written = rovcom.decode_command(raw)  # quantized, as the gateway reports it
-        self._next_exchange_s += EXCHANGE_PERIOD_S
+        """One step of the link thread at ``t``; the report when one is published."""
+        # no OS buffers here, so a timeout's discard_pending has nothing to reset
+        step = self.exchange.step(t, b"".join(self.line.advance(t)))
+        if step.write is not None:
+            self.line.arrive(t, step.write)
+            self.written = rovcom.decode_command(step.write)  # quantized, as the gateway reports
         if t < self._next_publish_s:
             return None
         self._next_publish_s = t + PUBLISH_PERIOD_S
         return self.written
+
+    def counters(self, t: float) -> dict:
+        return {**self.exchange.core.counters(t), "bytes_overrun": self.line.bytes_overrun}
 
 
 def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResult:
@@ -201,6 +207,7 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
         mission_complete=complete_t is not None,
         duration_s=finished_at - (auto_t if auto_t is not None else 0.0),
         counters={"gateway": decoder.counters(), "thrust_link": link.counters(),
+                  "icb": icb.counters(t),
                   "estimator_dropped": dict(estimator.dropped),
                   "estimator_thrusters_refused": feed.thrusters.refused,
                   "pilot_steps": ticker.steps, "pilot_steps_skipped": ticker.steps_skipped},
