@@ -60,6 +60,7 @@ class LiveSim:
         self._wall0 = clock()
         self._sim0 = 0.0
         self._next_truth_wall = 0.0
+        self._icb_command_t = 0.0  # wall time the ICB took its current command (0: none yet)
         self._publish: Callable[[dict], None] | None = None
         # its own stream: injecting faults never changes the world's noise
         self._fault_rng = random.Random(config.seed ^ 0xFA17)
@@ -72,7 +73,11 @@ class LiveSim:
 
     def _on_icb_bytes(self, data: bytes) -> bytes:
         with self.lock:
-            return self.world.icb_receive(data)
+            before = self.world.icb.exchanges
+            reply = self.world.icb_receive(data)
+            if self.world.icb.exchanges != before:
+                self._icb_command_t = time.time()
+            return reply
 
     def _on_icb_connect(self) -> None:
         with self.lock:
@@ -106,6 +111,10 @@ class LiveSim:
                 behind = 0.0
             frames = self.world.step(max(0.0, behind))
             truth = self.world.truth() if now >= self._next_truth_wall else None
+            if truth is not None:
+                # when, and which bytes: lets a client date what the vehicle flies
+                truth["icb_command_t"] = self._icb_command_t
+                truth["icb_command_hex"] = self.world.icb.raw_command.hex()
             aiding = self.world.poll_aiding()
             world_t, s = self.world.t, self.world.plant.s
             attitude = (s.roll_rad, s.pitch_rad, s.yaw_rad)
