@@ -168,6 +168,10 @@ HOG = "import time\nend = time.monotonic() + float(__import__('sys').argv[1])\nw
 def test_the_vehicle_never_flies_old_commands_under_cpu_load(rig):
     applied, pilot, tmp = rig["applied"], rig["pilot"], rig["tmp"]
     hog_s = 8.0
+    # The simulator's main thread yields to the hogs (niceness is per thread on Linux): its ICB
+    # threads then wait for it, so the peer is slow and the gateway's replies time out, as when
+    # the link fell behind. (The old queueing link applied 0.5-0.7 s old commands here.)
+    os.setpriority(os.PRIO_PROCESS, rig["sim"].pid, 10)
     hogs = [subprocess.Popen([sys.executable, "-c", HOG, str(hog_s)]) for _ in range(3)]
     try:
         start = time.time()
@@ -179,6 +183,9 @@ def test_the_vehicle_never_flies_old_commands_under_cpu_load(rig):
             hog.wait(5)
     time.sleep(0.5)
     during = applied.since(start)
+    ages = [pilot.age_at(t, lights) for t, lights in during]
+    print(f"under load: {len(during)} commands applied, oldest {max(ages, default=0):.3f} s, "
+          f"gateway timeouts {applied.icb.get('timeouts')}")
     assert len(during) > 20, logs(tmp)  # the link kept running
     assert stale_applications(during, pilot) == [], logs(tmp)
     assert gateway_opens(rig["client"]) == 1, logs(tmp)

@@ -12,7 +12,7 @@ from rovnav_sim.icb_line import BYTE_S, IcbLine
 
 def make():
     device = IcbDevice(lambda: (0.0, 0.0))
-    line = IcbLine(lambda data: device.receive(0.0, data))
+    line = IcbLine(lambda data: device.receive(0.0, data), on_overrun=device.overrun)
     return device, line
 
 
@@ -62,6 +62,20 @@ def test_a_late_reader_cannot_make_old_bytes_new():
         line.arrive(3.0, cmd(i / 10))
     line.advance(4.0)
     assert device.exchanges == 1 and device.command.port == pytest.approx(0.4, abs=0.005)
+
+
+def test_a_command_cut_by_an_overrun_is_dropped_not_glued_to_the_next():
+    device, line = make()
+    a = rovcom.encode_command(rovcom.Command(port=0.9))
+    b = rovcom.encode_command(rovcom.Command(port=0.1, starboard=-0.2, vertical=0.3, lights=0.4))
+    line.arrive(0.0, a)
+    line.advance(3 * BYTE_S)  # the ICB has the head of ``a``
+    line.arrive(3.5 * BYTE_S, b)  # then ``b`` lands on ``a``'s tail: 13 bytes for 8 places
+    assert line.bytes_overrun == 5
+    line.advance(1.0)
+    # the head of ``a`` + ``b`` is 8 bytes starting with the header: without the overrun
+    # flag it would be applied as a wrong command
+    assert device.exchanges == 1 and device.command == rovcom.decode_command(b)
 
 
 def test_fifo_size_is_checked():

@@ -81,3 +81,9 @@ class IcbDevice:
             out += rovcom.encode_reply(rovcom.Reply(rovcom.heading_to_orientation(heading_deg),
                                                     rovcom.depth_m_to_raw(depth_m)))
         return bytes(out)
+
+    def overrun(self) -> None:
+        """The UART flagged an overrun: bytes of the command being collected were lost, so
+        it is dropped (the protocol has no checksum to catch a command glued from two)."""
+        self.bytes_discarded += len(self._buf)
+        self._buf.clear()

@@ -18,8 +18,9 @@ the socket's bytes back on such a line, keyed on the time each chunk arrived:
   been received in its time and superseded by the next (or, from a PC that outruns the line,
   never sent on time). The model drops the *oldest* such bytes (counted in ``bytes_overrun``),
   so that what the ICB receives next is the newest the PC wrote, and the ICB can never be more
-  than one command behind the PC. (The device resynchronises on the command header, so a
-  command cut by the drop is discarded, not misread as a whole one.)
+  than one command behind the PC. An overrun is reported (``on_overrun``, the UART's error
+  flag) so that the ICB drops the command it was collecting: the protocol has no checksum, and
+  the head of a cut command glued to the next one would read as a wrong but valid command.
 
 Replies are due at a time (:meth:`IcbLine.next_due_s`), never produced by blocking: the server
 reads its socket eagerly and lets a timer send what :meth:`IcbLine.advance` returns.
@@ -42,10 +43,12 @@ class IcbLine:
     Call :meth:`arrive` for each chunk read from the socket and :meth:`advance` at (or after)
     :meth:`next_due_s`; :meth:`advance` returns the replies whose last bit is out by then."""
 
-    def __init__(self, receive: Callable[[bytes], bytes], rx_fifo_bytes: int = RX_FIFO_BYTES):
+    def __init__(self, receive: Callable[[bytes], bytes], rx_fifo_bytes: int = RX_FIFO_BYTES,
+                 on_overrun: Callable[[], None] | None = None):
         if rx_fifo_bytes < 1:
             raise ValueError(f"rx_fifo_bytes must be >= 1, got {rx_fifo_bytes!r}")
         self._receive = receive
+        self._on_overrun = on_overrun
         self.rx_fifo_bytes = rx_fifo_bytes
         self.bytes_in = 0
         self.bytes_overrun = 0  # dropped: more than the FIFO was waiting (oldest first)
@@ -70,6 +73,8 @@ class IcbLine:
             self.bytes_overrun += excess
             for _ in range(excess):
                 self._pending.popleft()
+            if self._on_overrun is not None:
+                self._on_overrun()
 
     def next_due_s(self) -> float | None:
         """When :meth:`advance` next has something to do (None: nothing pending)."""

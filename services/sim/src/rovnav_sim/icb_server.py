@@ -25,10 +25,11 @@ IDLE_WAIT_S = 0.5  # the timer thread's wait when nothing is due (it is woken on
 class IcbServer:
     def __init__(self, host: str, port: int, receive: Callable[[bytes], bytes],
                  on_connect: Callable[[], None] | None = None,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic,
+                 on_overrun: Callable[[], None] | None = None):
         self._on_connect_cb = on_connect
         self._clock = clock
-        self.line = IcbLine(receive)
+        self.line = IcbLine(receive, on_overrun=on_overrun)
         self._cond = threading.Condition()  # guards ``line``
         self._stopping = False
         self.replies = 0

@@ -40,7 +40,8 @@ class LiveSim:
         self.speed = config.speed
         self.can = SlcanServer(host, can_port, self._on_can_frame)
         try:
-            self.icb = IcbServer(host, icb_port, self._on_icb_bytes, self._on_icb_connect)
+            self.icb = IcbServer(host, icb_port, self._on_icb_bytes, self._on_icb_connect,
+                                 on_overrun=self._on_icb_overrun)
         except Exception:
             self.can.stop()
             raise
@@ -78,6 +79,10 @@ class LiveSim:
             if self.world.icb.exchanges != before:
                 self._icb_command_t = time.time()
             return reply
+
+    def _on_icb_overrun(self) -> None:
+        with self.lock:
+            self.world.icb.overrun()
 
     def _on_icb_connect(self) -> None:
         with self.lock:
