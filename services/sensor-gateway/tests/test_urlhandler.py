@@ -134,3 +134,27 @@ def test_python_can_slcan_reads_a_burst_in_a_few_recvs(monkeypatch):
     finally:
         bus.shutdown()
         device.close()
+
+
+def test_a_write_times_out_only_while_bytes_remain_unsent(peer):
+    urlhandler.install()
+    s = serial.serial_for_url(peer.url, timeout=0.05, write_timeout=0.05)
+    try:
+        assert wait_for(lambda: peer.conn is not None)
+        s.reset_output_buffer()  # nothing of its own to discard; must not fail
+        chunk = b"x" * 65536
+        sent = 0
+        with pytest.raises(serial.SerialTimeoutException):
+            for _ in range(2000):  # the peer reads nothing: the socket fills, then times out
+                sent += s.write(chunk)
+        assert sent > 0
+        # the peer takes a little: room for a command, though far from the socket's low-water
+        # mark; pyserial's own write would send it, then time out waiting for writability
+        peer.conn.settimeout(1.0)
+        taken = 0
+        while taken < 8192:
+            taken += len(peer.conn.recv(8192 - taken))
+        time.sleep(0.05)
+        assert s.write(b"\x23\x31" + bytes(6)) == 8
+    finally:
+        s.close()
