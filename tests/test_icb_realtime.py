@@ -155,7 +155,8 @@ def test_a_stalled_simulator_resumes_on_the_current_demand(rig):
     first_t, first_lights = after[0]
     first_age_s = pilot.age_at(first_t, first_lights)
     assert first_age_s <= min(MAX_AGE_S, first_t - stopped_t), (after[:5], stopped_t, resumed_t)
-    assert stale_applications(applied.since(start), pilot) == [], logs(tmp)
+    stale = stale_applications(applied.since(start), pilot)
+    assert stale == [], f"{stale}\n{logs(tmp)}"
     # a slow peer is not a failed port: no reopen, and the gateway says the link is fresh again
     assert gateway_opens(rig["client"]) == 1, logs(tmp)
     assert wait_until(lambda: (applied.icb.get("command_age_s") or 9.0) < MAX_AGE_S, 3), applied.icb
@@ -187,6 +188,7 @@ def test_the_vehicle_never_flies_old_commands_under_cpu_load(rig):
     print(f"under load: {len(during)} commands applied, oldest {max(ages, default=0):.3f} s, "
           f"gateway timeouts {applied.icb.get('timeouts')}")
     assert len(during) > 20, logs(tmp)  # the link kept running
-    assert stale_applications(during, pilot) == [], logs(tmp)
+    stale = stale_applications(during, pilot)
+    assert stale == [], f"{stale}\n{logs(tmp)}"
     assert gateway_opens(rig["client"]) == 1, logs(tmp)
     assert rig["sim"].alive() and rig["gateway"].alive()

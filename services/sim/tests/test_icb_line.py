@@ -78,6 +78,15 @@ def test_a_command_cut_by_an_overrun_is_dropped_not_glued_to_the_next():
     assert device.exchanges == 1 and device.command == rovcom.decode_command(b)
 
 
+def test_bytes_the_stalled_icb_never_took_are_overrun_by_newer_ones():
+    device, line = make()
+    line.arrive(0.0, cmd(0.3))  # then the simulator stops before the ICB runs again
+    line.arrive(2.0, cmd(0.7))  # after the stall: the newest command, read first
+    line.advance(2.1)
+    assert device.exchanges == 1 and device.command.port == pytest.approx(0.7, abs=0.005)
+    assert line.bytes_overrun == 8
+
+
 def test_fifo_size_is_checked():
     with pytest.raises(ValueError):
         IcbLine(lambda d: b"", rx_fifo_bytes=0)

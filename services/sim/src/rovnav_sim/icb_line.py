@@ -23,7 +23,8 @@ the socket's bytes back on such a line, keyed on the time each chunk arrived:
   the head of a cut command glued to the next one would read as a wrong but valid command.
 
 Replies are due at a time (:meth:`IcbLine.next_due_s`), never produced by blocking: the server
-reads its socket eagerly and lets a timer send what :meth:`IcbLine.advance` returns.
+reads its socket eagerly and, once it has read everything, sends what :meth:`IcbLine.advance`
+returns.
 """
 
 from __future__ import annotations
@@ -64,8 +65,9 @@ class IcbLine:
         self._line_free_s = 0.0
 
     def arrive(self, now_s: float, data: bytes) -> None:
-        """``data`` read from the socket at ``now_s``."""
-        self._complete(now_s)
+        """``data`` read from the socket at ``now_s``. Bytes still pending are not received
+        here, even those due by now: the ICB takes bytes only when it runs (:meth:`advance`), so
+        after a stall new bytes overrun old ones the ICB never got to."""
         self.bytes_in += len(data)
         self._pending.extend((now_s, b) for b in data)
         excess = len(self._pending) - self.rx_fifo_bytes

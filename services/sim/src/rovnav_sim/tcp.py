@@ -6,6 +6,7 @@ once, each its own device: the adapters on the multi-drop CAN bus."""
 from __future__ import annotations
 
 import logging
+import select
 import selectors
 import socket
 import threading
@@ -13,12 +14,15 @@ from typing import Callable, Self, cast
 
 from rovnav.errors import LinkError
 
+POLL_S = 0.1  # the selector's longest wait (stop requests are seen this often)
+
 
 class _ListeningServer:
     """The part both servers share: the listening socket, the selector thread that accepts
     clients and reads them, and the counters. Subclasses say what a client is: ``_adopt`` takes
     a new connection, ``_received`` gets its bytes, ``_closed`` sees it go (EOF or read error),
-    ``_drop_all`` closes every client on :meth:`stop`."""
+    ``_drop_all`` closes every client on :meth:`stop`; ``_idle`` runs after each round of
+    reads and says when it wants to run again (at most ``POLL_S`` later)."""
 
     def __init__(self, name: str, host: str, port: int):
         self.name = name
@@ -29,6 +33,7 @@ class _ListeningServer:
         self.handler_errors = 0
         self.bytes_in = 0
         self.bytes_out = 0
+        self._idle_in_s = POLL_S
         try:
             self._listener = socket.create_server((host, port), reuse_port=False)
         except OSError as err:
@@ -63,7 +68,7 @@ class _ListeningServer:
     def _run(self) -> None:
         while not self._stop.is_set():
             try:
-                events = self._sel.select(timeout=0.1)
+                events = self._sel.select(timeout=self._idle_in_s)
             except (OSError, ValueError):
                 if self._stop.is_set():
                     return
@@ -81,6 +86,11 @@ class _ListeningServer:
                     continue
                 self.bytes_in += len(data)
                 self._received(key, data)
+            wanted = self._idle()
+            self._idle_in_s = POLL_S if wanted is None else max(0.0, min(POLL_S, wanted))
+
+    def _idle(self) -> float | None:
+        return None
 
     def stop(self) -> None:
         self._stop.set()
@@ -104,13 +114,18 @@ class _ListeningServer:
 
 
 class SingleClientServer(_ListeningServer):
-    """``on_data(bytes)`` runs in the server thread (it may block to pace a slow line);
-    ``on_connect()`` runs when a client replaces the previous one. ``send`` is thread-safe."""
+    """``on_data(bytes)`` runs in the server thread; ``on_connect()`` runs when a client
+    replaces the previous one. ``on_idle()``, also in the server thread, runs once every byte
+    the client has sent so far went to ``on_data`` and returns the seconds until it wants to run
+    again (None: no wish); a device that keeps time (a paced line) lives there, never blocking
+    ``on_data``. ``send`` is thread-safe."""
 
     def __init__(self, name: str, host: str, port: int, on_data: Callable[[bytes], None],
-                 on_connect: Callable[[], None] | None = None):
+                 on_connect: Callable[[], None] | None = None,
+                 on_idle: Callable[[], float | None] | None = None):
         self._on_data = on_data
         self._on_connect = on_connect
+        self._on_idle = on_idle
         self._client: socket.socket | None = None
         super().__init__(name, host, port)
 
@@ -155,6 +170,24 @@ class SingleClientServer(_ListeningServer):
 
     def _received(self, key: selectors.SelectorKey, data: bytes) -> None:
         self._safe(self._on_data, data)
+
+    def _idle(self) -> float | None:
+        if self._on_idle is None:
+            return None
+        client = self._client
+        if client is not None:
+            try:
+                more, _, _ = select.select([client], [], [], 0)
+            except (OSError, ValueError):
+                more = []
+            if more:
+                return 0.0  # read the rest first: what is older than it must not act first
+        try:
+            return self._on_idle()
+        except Exception:  # noqa: BLE001 - a bad device must never stop the server
+            self.handler_errors += 1
+            self.log.exception("%s idle handler failed", self.name)
+            return None
 
     def _closed(self, key: selectors.SelectorKey) -> None:
         with self._lock:
