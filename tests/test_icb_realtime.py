@@ -3,8 +3,9 @@ encodes when it was sent, and the simulator's own record of what its ICB took in
 
 The demand's lights level is a sawtooth of the wall clock (lights: no direction bit, no thrust
 curve, one byte 0..200 on the wire, 50 ms of send time per step), so the command bytes the simulated ICB applied
-(``sim/truth.icb_command_hex``, taken in force at ``icb_command_t``) say when the demand they
-carry was sent. The simulator is stalled (SIGSTOP 2 s) or the machine loaded (busy processes);
+(``sim/truth.icb_command_hex``, taken in force at ``icb_command_t``: when it completed on the
+simulated line, so the simulator's own lateness under load is not counted against the link)
+say when the demand they carry was sent. The simulator is stalled (SIGSTOP 2 s) or the machine loaded (busy processes);
 throughout, every command the vehicle flies must be younger than 0.5 s when applied, the first
 one after the stall must be the demand current then, and the gateway must not reopen its port.
 Truth is sampled at 20 Hz, so a stale command would have to stay in force for less than 50 ms to

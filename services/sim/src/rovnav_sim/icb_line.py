@@ -54,6 +54,9 @@ class IcbLine:
         self.bytes_in = 0
         self.bytes_overrun = 0  # dropped: more than the FIFO was waiting (oldest first)
         self.replies_out = 0
+        # while ``receive`` runs: when the byte it is given completed on the line (the time the
+        # real ICB would have it; later than that only if the simulator itself ran late)
+        self.receiving_s = 0.0
         self._pending: deque[tuple[float, int]] = deque()  # (arrival_s, byte) not yet received
         self._line_free_s = 0.0  # when the ICB can complete the next byte
         self._replies: deque[tuple[float, bytes]] = deque()  # (due_s, reply bytes)
@@ -106,6 +109,7 @@ class IcbLine:
                 return
             self._pending.popleft()
             self._line_free_s = done_s
+            self.receiving_s = done_s
             reply = self._receive(bytes([byte]))
             if reply:
                 # shifted out after the command's last byte; nothing is read meanwhile

@@ -77,7 +77,9 @@ class LiveSim:
             before = self.world.icb.exchanges
             reply = self.world.icb_receive(data)
             if self.world.icb.exchanges != before:
-                self._icb_command_t = time.time()
+                # on the wall clock, when the line completed it (the server's clock is monotonic)
+                late_s = time.monotonic() - self.icb.line.receiving_s
+                self._icb_command_t = time.time() - max(0.0, late_s)
             return reply
 
     def _on_icb_overrun(self) -> None:
