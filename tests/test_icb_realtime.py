@@ -2,14 +2,15 @@
 encodes when it was sent, and the simulator's own record of what its ICB took into force.
 
 The demand's lights level is a sawtooth of the wall clock (lights: no direction bit, no thrust
-curve, one byte 0..200 on the wire, 50 ms of send time per step), so the command bytes the simulated ICB applied
-(``sim/truth.icb_command_hex``, taken in force at ``icb_command_t``: when it completed on the
-simulated line, so the simulator's own lateness under load is not counted against the link)
-say when the demand they carry was sent. The simulator is stalled (SIGSTOP 2 s) or the machine loaded (busy processes);
-throughout, every command the vehicle flies must be younger than 0.5 s when applied, the first
-one after the stall must be the demand current then, and the gateway must not reopen its port.
-Truth is sampled at 20 Hz, so a stale command would have to stay in force for less than 50 ms to
-be missed; the old queueing link applied stale commands for seconds.
+curve, one byte 0..200 on the wire, 50 ms of send time per step), so the command bytes the
+simulated ICB applied (``sim/truth.icb_command_hex``, taken in force at ``icb_command_t``: when
+they completed on the simulated line, so the simulator's own lateness under load is not counted
+against the link) say when the demand they carry was sent. The simulator is stalled (SIGSTOP
+2 s) or the machine loaded (busy processes); throughout, every command the vehicle flies must be
+younger than 0.5 s when applied, the first one after the stall must be the demand current then,
+and the gateway must not reopen its port. Truth is sampled at 20 Hz, so a stale command would
+have to stay in force for less than 50 ms to be missed; the old queueing link applied stale
+commands for seconds after a stall, and 0.5-0.7 s old ones under the load below.
 """
 
 from __future__ import annotations
@@ -164,7 +165,8 @@ def test_a_stalled_simulator_resumes_on_the_current_demand(rig):
     assert applied.icb.get("timeouts", 0) > 0  # the stall was seen
 
 
-HOG = "import time\nend = time.monotonic() + float(__import__('sys').argv[1])\nwhile time.monotonic() < end: pass\n"
+HOG = ("import sys, time\nend = time.monotonic() + float(sys.argv[1])\n"
+       "while time.monotonic() < end: pass\n")
 
 
 def test_the_vehicle_never_flies_old_commands_under_cpu_load(rig):
