@@ -4,8 +4,9 @@ The navigation module is the real firmware compiled for the host
 (:class:`rovnav_sim.firmware_module.FirmwareNavModule`, software in the loop).
 
 Pure and deterministic for a seed: no wall clock, no I/O. The headless mission runner calls
-``step``/``can_receive``/``icb_exchange`` directly; the live shell (``main.py``) does the same
-from its real-time loop and moves the bytes over TCP.
+``step``/``can_receive`` directly and ``icb_receive`` through the RS-232 line model
+(``icb_line.py``); the live shell (``main.py``) does the same from its real-time loop and moves
+the bytes over TCP.
 """
 
 from __future__ import annotations
