@@ -59,7 +59,7 @@ class SawtoothPilot:
         sent_latest = (lights_byte + 0.5) * STEP_S
         return (((applied_t - self.t0) - sent_latest + 1.0) % PERIOD_S) - 1.0
 
-    def start(self) -> "SawtoothPilot":
+    def start(self) -> SawtoothPilot:
         self._thread.start()
         return self
 

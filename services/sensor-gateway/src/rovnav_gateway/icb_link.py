@@ -17,7 +17,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from typing import Callable
+from typing import Callable, Protocol, cast
 
 import serial
 
@@ -36,6 +36,21 @@ PUBLISH_PERIOD_S = 0.1
 RETRY_S = 1.0
 
 
+class IcbPort(Protocol):
+    """What the link uses of a pyserial port (every platform's port and URL handler has it)."""
+
+    def read(self, size: int = 1) -> bytes: ...
+    def write(self, data: bytes, /) -> int | None: ...
+    def flush(self) -> None: ...
+    def close(self) -> None: ...
+    def reset_input_buffer(self) -> None: ...
+    def reset_output_buffer(self) -> None: ...
+
+
+# pyserial's typing names SerialBase, which declares no reset_*: each concrete port defines them
+_serial_for_url = cast(Callable[..., IcbPort], serial.serial_for_url)
+
+
 class IcbLink:
     """Runs :class:`IcbCore` against a serial port, commands from a :class:`ThrustLink`.
 
@@ -48,7 +63,7 @@ class IcbLink:
                  on_status: Callable[[IcbStatus], None], on_written: Callable[[ThrustersWritten], None],
                  *, core: IcbCore | None = None, publish_period_s: float = PUBLISH_PERIOD_S,
                  retry_s: float = RETRY_S,
-                 serial_factory: Callable[..., serial.SerialBase] = serial.serial_for_url,
+                 serial_factory: Callable[..., IcbPort] = _serial_for_url,
                  monotonic: Callable[[], float] = time.monotonic, wall: Callable[[], float] = time.time,
                  log: logging.Logger | None = None):
         self.url = url
@@ -64,7 +79,7 @@ class IcbLink:
         self.last_error = ""
         self.write_timeouts = 0
         self.buffer_resets = 0
-        self._port: serial.SerialBase | None = None
+        self._port: IcbPort | None = None
         self._started_s = monotonic()
         self._next_publish_s = 0.0
         self._stop = threading.Event()
@@ -118,7 +133,7 @@ class IcbLink:
                 self._publish(self.monotonic(), force=True)
                 self._stop.wait(self.retry_s)
 
-    def _exchange(self, port: serial.SerialBase) -> None:
+    def _exchange(self, port: IcbPort) -> None:
         rx = b""
         while not self._stop.is_set():
             now = self.monotonic()
@@ -137,7 +152,7 @@ class IcbLink:
             rx = port.read(rovcom.REPLY_LEN)
         self._write_shutdown(port)
 
-    def _write(self, port: serial.SerialBase, data: bytes) -> None:
+    def _write(self, port: IcbPort, data: bytes) -> None:
         try:
             port.write(data)
         except serial.SerialTimeoutException:
@@ -146,7 +161,7 @@ class IcbLink:
             if self.write_timeouts % 100 == 1:
                 self.log.warning("ICB write timed out (%d so far): the peer is slow", self.write_timeouts)
 
-    def _write_shutdown(self, port: serial.SerialBase) -> None:
+    def _write_shutdown(self, port: IcbPort) -> None:
         try:
             with self.thrust_lock:
                 command = self.exchange.shutdown_command(self.monotonic())

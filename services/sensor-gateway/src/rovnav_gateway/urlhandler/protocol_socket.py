@@ -19,9 +19,13 @@ from __future__ import annotations
 import errno
 import select
 import socket
+from typing import TYPE_CHECKING
 
-from serial.serialutil import PortNotOpenError, SerialException, SerialTimeoutException, Timeout, to_bytes
+from serial.serialutil import PortNotOpenError, SerialException, SerialTimeoutException, Timeout
 from serial.urlhandler import protocol_socket as stock
+
+if TYPE_CHECKING:
+    from typing_extensions import Buffer  # collections.abc.Buffer from Python 3.12
 
 RECV_CHUNK_BYTES = 65536
 _RETRY_ERRNOS = (errno.EAGAIN, errno.EALREADY, errno.EWOULDBLOCK, errno.EINPROGRESS, errno.EINTR)
@@ -77,13 +81,13 @@ class Serial(stock.Serial):
         del self._rx[:size]
         return out
 
-    def write(self, data) -> int:
+    def write(self, data: Buffer, /) -> int:
         """Send ``data``; wait (up to the write timeout) only while the socket has no room."""
         if not self.is_open:
             raise PortNotOpenError()
-        view = memoryview(to_bytes(data))
+        view = memoryview(bytes(data))
         total = len(view)
-        timeout = Timeout(self._write_timeout)
+        timeout = Timeout(self.write_timeout)  # type: ignore[arg-type]  # None (block) is valid
         while view:
             try:
                 view = view[self._socket.send(view):]
