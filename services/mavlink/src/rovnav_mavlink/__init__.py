@@ -1,0 +1,1 @@
+"""rovnav MAVLink bridge."""

@@ -1,0 +1,180 @@
+"""The bridge's pure core: rovnav samples in, MAVLink telemetry out; MAVLink requests in,
+pilot RPCs and MAVLink replies out. Clock-injected (``now_s``, monotonic s), no I/O.
+
+The shell feeds :meth:`on_state` / :meth:`on_status` from Zenoh and :meth:`on_message` from
+each MAVLink link, and sends what :meth:`tick` returns (``(link, msg)``, link None: every link).
+"""
+
+from __future__ import annotations
+
+import logging
+from typing import Any
+
+from pymavlink.dialects.v20 import ardupilotmega as mav
+
+from rovnav.messages import EstimatorState, PilotStatus
+
+from rovnav_mavlink import telemetry
+from rovnav_mavlink.commands import Commands, Result, command_of
+from rovnav_mavlink.config import MavlinkConfig
+from rovnav_mavlink.mission import MissionProtocol, PilotCall, statustext
+from rovnav_mavlink.modes import heartbeat
+
+log = logging.getLogger("rovnav.mavlink")
+
+STALE_S = 1.0  # no state or status for this long: not sent / reported unhealthy
+# capabilities a GCS reads from AUTOPILOT_VERSION: QGC asks for MISSION_REQUEST_INT by these
+CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
+                | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
+
+Sends = list[tuple["str | None", Any]]
+
+
+class Bridge:
+    def __init__(self, cfg: MavlinkConfig, call: PilotCall, now_s: float,
+                 state_period_s: float = 0.1, slow_period_s: float = 1.0, origin_period_s: float = 5.0):
+        self.cfg = cfg
+        self.origin = cfg.origin()
+        self.mission = MissionProtocol(self.origin, call, cfg.default_radius_m)
+        self.commands = Commands(call, self._requested_messages)
+        self.call = call
+        self.boot_s = now_s
+        self.periods = {"state": state_period_s, "slow": slow_period_s, "origin": origin_period_s}
+        self._due = dict.fromkeys(self.periods, now_s)
+        self.state: EstimatorState | None = None
+        self.state_t = -1e9
+        self.status: PilotStatus | None = None
+        self.status_t = -1e9
+        self._pending: list[Any] = []
+        self._reason = ""
+        self._progress: tuple[str, int, int] | None = None  # mission name, total, index
+        self.gcs_heartbeat_t: float | None = None
+        self.owned_mode: str | None = None  # the mode the bridge set and the failsafe guards
+        self.owned_since = 0.0
+        self.failsafes = 0
+        self.ignored = 0  # messages for another system, or of no interest
+
+    # --- Zenoh side ----------------------------------------------------------------------
+    def on_state(self, state: EstimatorState, now_s: float) -> None:
+        self.state, self.state_t = state, now_s
+
+    def on_status(self, status: PilotStatus, now_s: float) -> None:
+        self.status, self.status_t = status, now_s
+        if status.reason and status.reason != self._reason:
+            self._pending.append(statustext(status.reason, mav.MAV_SEVERITY_INFO))
+        self._reason = status.reason
+        key = (status.mission_name, status.waypoints_total)
+        index = status.waypoint_index
+        if self._progress is not None and self._progress[:2] == key and index > self._progress[2]:
+            # waypoint i (0-based) is mission item i + 1: items old+1 .. new were reached
+            for seq in range(self._progress[2] + 1, min(index, status.waypoints_total) + 1):
+                self._pending.append(mav.MAVLink_mission_item_reached_message(seq))
+            self._pending.append(telemetry.mission_current(status))
+        self._progress = (*key, index)
+        if (self.owned_mode is not None and status.mode != self.owned_mode
+                and now_s - self.owned_since > 0.5):
+            self.owned_mode = None  # someone else changed the mode, or the mission ended in HOLD
+
+    # --- MAVLink side --------------------------------------------------------------------
+    def on_message(self, msg: Any, link: str, now_s: float) -> list[Any]:
+        """Replies to one message from ``link``; never raises for a malformed request."""
+        kind = msg.get_type()
+        if kind == "HEARTBEAT":
+            if msg.type == mav.MAV_TYPE_GCS:
+                self.gcs_heartbeat_t = now_s
+            return []
+        target = getattr(msg, "target_system", None)
+        if target is not None and target not in (0, self.cfg.system_id):
+            self.ignored += 1
+            return []
+        handler = {
+            "MISSION_COUNT": lambda: self.mission.on_count(msg, link, now_s),
+            "MISSION_ITEM_INT": lambda: self.mission.on_item(msg, link, now_s),
+            "MISSION_ITEM": lambda: self.mission.on_item(msg, link, now_s),
+            "MISSION_REQUEST_LIST": lambda: self.mission.on_request_list(msg),
+            "MISSION_REQUEST_INT": lambda: self.mission.on_request(msg),
+            "MISSION_REQUEST": lambda: self.mission.on_request(msg),
+            "MISSION_ACK": lambda: self.mission.on_ack(msg),
+            "MISSION_CLEAR_ALL": lambda: [
+                statustext("the pilot keeps its mission: upload a new one"),
+                mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                mav.MAV_MISSION_DENIED, msg.mission_type)],
+            "MISSION_SET_CURRENT": lambda: [statustext("the pilot flies its mission in order")],
+            "COMMAND_LONG": lambda: self._owned(self.commands.on_command(command_of(msg)), now_s),
+            "COMMAND_INT": lambda: self._owned(self.commands.on_command(command_of(msg)), now_s),
+            "SET_MODE": lambda: self._owned(self.commands.on_set_mode(msg), now_s),
+            "MANUAL_CONTROL": lambda: self.commands.on_manual_control(
+                msg, self.status.mode if self.status is not None else None),
+        }.get(kind)
+        if handler is None:
+            self.ignored += 1
+            return []
+        return handler()
+
+    def _owned(self, result: Result, now_s: float) -> list[Any]:
+        if result.mode_set in ("manual", "auto"):
+            self.owned_mode, self.owned_since = result.mode_set, now_s
+        elif result.mode_set is not None:
+            self.owned_mode = None  # IDLE or HOLD asked for: nothing left to guard
+        return result.out
+
+    def _requested_messages(self, msg_id: int) -> list[Any] | None:
+        if msg_id == mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
+            return [mav.MAVLink_autopilot_version_message(
+                CAPABILITIES, 0, 0, 0, 0, [0] * 8, [0] * 8, [0] * 8, 0, 0, 0, [0] * 18)]
+        if msg_id in (mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN, mav.MAVLINK_MSG_ID_HOME_POSITION):
+            origin, home = telemetry.origin_messages(self.origin, 0)
+            return [origin if msg_id == mav.MAVLINK_MSG_ID_GPS_GLOBAL_ORIGIN else home]
+        return None
+
+    # --- periodic ------------------------------------------------------------------------
+    def tick(self, now_s: float) -> Sends:
+        sends: Sends = [(None, m) for m in self._pending]
+        self._pending = []
+        link, retry = self.mission.tick(now_s)
+        sends += [(link, m) for m in retry]
+        sends += [(None, m) for m in self._failsafe(now_s)]
+        boot_s = now_s - self.boot_s
+        state_fresh = now_s - self.state_t < STALE_S
+        status_fresh = now_s - self.status_t < STALE_S
+        if self._is_due("state", now_s) and state_fresh and self.state is not None:
+            sends += [(None, m) for m in telemetry.state_messages(self.state, self.origin, boot_s)]
+        if self._is_due("slow", now_s):
+            mode = self.status.mode if self.status is not None and status_fresh else "idle"
+            sends.append((None, heartbeat(mode, status_fresh)))
+            sends.append((None, telemetry.sys_status(state_fresh, status_fresh, self.status)))
+            if self.status is not None and status_fresh:
+                sends.append((None, telemetry.mission_current(self.status)))
+        if self._is_due("origin", now_s):
+            sends += [(None, m) for m in telemetry.origin_messages(self.origin, int(boot_s * 1e6))]
+        return sends
+
+    def _is_due(self, name: str, now_s: float) -> bool:
+        if now_s < self._due[name]:
+            return False
+        self._due[name] = max(self._due[name] + self.periods[name], now_s)
+        return True
+
+    def _failsafe(self, now_s: float) -> list[Any]:
+        """ArduSub's FS_GCS: no GCS heartbeat for fs_gcs_timeout_s while the bridge flies."""
+        timeout = self.cfg.fs_gcs_timeout_s
+        if self.owned_mode is None or timeout <= 0.0:
+            return []
+        last = max(self.gcs_heartbeat_t or self.owned_since, self.owned_since)
+        if now_s - last < timeout:
+            return []
+        action = self.cfg.fs_gcs_action
+        try:
+            reply = self.call("mode", {"mode": action})
+        except OSError as err:
+            reply = {"ok": False, "error": str(err)}
+        if not reply.get("ok"):
+            # keep guarding and try again in a second: the vehicle must not fly on unwatched
+            log.error("GCS failsafe: cannot set %s: %s", action, reply.get("error"))
+            self.owned_since = now_s - timeout + 1.0
+            self.gcs_heartbeat_t = None
+            return []
+        self.owned_mode = None
+        self.failsafes += 1
+        log.warning("GCS failsafe: no GCS heartbeat for %.1f s, pilot to %s", now_s - last, action)
+        return [statustext(f"GCS failsafe: {action}", mav.MAV_SEVERITY_CRITICAL)]
