@@ -8,6 +8,7 @@ have is MAV_RESULT_UNSUPPORTED (arming among them: there is no arming in rovnav 
 
 from __future__ import annotations
 
+import logging
 import math
 from dataclasses import dataclass
 from typing import Any, Callable
@@ -16,6 +17,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mav
 
 from rovnav_mavlink.mission import PilotCall, statustext
 from rovnav_mavlink.modes import pilot_mode
+
+log = logging.getLogger("rovnav.mavlink")
 
 THRUSTERS = {1: "port", 2: "starboard", 3: "vertical"}  # DO_MOTOR_TEST instance (1-based)
 
@@ -58,8 +61,9 @@ class Commands:
     def _rpc(self, name: str, request: dict) -> dict:
         try:
             return self.call(name, request)
-        except OSError as err:  # LinkError: no pilot answered
-            return {"ok": False, "error": str(err)}
+        except OSError as err:  # LinkError: no pilot answered (STATUSTEXT holds 50 characters)
+            log.warning("pilot %s: %s", name, err)
+            return {"ok": False, "error": f"{name} did not answer"}
 
     def set_mode(self, cmd: Command, mode: str) -> Result:
         reply = self._rpc("mode", {"mode": mode})

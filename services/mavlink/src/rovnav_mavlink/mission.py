@@ -178,7 +178,8 @@ class MissionProtocol:
         try:
             return self.call(name, request)
         except OSError as err:  # LinkError: the pilot did not answer
-            return {"ok": False, "error": str(err)}
+            log.warning("pilot %s: %s", name, err)
+            return {"ok": False, "error": f"{name} did not answer"}
 
     @staticmethod
     def _ack(src: tuple[int, int], result: int, mtype: int = mav.MAV_MISSION_TYPE_MISSION) -> Any:
