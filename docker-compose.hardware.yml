@@ -97,6 +97,23 @@ services:
     restart: unless-stopped
     ports:
     - 8080:8080
+  mavlink:
+    image: rovnav:latest
+    build: .
+    command:
+    - python
+    - -m
+    - rovnav_mavlink
+    - --endpoints
+    - udpout:${ROVNAV_GCS_HOST:-host.docker.internal}:14550
+    environment:
+      ROVNAV_CONNECT: tcp/zenoh:7447
+    depends_on:
+    - zenoh
+    - pilot
+    restart: unless-stopped
+    extra_hosts:
+    - host.docker.internal:host-gateway
   recorder:
     image: rovnav:latest
     build: .

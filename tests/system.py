@@ -74,7 +74,9 @@ class System:
         self.http_port = free_port()
         self.args = ["--listen", self.endpoint, "--can-port", str(free_port()),
                      "--icb-port", str(free_port()), "--camera-port", str(free_port()),
-                     "--http-port", str(self.http_port), *extra]
+                     "--http-port", str(self.http_port),
+                     # the MAVLink bridge sends to a port of its own, not QGC's 14550
+                     "--gcs", f"udpout:127.0.0.1:{free_port()}", *extra]
         self.env = {**os.environ, "PYTHONUNBUFFERED": "1", **(env or {})}
         self.lines: list[str] = []
         self.proc: subprocess.Popen | None = None

@@ -30,7 +30,7 @@ def test_every_launcher_service_runs_the_same_module_and_args(hardware):
     """Independent of the checker: the same command as `rovnav up`, host names aside."""
     services = load(hardware)["services"]
     local = table.Target()
-    hosts = {"127.0.0.1": ("sim", "0.0.0.0")}
+    hosts = {"127.0.0.1": ("sim", "0.0.0.0", compose.GCS_HOST)}
     for spec in table.table(hardware):
         assert spec.name in services, spec.name
         svc = services[spec.name]

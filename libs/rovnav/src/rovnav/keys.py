@@ -15,7 +15,7 @@ ROOT = "rov"
 
 # Service names used in liveliness tokens and RPC keys.
 SERVICES = ("sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
-            "usbl")
+            "usbl", "mavlink")
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")
 

@@ -25,11 +25,16 @@ def zenoh_image() -> str:
     return f"eclipse/zenoh:{metadata.version('eclipse-zenoh')}"
 
 
+GCS_HOST = "${ROVNAV_GCS_HOST:-host.docker.internal}"
+
+
 def compose_target(hardware: bool) -> table.Target:
     # Inside compose, servers bind every interface and clients find the sim by service name.
     # Hardware values stay ${VARIABLES} so one file serves any adapter.
     target = table.Target(sim_host="sim", bind_host="0.0.0.0", http_host="0.0.0.0",
-                          record_file="/data/rovnav.mcap")
+                          record_file="/data/rovnav.mcap",
+                          # QGC on the Docker host: the bridge sends to it through the host gateway
+                          gcs_endpoint=f"udpout:{GCS_HOST}:14550")
     if hardware:
         target.can_interface = "${CAN_INTERFACE:-slcan}"
         target.can_channel = "${CAN_CHANNEL:-/dev/ttyACM0}"
@@ -73,6 +78,8 @@ def generate(hardware: bool = False) -> dict[str, Any]:
             svc["group_add"] = ["dialout", "video"]
         if spec.optional:
             svc["profiles"] = [spec.name]
+        if spec.name == "mavlink":
+            svc["extra_hosts"] = ["host.docker.internal:host-gateway"]
         if spec.name == "recorder":
             svc["volumes"] = ["./recordings:/data"]
         services[spec.name] = svc

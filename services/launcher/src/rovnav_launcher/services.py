@@ -70,6 +70,7 @@ class Target:
     can_device: str = "/dev/ttyACM0"
     can_bitrate: str = "250000"
     record_file: str = "recording.mcap"
+    gcs_endpoint: str = "udpout:127.0.0.1:14550"  # where QGC listens, as ArduPilot's SITL sends
     extra_args: dict[str, list[str]] = field(default_factory=dict)
 
     def fill(self, template: str) -> str:
@@ -126,6 +127,8 @@ _VIDEO_HW = ServiceSpec(name="video", module="rovnav_video", args=("--source", "
 _CONSOLE = ServiceSpec(name="console", module="rovnav_console",
                        args=("--http-host", "{http_host}", "--http-port", "{http_port}"),
                        ports=("{http_port}",), published=("{http_port}",))
+_MAVLINK = ServiceSpec(name="mavlink", module="rovnav_mavlink",
+                       args=("--endpoints", "{gcs_endpoint}"), depends_on=("pilot",))
 _RECORDER = ServiceSpec(name="recorder", module="rovnav_recorder", args=("{record_file}",),
                         optional=True)
 
@@ -142,9 +145,9 @@ AIDING = ("dvl", "usbl")
 AIDING_SIM_ARGS = ("--set", "dvl_enabled=true", "--set", "usbl_enabled=true")
 
 SIMULATION: tuple[ServiceSpec, ...] = (_SIM, _GATEWAY_SIM, _ESTIMATOR, _PILOT, _VIDEO_SIM,
-                                       _CONSOLE, _RECORDER, _DVL_SIM, _USBL_SIM)
+                                       _CONSOLE, _MAVLINK, _RECORDER, _DVL_SIM, _USBL_SIM)
 HARDWARE: tuple[ServiceSpec, ...] = (_GATEWAY_HW, _ESTIMATOR, _PILOT, _VIDEO_HW, _CONSOLE,
-                                     _RECORDER)
+                                     _MAVLINK, _RECORDER)
 
 # `rovnav run gateway` is friendlier than the liveliness name.
 ALIASES = {"gateway": "sensor-gateway", "sensor_gateway": "sensor-gateway"}

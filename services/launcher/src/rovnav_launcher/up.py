@@ -50,6 +50,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--serial", default="/dev/ttyUSB0",
                    help="hardware: the ICB's RS-232 port (pyserial URL)")
     p.add_argument("--video-source", default="/dev/video0", help="hardware: camera source")
+    p.add_argument("--gcs", default="udpout:127.0.0.1:14550", metavar="ENDPOINT",
+                   help="the MAVLink bridge's link(s) to QGC/Cockpit, comma-separated "
+                        "(udpout:, udpin:, tcpin:, tcp: HOST:PORT)")
     p.add_argument("--stop-timeout", type=float, default=5.0, metavar="S",
                    help="seconds between SIGINT, SIGTERM and SIGKILL when stopping")
 
@@ -77,7 +80,7 @@ def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
         can_interface=os.environ.get("CAN_INTERFACE", "slcan"),
         can_channel=os.environ.get("CAN_CHANNEL", "/dev/ttyACM0"),
         can_bitrate=os.environ.get("CAN_BITRATE", "250000"),
-        record_file=args.record or "recording.mcap")
+        record_file=args.record or "recording.mcap", gcs_endpoint=args.gcs)
     sim_extra = []
     if args.seed is not None:
         sim_extra += ["--seed", str(args.seed)]
