@@ -228,7 +228,7 @@ def test_up_check_prints_the_plan(capsys):
     plan = capsys.readouterr().out.splitlines()
     by_name = {line.split(":", 1)[0]: line for line in plan}
     assert set(by_name) == {"router", "sim", "sensor-gateway", "estimator", "pilot",
-                            "console", "recorder"}
+                            "console", "mavlink", "recorder"}
     assert "tcp/127.0.0.1:7447" in by_name["router"]
     assert (
         "python -m rovnav_sim --host 127.0.0.1 --can-port 7600 --icb-port 7601 "
@@ -239,6 +239,7 @@ def test_up_check_prints_the_plan(capsys):
             "--can-option sleep_after_open=0") in by_name["sensor-gateway"]
     assert "python -m rovnav_pilot --mission m.json" in by_name["pilot"]
     assert "--http-host 127.0.0.1 --http-port 8080" in by_name["console"]
+    assert "python -m rovnav_mavlink --endpoints udpout:127.0.0.1:14550" in by_name["mavlink"]
     assert "python -m rovnav_recorder out.mcap" in by_name["recorder"]
 
 
@@ -334,7 +335,7 @@ def test_table_order_dependencies_and_selection():
         n for n in names if n != "recorder"]
     assert [s.name for s in table.select(table.table(), only=["dvl"])] == ["dvl"]
     assert [s.name for s in table.select(table.table(), without=["video", "gateway"])] == [
-        "sim", "estimator", "pilot", "console"]
+        "sim", "estimator", "pilot", "console", "mavlink"]
     with pytest.raises(ConfigError):
         table.lookup("nosuch")
     with pytest.raises(ConfigError, match="unknown placeholder"):

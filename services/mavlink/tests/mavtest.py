@@ -1,4 +1,4 @@
-"""Test helpers: a real pilot core behind the bridge's ``call``, and MAVLink messages as they come off a wire."""
+"""Test helpers: a real pilot core behind the bridge's ``call``; MAVLink messages off a wire."""
 
 from __future__ import annotations
 
