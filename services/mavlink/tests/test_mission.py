@@ -146,8 +146,7 @@ def test_bad_items_are_refused_with_a_reason_and_change_nothing(pilot, bad, resu
     out = upload(bridge, [item(0, LAT0, LON0, 0.0), bad])
     (ack,) = of_type(out, "MISSION_ACK")
     assert ack.type == result
-    (text,) = of_type(out, "STATUSTEXT")
-    assert text.text
+    assert "".join(t.text for t in of_type(out, "STATUSTEXT"))
     assert pilot.pilot.mission.name == "before"
     assert bridge.mission.uploads_refused == 1
     # the next upload starts afresh and works
@@ -157,8 +156,12 @@ def test_bad_items_are_refused_with_a_reason_and_change_nothing(pilot, bad, resu
 def test_pilot_refusal_text_reaches_the_gcs(pilot):
     bridge = Bridge(CFG, pilot, 0.0)
     out = upload(bridge, [item(0, LAT0, LON0, 0.0), item(1, LAT0, LON0, -100.0)])
-    (text,) = of_type(out, "STATUSTEXT")
-    assert text.text.startswith("pilot:") and "z_m" in text.text
+    chunks = of_type(out, "STATUSTEXT")
+    text = "".join(t.text for t in chunks)
+    assert text.startswith("pilot:") and "z_m" in text, text
+    # longer than one STATUSTEXT: MAVLink 2 chunks with one id, numbered from 0
+    assert len(chunks) > 1 and len({c.id for c in chunks}) == 1 and chunks[0].id != 0
+    assert [c.chunk_seq for c in chunks] == list(range(len(chunks)))
 
 
 @pytest.mark.parametrize("count", [0, 1, 5000])

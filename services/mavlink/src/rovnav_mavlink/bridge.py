@@ -61,7 +61,7 @@ class Bridge:
     def on_status(self, status: PilotStatus, now_s: float) -> None:
         self.status, self.status_t = status, now_s
         if status.reason and status.reason != self._reason:
-            self._pending.append(statustext(status.reason, mav.MAV_SEVERITY_INFO))
+            self._pending.extend(statustext(status.reason, mav.MAV_SEVERITY_INFO))
         self._reason = status.reason
         key = (status.mission_name, status.waypoints_total)
         index = status.waypoint_index
@@ -96,10 +96,10 @@ class Bridge:
             "MISSION_REQUEST": lambda: self.mission.on_request(msg),
             "MISSION_ACK": lambda: self.mission.on_ack(msg),
             "MISSION_CLEAR_ALL": lambda: [
-                statustext("the pilot keeps its mission: upload a new one"),
+                *statustext("the pilot keeps its mission: upload a new one"),
                 mav.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
                                                 mav.MAV_MISSION_DENIED, msg.mission_type)],
-            "MISSION_SET_CURRENT": lambda: [statustext("the pilot flies its mission in order")],
+            "MISSION_SET_CURRENT": lambda: [*statustext("the pilot flies its mission in order")],
             "COMMAND_LONG": lambda: self._owned(self.commands.on_command(command_of(msg)), now_s),
             "COMMAND_INT": lambda: self._owned(self.commands.on_command(command_of(msg)), now_s),
             "SET_MODE": lambda: self._owned(self.commands.on_set_mode(msg), now_s),
@@ -177,4 +177,4 @@ class Bridge:
         self.owned_mode = None
         self.failsafes += 1
         log.warning("GCS failsafe: no GCS heartbeat for %.1f s, pilot to %s", now_s - last, action)
-        return [statustext(f"GCS failsafe: {action}", mav.MAV_SEVERITY_CRITICAL)]
+        return [*statustext(f"GCS failsafe: {action}", mav.MAV_SEVERITY_CRITICAL)]

@@ -69,24 +69,24 @@ class Commands:
         reply = self._rpc("mode", {"mode": mode})
         if reply.get("ok"):
             return Result([self._ack(cmd, mav.MAV_RESULT_ACCEPTED)], mode_set=mode)
-        return Result([statustext(f"pilot: {reply.get('error', 'refused')}"),
+        return Result([*statustext(f"pilot: {reply.get('error', 'refused')}"),
                        self._ack(cmd, mav.MAV_RESULT_FAILED)])
 
     def on_command(self, cmd: Command) -> Result:
         c, p = cmd.command, cmd.params
         if c == mav.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return Result([statustext("set mode: only custom modes"),
+                return Result([*statustext("set mode: only custom modes"),
                                self._ack(cmd, mav.MAV_RESULT_DENIED)])
             try:
                 mode = pilot_mode(int(p[1]) if math.isfinite(p[1]) else -1)
             except ValueError as err:
-                return Result([statustext(str(err)), self._ack(cmd, mav.MAV_RESULT_DENIED)])
+                return Result([*statustext(str(err)), self._ack(cmd, mav.MAV_RESULT_DENIED)])
             return self.set_mode(cmd, mode)
         if c == mav.MAV_CMD_MISSION_START:
             return self.set_mode(cmd, "auto")
         if c == mav.MAV_CMD_COMPONENT_ARM_DISARM:
-            return Result([statustext("no arming in rovnav: set IDLE to stop the thrusters"),
+            return Result([*statustext("no arming in rovnav: set IDLE to stop the thrusters"),
                            self._ack(cmd, mav.MAV_RESULT_UNSUPPORTED)])
         if c == mav.MAV_CMD_DO_MOTOR_TEST:
             return self._motor_test(cmd)
@@ -105,7 +105,7 @@ class Commands:
         instance, throttle_type, value, seconds = cmd.params[:4]
         thruster = THRUSTERS.get(int(instance)) if math.isfinite(instance) else None
         if thruster is None:
-            return Result([statustext("motor test: motor 1 port, 2 starboard, 3 vertical"),
+            return Result([*statustext("motor test: motor 1 port, 2 starboard, 3 vertical"),
                            self._ack(cmd, mav.MAV_RESULT_DENIED)])
         # ArduSub's motor test is bidirectional: 50 % or 1500 us is stopped
         if int(throttle_type) == mav.MOTOR_TEST_THROTTLE_PERCENT:
@@ -113,12 +113,12 @@ class Commands:
         elif int(throttle_type) == mav.MOTOR_TEST_THROTTLE_PWM:
             thrust = (value - 1500.0) / 400.0
         else:
-            return Result([statustext("motor test: throttle as percent or PWM"),
+            return Result([*statustext("motor test: throttle as percent or PWM"),
                            self._ack(cmd, mav.MAV_RESULT_DENIED)])
         reply = self._rpc("motor_test", {"thruster": thruster, "thrust": thrust, "seconds": seconds})
         if reply.get("ok"):
             return Result([self._ack(cmd, mav.MAV_RESULT_ACCEPTED)])
-        return Result([statustext(f"pilot: {reply.get('error', 'refused')}"),
+        return Result([*statustext(f"pilot: {reply.get('error', 'refused')}"),
                        self._ack(cmd, mav.MAV_RESULT_FAILED)])
 
     def on_set_mode(self, msg: Any) -> Result:
@@ -127,11 +127,11 @@ class Commands:
         try:
             mode = pilot_mode(int(msg.custom_mode))
         except ValueError as err:
-            return Result([statustext(str(err))])
+            return Result([*statustext(str(err))])
         reply = self._rpc("mode", {"mode": mode})
         if reply.get("ok"):
             return Result([], mode_set=mode)
-        return Result([statustext(f"pilot: {reply.get('error', 'refused')}")])
+        return Result([*statustext(f"pilot: {reply.get('error', 'refused')}")])
 
     def on_manual_control(self, msg: Any, pilot_mode_now: str | None) -> list[Any]:
         """MANUAL_CONTROL as ArduSub reads it: x forward (surge), r yaw (clockwise), z thrust
@@ -148,6 +148,6 @@ class Commands:
         reply = self._rpc("manual", request)
         if not reply.get("ok"):
             self.manual_ignored += 1
-            return [statustext(f"pilot: {reply.get('error', 'refused')}")]
+            return [*statustext(f"pilot: {reply.get('error', 'refused')}")]
         self.manual_forwarded += 1
         return []

@@ -11,6 +11,7 @@ plus a STATUSTEXT with the pilot's words. Pure: clock passed in, the pilot reach
 from __future__ import annotations
 
 import logging
+import zlib
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
@@ -30,8 +31,21 @@ REQUEST_RETRY_S = 1.0
 REQUEST_RETRIES = 5
 
 
-def statustext(text: str, severity: int = mav.MAV_SEVERITY_WARNING) -> Any:
-    return mav.MAVLink_statustext_message(severity, text[:50].encode("utf-8", "replace"), 0, 0)
+STATUSTEXT_CHUNKS = 4  # at most 200 characters of one text
+
+
+def statustext(text: str, severity: int = mav.MAV_SEVERITY_WARNING) -> list[Any]:
+    """STATUSTEXT carries 50 bytes: a longer text goes in chunks with one nonzero ``id`` and
+    ``chunk_seq`` 0, 1, ... (MAVLink 2; QGC joins them), the last chunk shorter than 50 or the
+    text ends with its own NUL."""
+    data = text.encode("utf-8", "replace")[:50 * STATUSTEXT_CHUNKS]
+    if len(data) <= 50:
+        return [mav.MAVLink_statustext_message(severity, data, 0, 0)]
+    if len(data) % 50 == 0:
+        data += b"\0"
+    ident = zlib.crc32(data) & 0xFFFF or 1  # the same text keeps its id: harmless to a GCS
+    return [mav.MAVLink_statustext_message(severity, data[i:i + 50], ident, n)
+            for n, i in enumerate(range(0, len(data), 50))]
 
 
 @dataclass
@@ -67,7 +81,7 @@ class MissionProtocol:
             return [self._ack(src, result, mtype)]
         if msg.count < 2 or msg.count > MAX_ITEMS:
             self.uploads_refused += 1
-            return [statustext(f"mission needs home + 1..{MAX_ITEMS - 1} waypoints"),
+            return [*statustext(f"mission needs home + 1..{MAX_ITEMS - 1} waypoints"),
                     self._ack(src, mav.MAV_MISSION_NO_SPACE if msg.count > MAX_ITEMS
                               else mav.MAV_MISSION_DENIED)]
         self._upload = _Upload(count=int(msg.count), src=src, link=link)
@@ -104,7 +118,7 @@ class MissionProtocol:
         self.uploads_accepted += 1
         log.info("mission of %d waypoints loaded", len(up.waypoints))
         return [self._ack(up.src, mav.MAV_MISSION_ACCEPTED),
-                statustext(f"mission: {len(up.waypoints)} waypoints loaded", mav.MAV_SEVERITY_INFO)]
+                *statustext(f"mission: {len(up.waypoints)} waypoints loaded", mav.MAV_SEVERITY_INFO)]
 
     def _refuse(self, result: int, text: str) -> Out:
         up = self._upload
@@ -112,7 +126,7 @@ class MissionProtocol:
         self.uploads_refused += 1
         log.warning("mission upload refused: %s", text)
         src = up.src if up is not None else (0, 0)
-        return [statustext(text), self._ack(src, result)]
+        return [*statustext(text), self._ack(src, result)]
 
     def _request(self, now_s: float) -> Any:
         up = self._upload
@@ -130,7 +144,7 @@ class MissionProtocol:
         if up.retries >= REQUEST_RETRIES:
             self._upload = None
             self.uploads_refused += 1
-            return up.link, [statustext("mission upload timed out"),
+            return up.link, [*statustext("mission upload timed out"),
                              self._ack(up.src, mav.MAV_MISSION_OPERATION_CANCELLED)]
         up.retries += 1
         return up.link, [self._request(now_s)]
@@ -143,7 +157,7 @@ class MissionProtocol:
             return [mav.MAVLink_mission_count_message(src[0], src[1], 0, mtype)]
         reply = self._call("mission", None)
         if not reply.get("ok"):
-            return [statustext(f"pilot: {reply.get('error', 'no mission')}"),
+            return [*statustext(f"pilot: {reply.get('error', 'no mission')}"),
                     self._ack(src, mav.MAV_MISSION_ERROR)]
         self._download = self._items_of(list(reply.get("waypoints") or []))
         return [mav.MAVLink_mission_count_message(src[0], src[1], len(self._download),
