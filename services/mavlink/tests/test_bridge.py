@@ -259,3 +259,33 @@ def test_failsafe_action_idle():
     assert backend.pilot.mode == "manual"
     sent(bridge, 1.2)
     assert backend.pilot.mode == "idle"
+
+
+@pytest.mark.parametrize("junk", [math.nan, math.inf, -math.inf, 1e30, -1.0])
+@pytest.mark.parametrize("cmd", [mav.MAV_CMD_DO_SET_MODE, mav.MAV_CMD_MISSION_START,
+                                 mav.MAV_CMD_COMPONENT_ARM_DISARM, mav.MAV_CMD_DO_MOTOR_TEST,
+                                 mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_GET_HOME_POSITION])
+def test_junk_parameters_get_one_ack_and_move_nothing(cmd, junk):
+    backend = PilotBackend({"motor_test": lambda r: {}})
+    bridge = Bridge(CFG, backend, 0.0)
+    out = bridge.on_message(command(cmd, *[junk] * 7), LINK, 0.0)
+    (ack,) = of_type(out, "COMMAND_ACK")
+    assert ack.command == cmd
+    assert backend.pilot.mode == "idle" or cmd == mav.MAV_CMD_MISSION_START
+    assert not any(name == "motor_test" for name, _ in backend.calls)
+
+
+def test_command_int_is_handled_like_command_long(pilot):
+    bridge = Bridge(CFG, pilot, 0.0)
+    msg = wire(mav.MAVLink_command_int_message(1, 1, 0, mav.MAV_CMD_DO_SET_MODE, 0, 0, 1,
+                                               mav.SUB_MODE_MANUAL, 0, 0, 0, 0, 0))
+    assert of_type(bridge.on_message(msg, LINK, 0.0), "COMMAND_ACK")[0].result == mav.MAV_RESULT_ACCEPTED
+    assert pilot.pilot.mode == "manual"
+
+
+def test_clear_all_is_denied_and_keeps_the_mission(pilot):
+    pilot("mission", {"name": "keep", "waypoints": [WP]})
+    bridge = Bridge(CFG, pilot, 0.0)
+    out = bridge.on_message(wire(mav.MAVLink_mission_clear_all_message(1, 1, 0)), LINK, 0.0)
+    assert of_type(out, "MISSION_ACK")[0].type == mav.MAV_MISSION_DENIED
+    assert pilot.pilot.mission.name == "keep"

@@ -36,6 +36,12 @@ class Command:
     src: tuple[int, int]
 
 
+def _whole(value: float) -> int:
+    """``value`` as an int when it is a finite number, else -1 (NaN and inf come over links;
+    -1 is no mode, motor, throttle type or message id)."""
+    return int(value) if math.isfinite(value) and abs(value) < 2**31 else -1
+
+
 def command_of(msg: Any) -> Command:
     p = (msg.param1, msg.param2, msg.param3, msg.param4)
     if msg.get_type() == "COMMAND_INT":
@@ -75,11 +81,11 @@ class Commands:
     def on_command(self, cmd: Command) -> Result:
         c, p = cmd.command, cmd.params
         if c == mav.MAV_CMD_DO_SET_MODE:
-            if not int(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            if _whole(p[0]) < 0 or not _whole(p[0]) & mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 return Result([*statustext("set mode: only custom modes"),
                                self._ack(cmd, mav.MAV_RESULT_DENIED)])
             try:
-                mode = pilot_mode(int(p[1]) if math.isfinite(p[1]) else -1)
+                mode = pilot_mode(_whole(p[1]))
             except ValueError as err:
                 return Result([*statustext(str(err)), self._ack(cmd, mav.MAV_RESULT_DENIED)])
             return self.set_mode(cmd, mode)
@@ -94,7 +100,7 @@ class Commands:
                  mav.MAV_CMD_GET_HOME_POSITION):
             msg_id = {mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES: mav.MAVLINK_MSG_ID_AUTOPILOT_VERSION,
                       mav.MAV_CMD_GET_HOME_POSITION: mav.MAVLINK_MSG_ID_HOME_POSITION}.get(
-                c, int(p[0]) if math.isfinite(p[0]) else -1)
+                c, _whole(p[0]))
             messages = self.extra(msg_id)
             if messages is None:
                 return Result([self._ack(cmd, mav.MAV_RESULT_UNSUPPORTED)])
@@ -103,14 +109,17 @@ class Commands:
 
     def _motor_test(self, cmd: Command) -> Result:
         instance, throttle_type, value, seconds = cmd.params[:4]
-        thruster = THRUSTERS.get(int(instance)) if math.isfinite(instance) else None
+        thruster = THRUSTERS.get(_whole(instance))
         if thruster is None:
             return Result([*statustext("motor test: motor 1 port, 2 starboard, 3 vertical"),
                            self._ack(cmd, mav.MAV_RESULT_DENIED)])
         # ArduSub's motor test is bidirectional: 50 % or 1500 us is stopped
-        if int(throttle_type) == mav.MOTOR_TEST_THROTTLE_PERCENT:
+        if not (math.isfinite(value) and math.isfinite(seconds)):
+            return Result([*statustext("motor test: throttle and time must be numbers"),
+                           self._ack(cmd, mav.MAV_RESULT_DENIED)])
+        if _whole(throttle_type) == mav.MOTOR_TEST_THROTTLE_PERCENT:
             thrust = (value - 50.0) / 50.0
-        elif int(throttle_type) == mav.MOTOR_TEST_THROTTLE_PWM:
+        elif _whole(throttle_type) == mav.MOTOR_TEST_THROTTLE_PWM:
             thrust = (value - 1500.0) / 400.0
         else:
             return Result([*statustext("motor test: throttle as percent or PWM"),
