@@ -18,6 +18,10 @@ $(STAMP): $(PYPROJECTS)
 	test -x $(BIN)/python || $(PYTHON) -m venv $(VENV)
 	$(BIN)/python -m pip install --quiet --upgrade pip
 	$(BIN)/python -m pip install --quiet $(addprefix -e ,$(PACKAGES)) -r requirements-dev.txt
+# MAVProxy, the independent ground station of the MAVLink tests, runs on pymavlink and
+# pyserial; its declared opencv-python (not headless: it shares cv2 with the video
+# service's opencv-python-headless) and vtk serve map and GUI modules the tests never load.
+	$(BIN)/python -m pip install --quiet --no-deps "MAVProxy>=1.8"
 	touch $@
 
 up: bootstrap
