@@ -32,9 +32,10 @@ RUN pip install \
       ./services/dvl \
       ./services/usbl \
       ./services/mavlink \
+      ./services/tracker \
       ./services/launcher \
       ./lab \
-    && python -c "import rovnav, rovnav_launcher, rovnav_recorder, rovnav_dvl, rovnav_usbl, rovnav_mavlink" \
+    && python -c "import rovnav, rovnav_launcher, rovnav_recorder, rovnav_dvl, rovnav_usbl, rovnav_mavlink, rovnav_tracker" \
     && python -c "from rovnav_sim.config import SimConfig; from rovnav_sim.world import World; \
 assert World(SimConfig()).step(0.1), 'the firmware sends nothing'"
 

@@ -30,6 +30,8 @@ services:
     - '7603'
     - --ugps-port
     - '7604'
+    - --overhead-port
+    - '7605'
     environment:
       ROVNAV_CONNECT: tcp/zenoh:7447
     depends_on:
@@ -184,3 +186,22 @@ services:
     restart: unless-stopped
     profiles:
     - usbl
+  tracker:
+    image: rovnav:latest
+    build: .
+    command:
+    - python
+    - -m
+    - rovnav_tracker
+    - --source
+    - http://sim:7605/overhead.mjpg
+    - --calibration
+    - sim-overhead
+    environment:
+      ROVNAV_CONNECT: tcp/zenoh:7447
+    depends_on:
+    - zenoh
+    - sim
+    restart: unless-stopped
+    profiles:
+    - tracker

@@ -232,7 +232,8 @@ def test_up_check_prints_the_plan(capsys):
     assert "tcp/127.0.0.1:7447" in by_name["router"]
     assert (
         "python -m rovnav_sim --host 127.0.0.1 --can-port 7600 --icb-port 7601 "
-        "--camera-port 7602 --dvl-port 7603 --ugps-port 7604 --seed 7 --speed 2.0 "
+        "--camera-port 7602 --dvl-port 7603 --ugps-port 7604 --overhead-port 7605 --seed 7 "
+        "--speed 2.0 "
         "--connect tcp/127.0.0.1:7447") in by_name["sim"]
     assert ("CAN_INTERFACE=slcan CAN_CHANNEL=socket://127.0.0.1:7600 CAN_BITRATE=250000 "
             "python -m rovnav_gateway --serial socket://127.0.0.1:7601 "
@@ -329,10 +330,10 @@ def test_table_order_dependencies_and_selection():
         for dep in spec.depends_on:
             assert names.index(dep) < names.index(spec.name)
     assert "sim" not in [s.name for s in table.table(hardware=True)]
-    optional = {"recorder", "dvl", "usbl"}
+    optional = {"recorder", "dvl", "usbl", "tracker"}
     assert [s.name for s in table.select(table.table())] == [n for n in names if n not in optional]
     assert [s.name for s in table.select(table.table(), aiding=True)] == [
-        n for n in names if n != "recorder"]
+        n for n in names if n not in ("recorder", "tracker")]
     assert [s.name for s in table.select(table.table(), only=["dvl"])] == ["dvl"]
     assert [s.name for s in table.select(table.table(), without=["video", "gateway"])] == [
         "sim", "estimator", "pilot", "console", "mavlink"]

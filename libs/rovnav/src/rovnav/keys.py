@@ -15,7 +15,7 @@ ROOT = "rov"
 
 # Service names used in liveliness tokens and RPC keys.
 SERVICES = ("sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
-            "usbl", "mavlink")
+            "usbl", "mavlink", "tracker")
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")
 
@@ -80,6 +80,10 @@ class VehicleKeys:
     @property
     def usbl_fix(self) -> str:
         return f"{self.prefix}/usbl/fix"
+
+    @property
+    def tracker_position(self) -> str:
+        return f"{self.prefix}/tracker/position"
 
     def video_jpeg(self, camera: str = "front") -> str:
         return f"{self.prefix}/video/{check_chunk(camera, 'camera')}/jpeg"

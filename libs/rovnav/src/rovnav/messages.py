@@ -253,6 +253,28 @@ class UsblFix:
 
 
 @dataclass
+class TrackerPosition:
+    """One overhead-camera position of the vehicle (thesis Appendix C, section 7.1).
+
+    ``x_m``/``y_m``: T frame (x north, y east), the image point ``u_px``/``v_px`` (column, row
+    from the top-left corner) mapped through the calibration homography. ``sigma_m``: 1-sigma
+    horizontal uncertainty. ``confidence`` in [0, 1]; ``valid`` false: the target is lost and
+    the position is the last one known (do not use it). ``t`` is the frame's capture time.
+    """
+
+    t: float
+    seq: int
+    x_m: float
+    y_m: float
+    sigma_m: float
+    u_px: float
+    v_px: float
+    confidence: float
+    valid: bool
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
 class VideoFrame:
     t: float
     seq: int
@@ -289,6 +311,7 @@ SCHEMAS = (
     SimTruth,
     DvlVelocity,
     UsblFix,
+    TrackerPosition,
     VideoFrame,
     VideoStatus,
 )

@@ -7,6 +7,7 @@
     rovnav mission run ...                                             rovnav_lab.mission
     rovnav navmodule ...                                               rovnav_gateway.navmodule_cli
     rovnav navmodule flash FILE.hex [--interface I --channel C]        firmware/tools/rovnav_flash.py
+    rovnav tracker track VIDEO --calibration C.toml --out T.csv       rovnav_tracker.cli
     rovnav compose [--hardware] [--check FILE]                         docker compose files
 """
 
@@ -31,6 +32,7 @@ DELEGATED = {
     "mission": ("rovnav_lab.mission", "main", "rovnav-lab"),
     "lab": ("rovnav_lab.lab_cli", "main", "rovnav-lab"),
     "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-sensor-gateway"),
+    "tracker": ("rovnav_tracker.cli", "main", "rovnav-tracker"),
 }
 HELP = {
     "up": "start a Zenoh router and every service, supervised (Ctrl-C stops all)",
@@ -41,6 +43,7 @@ HELP = {
     "lab": "navigation experiments (rovnav lab montecarlo ...)",
     "navmodule": "commands to the navigation module through the gateway; "
                  "`navmodule flash FILE.hex` programs it over CAN",
+    "tracker": "overhead-camera tracker offline (rovnav tracker calibrate/track ...)",
     "compose": "print or check the docker compose file generated from the service table",
 }
 

@@ -23,6 +23,7 @@ ICB_PORT = 7601
 CAMERA_PORT = 7602
 DVL_PORT = 7603
 UGPS_PORT = 7604
+OVERHEAD_PORT = 7605
 HTTP_PORT = 8080
 
 
@@ -61,6 +62,7 @@ class Target:
     camera_port: int = CAMERA_PORT
     dvl_port: int = DVL_PORT
     ugps_port: int = UGPS_PORT
+    overhead_port: int = OVERHEAD_PORT
     http_host: str = "127.0.0.1"
     http_port: int = HTTP_PORT
     serial_device: str = "/dev/ttyUSB0"
@@ -85,7 +87,7 @@ _SIM = ServiceSpec(
     module="rovnav_sim",
     args=("--host", "{bind_host}", "--can-port", "{can_port}", "--icb-port", "{icb_port}",
           "--camera-port", "{camera_port}", "--dvl-port", "{dvl_port}",
-          "--ugps-port", "{ugps_port}"),
+          "--ugps-port", "{ugps_port}", "--overhead-port", "{overhead_port}"),
     # the DVL and UGPS ports listen only when the sim's aiding is enabled: not waited for
     ports=("{can_port}", "{icb_port}", "{camera_port}"),
 )
@@ -140,12 +142,19 @@ _DVL_SIM = ServiceSpec(name="dvl", module="rovnav_dvl",
 _USBL_SIM = ServiceSpec(name="usbl", module="rovnav_usbl",
                         args=("--url", "http://{sim_host}:{ugps_port}"),
                         depends_on=("sim",), optional=True)
+# The overhead-camera tracker (thesis App. C): optional, `rovnav run tracker`; in simulation it
+# watches the sim's overhead tank camera with the calibration the sim's geometry gives.
+_TRACKER_SIM = ServiceSpec(name="tracker", module="rovnav_tracker",
+                           args=("--source", "http://{sim_host}:{overhead_port}/overhead.mjpg",
+                                 "--calibration", "sim-overhead"),
+                           depends_on=("sim",), optional=True)
 AIDING = ("dvl", "usbl")
 # Sim settings that go with the aiding drivers.
 AIDING_SIM_ARGS = ("--set", "dvl_enabled=true", "--set", "usbl_enabled=true")
 
 SIMULATION: tuple[ServiceSpec, ...] = (_SIM, _GATEWAY_SIM, _ESTIMATOR, _PILOT, _VIDEO_SIM,
-                                       _CONSOLE, _MAVLINK, _RECORDER, _DVL_SIM, _USBL_SIM)
+                                       _CONSOLE, _MAVLINK, _RECORDER, _DVL_SIM, _USBL_SIM,
+                                       _TRACKER_SIM)
 HARDWARE: tuple[ServiceSpec, ...] = (_GATEWAY_HW, _ESTIMATOR, _PILOT, _VIDEO_HW, _CONSOLE,
                                      _MAVLINK, _RECORDER)
 

@@ -44,6 +44,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                    help="simulator DVL (TCP JSON) port, with --aiding")
     p.add_argument("--ugps-port", type=int, default=table.UGPS_PORT,
                    help="simulator Underwater GPS (HTTP) port, with --aiding")
+    p.add_argument("--overhead-port", type=int, default=table.OVERHEAD_PORT,
+                   help="simulator overhead tank camera port (for the tracker)")
     p.add_argument("--http-port", type=int, default=table.HTTP_PORT, help="console HTTP port")
     p.add_argument("--http-host", default="127.0.0.1",
                    help="console HTTP address (0.0.0.0 serves other machines)")
@@ -75,6 +77,7 @@ def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
     target = table.Target(
         can_port=args.can_port, icb_port=args.icb_port, camera_port=args.camera_port,
         dvl_port=args.dvl_port, ugps_port=args.ugps_port,
+        overhead_port=getattr(args, "overhead_port", table.OVERHEAD_PORT),
         http_host=args.http_host, http_port=args.http_port, serial_device=args.serial,
         video_source=args.video_source,
         can_interface=os.environ.get("CAN_INTERFACE", "slcan"),

@@ -21,6 +21,7 @@ _BY_SUFFIX: tuple[tuple[re.Pattern[str], type], ...] = (
     (re.compile(r"^sim/truth$"), messages.SimTruth),
     (re.compile(r"^dvl/velocity$"), messages.DvlVelocity),
     (re.compile(r"^usbl/fix$"), messages.UsblFix),
+    (re.compile(r"^tracker/position$"), messages.TrackerPosition),
     (re.compile(r"^video/[^/]+/jpeg$"), messages.VideoFrame),
     (re.compile(r"^video/status$"), messages.VideoStatus),
 )

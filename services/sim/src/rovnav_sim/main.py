@@ -26,6 +26,8 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--icb-port", type=int, default=7601, help="ICB RS-232 TCP port")
     parser.add_argument("--camera-port", type=int, default=7602,
                         help="camera stream TCP port (served by rovnav_sim.camera when present)")
+    parser.add_argument("--overhead-port", type=int, default=7605,
+                        help="overhead tank camera stream TCP port (/overhead.mjpg; 0 picks one)")
     parser.add_argument("--dvl-port", type=int, default=7603,
                         help="DVL (Water Linked A50 TCP JSON) port, when dvl_enabled")
     parser.add_argument("--ugps-port", type=int, default=7604,
@@ -50,6 +52,24 @@ def start_camera(live: LiveSim, host: str, port: int) -> Any:
     return CameraServer(live.pose, host=host, port=port).start()
 
 
+def start_overhead(live: LiveSim, host: str, port: int) -> Any:
+    """The overhead tank camera (``rovnav_sim.camera.overhead``) on
+    ``http://host:port/overhead.mjpg``, for the tracker; None without OpenCV or the port."""
+    try:
+        from rovnav_sim.camera import CameraServer
+        from rovnav_sim.camera.overhead import OverheadRenderer
+    except ImportError as err:
+        logging.getLogger("rovnav.sim").warning("no overhead camera stream: %s", err)
+        return None
+    try:
+        return CameraServer(live.pose, host=host, port=port, renderer=OverheadRenderer(),
+                            name="overhead").start()
+    except LinkError as err:
+        # An extra view for the tracker: a taken port must not stop the vehicle's simulation.
+        logging.getLogger("rovnav.sim").warning("no overhead camera stream: %s", err)
+        return None
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(),
@@ -65,6 +85,7 @@ def main(argv: list[str] | None = None) -> int:
         opts = options_from(args)
         for name, port in (("--can-port", args.can_port), ("--icb-port", args.icb_port),
                            ("--camera-port", args.camera_port), ("--dvl-port", args.dvl_port),
+                           ("--overhead-port", args.overhead_port),
                            ("--ugps-port", args.ugps_port)):
             if not 0 <= port <= 65535:
                 raise ConfigError(f"{name} must be in [0, 65535], got {port}")
@@ -81,9 +102,10 @@ def main(argv: list[str] | None = None) -> int:
             shell.rpc("reset", live.handle_reset)
             shell.rpc("fault", live.handle_fault)
             live.start(truth_pub.put)
-            camera = None
+            camera = overhead = None
             try:
                 camera = start_camera(live, args.host, args.camera_port)
+                overhead = start_overhead(live, args.host, args.overhead_port)
                 log.info("sim up: SLCAN on %s:%d, ICB on %s:%d, seed %d, speed %.1f",
                          live.can.host, live.can.port, live.icb.host, live.icb.port,
                          config.seed, config.speed)
@@ -92,8 +114,9 @@ def main(argv: list[str] | None = None) -> int:
                         log.info("%s on %s:%d", name, server.host, server.port)
                 shell.run_until_stopped(live.tick, period_s=0.002)
             finally:
-                if camera is not None:
-                    camera.stop()
+                for server in (camera, overhead):
+                    if server is not None:
+                        server.stop()
                 live.stop()
     except LinkError as err:
         live.stop()

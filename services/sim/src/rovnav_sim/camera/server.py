@@ -14,9 +14,10 @@ import socket
 import threading
 import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
-from typing import Any, Callable, Mapping
+from typing import Any, Callable, Mapping, Protocol
 
 import cv2
+import numpy as np
 
 from rovnav.errors import LinkError
 
@@ -28,6 +29,12 @@ log = logging.getLogger("rovnav.sim.camera")
 BOUNDARY = "rovnavframe"
 STREAM_PATH = "/front.mjpg"
 SNAPSHOT_PATH = "/front.jpg"
+
+
+class Renderer(Protocol):
+    """What the server needs from a camera model: a BGR image for a true pose."""
+
+    def render(self, pose: Mapping[str, float]) -> np.ndarray: ...
 
 
 class _FrameHub:
@@ -53,7 +60,8 @@ class CameraServer:
 
     def __init__(self, get_pose: Callable[[], dict], host: str = "127.0.0.1", port: int = 7602,
                  fps: float = 25.0, *, quality: int = 90, camera: CameraModel | None = None,
-                 scene: Scene | None = None, renderer: CameraRenderer | None = None):
+                 scene: Scene | None = None, renderer: Renderer | None = None,
+                 name: str = "front"):
         if not 0.1 <= fps <= 100.0:
             raise ValueError(f"fps must be in [0.1, 100], got {fps}")
         if not 1 <= quality <= 100:
@@ -63,7 +71,8 @@ class CameraServer:
         self.port = port
         self.fps = float(fps)
         self.quality = int(quality)
-        self.renderer = renderer or CameraRenderer(camera, scene)
+        self.renderer: Renderer = renderer or CameraRenderer(camera, scene)
+        self.stream_path, self.snapshot_path = f"/{name}.mjpg", f"/{name}.jpg"
         self.frames_rendered = 0
         self.pose_errors = 0
         self._hub = _FrameHub()
@@ -76,11 +85,11 @@ class CameraServer:
     # --- lifetime ------------------------------------------------------------------------
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}{STREAM_PATH}"
+        return f"http://{self.host}:{self.port}{self.stream_path}"
 
     @property
     def snapshot_url(self) -> str:
-        return f"http://{self.host}:{self.port}{SNAPSHOT_PATH}"
+        return f"http://{self.host}:{self.port}{self.snapshot_path}"
 
     @property
     def clients(self) -> int:
@@ -221,13 +230,13 @@ def _make_handler(server: CameraServer) -> type[BaseHTTPRequestHandler]:
 
         def do_GET(self) -> None:  # noqa: N802 - http.server's naming
             path = self.path.split("?", 1)[0]
-            if path not in (STREAM_PATH, SNAPSHOT_PATH):
-                self.send_error(404, "only /front.mjpg and /front.jpg")
+            if path not in (server.stream_path, server.snapshot_path):
+                self.send_error(404, f"only {server.stream_path} and {server.snapshot_path}")
                 return
             server._track(self.connection, True)
             server._join(+1)
             try:
-                if path == SNAPSHOT_PATH:
+                if path == server.snapshot_path:
                     self._snapshot()
                 else:
                     self._stream()

@@ -1,0 +1,1 @@
+"""rovnav tracker: the vehicle's position from an overhead camera (thesis Appendix C, 7.1)."""
