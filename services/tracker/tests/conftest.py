@@ -21,7 +21,12 @@ def renderer() -> OverheadRenderer:
     return OverheadRenderer()
 
 
-def square_path(n: int, side_m: float = 1.6, rate_hz: float = 25.0) -> list[dict]:
+@pytest.fixture
+def square_path():
+    return make_square_path
+
+
+def make_square_path(n: int, side_m: float = 1.6, rate_hz: float = 25.0) -> list[dict]:
     """Poses along a square search pattern with rounded turns, heading along the path,
     at about 0.4 m/s: ``n`` frames at ``rate_hz``."""
     poses = []

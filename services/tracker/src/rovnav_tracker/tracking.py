@@ -7,8 +7,8 @@ its hue-saturation histogram is learnt and the search window set on it. While tr
 histogram's back-projection, gated by the threshold mask, is followed with ``cv2.CamShift``
 (mean-shift with an adaptive window, after Bradski & Kaehler 2008, as the thesis's
 ``cvMeanShift``). The reported point is the centroid of the gated mask inside the window,
-which is sub-pixel. The confidence is how much of the acquired area the window still holds and
-how much of the window's mass is the target; below ``lost_confidence`` for ``lost_frames``
+which is sub-pixel. The confidence is how much of the acquired area the window still holds
+(the reference area follows slow changes of apparent size); below ``lost_confidence`` for ``lost_frames``
 frames the target is declared lost and re-acquired by the full search.
 """
 
@@ -137,12 +137,9 @@ class BlobTracker:
         if window[2] < 2 or window[3] < 2:
             return self._lose()
         u, v, area = _centroid(mask, window)
-        x, y, w, h = window
-        total = float(np.count_nonzero(back[y:y + h, x:x + w]))
-        share = area / max(1.0, float(w * h)) if total else 0.0
-        coverage = min(1.0, area / max(1.0, self._ref_area))
-        # A full window holds the target's bounding box: ~0.5 of it for a tilted hull.
-        confidence = float(min(1.0, coverage * min(1.0, 2.5 * share)))
+        # The share of the acquired area the window still holds: a hull half hidden (a wave, a
+        # reflection taking over) or drifting out of the frame loses confidence.
+        confidence = float(min(1.0, area / max(1.0, self._ref_area)))
         if area <= 0 or confidence < self.cfg.lost_confidence:
             self._low_frames += 1
             if self._low_frames >= self.cfg.lost_frames or area <= 0:
