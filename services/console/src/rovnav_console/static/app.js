@@ -6,10 +6,11 @@ import { bindForms } from "./forms.js";
 import { ManualFlight } from "./manual.js";
 import { NavMap } from "./map.js";
 import { MissionEditor } from "./mission.js";
+import { TrackerPanel } from "./tracker.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
-const SERVICES = ["sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder"];
+const SERVICES = ["sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder", "tracker"];
 
 const state = {
   vehicle: null, vehicles: [], alive: {}, latest: {}, rxAt: {}, authenticated: false,
@@ -18,6 +19,7 @@ const state = {
 const vehicle = () => state.vehicle;
 
 const map = new NavMap($("map"), (x, y) => editor.prompt(x, y));
+const tracker = new TrackerPanel($("tracker-panel"));
 const editor = new MissionEditor(map, vehicle);
 const plots = {
   roll: new StripChart($("plot-roll"), "roll"),
@@ -54,6 +56,10 @@ function onText(msg) {
   const d = msg.data;
   if (msg.topic === "estimator/state") onState(d);
   else if (msg.topic === "sim/truth") map.setTruth({ x: d.x_m, y: d.y_m, yaw: d.yaw_rad });
+  else if (msg.topic === "tracker/position") {
+    if (d.valid) map.setTracked({ x: d.x_m, y: d.y_m, sigma: d.sigma_m });
+    tracker.onPosition(d);
+  }
   else if (msg.topic === "pilot/status") onPilot(d);
   else if (msg.topic === "gateway/navmodule_ack") {
     notice(`nav module ${d.command}: ${d.result} (value ${d.value})`, d.accepted ? "ok" : "error");
@@ -95,6 +101,7 @@ function onVideo(buf) {
   const ack = () => send({ type: "ack", vehicle: head.vehicle, topic: head.topic });
   if (head.vehicle !== state.vehicle) { ack(); return; }
   const url = URL.createObjectURL(new Blob([new Uint8Array(buf, 4 + n)], { type: "image/jpeg" }));
+  if (head.camera === "overhead") { onOverhead(head, url, ack); return; }
   const img = $("video");
   img.onload = () => {
     if (state.videoUrl && state.videoUrl !== url) URL.revokeObjectURL(state.videoUrl);
@@ -113,6 +120,21 @@ function onVideo(buf) {
   img.src = url;
 }
 
+// The tracker's annotated overhead view: its own picture, so the front camera stays up.
+function onOverhead(head, url, ack) {
+  const img = $("overhead");
+  img.onload = () => {
+    if (img.dataset.url) URL.revokeObjectURL(img.dataset.url);
+    img.dataset.url = url;
+    img.dataset.frames = String(Number(img.dataset.frames || 0) + 1);
+    $("overhead-info").textContent = `${head.width}×${head.height} #${head.seq}`;
+    $("tracker-panel").hidden = false;
+    ack();
+  };
+  img.onerror = () => { URL.revokeObjectURL(url); ack(); };
+  img.src = url;
+}
+
 // --- views -------------------------------------------------------------------------------
 const fmt = (v, digits = 2) => (Number.isFinite(v) ? v.toFixed(digits) : "--");
 let dirtyGauges = true;
@@ -127,7 +149,8 @@ function renderVehicles() {
 $("vehicle").addEventListener("change", (e) => {
   state.vehicle = e.target.value;
   state.latest = {}; state.rxAt = {};
-  map.clearTrail(); map.est = null; map.truth = null; map.mission = [];
+  map.clearTrail(); map.est = null; map.truth = null; map.tracked = null; map.mission = [];
+  tracker.reset();
   for (const p of Object.values(plots)) p.series = [[], []];
   send({ type: "select", vehicle: state.vehicle });
   editor.loadCurrent(true);

@@ -1,6 +1,7 @@
 // The navigation map: T frame, north up, east right, metres. Drawn on a canvas.
 // Shows the pilot's mission, the draft/preview, waypoint acceptance circles, the estimated ROV
-// (heading arrow, trail, 1-sigma position circle) and the true track from sim/truth.
+// (heading arrow, trail, 1-sigma position circle), the true track from sim/truth and the
+// overhead tracker's track (tracker/position) beside the estimate.
 
 const TRAIL_MAX = 2000;
 
@@ -19,6 +20,8 @@ export class NavMap {
     this.truth = null;
     this.trail = [];
     this.truthTrail = [];
+    this.tracked = null; // {x, y, sigma} from the overhead tracker
+    this.trackedTrail = [];
     this.dirty = true;
     this._drag = null;
     canvas.addEventListener("wheel", (e) => this._wheel(e), { passive: false });
@@ -93,7 +96,16 @@ export class NavMap {
     }
     this.dirty = true;
   }
-  clearTrail() { this.trail = []; this.truthTrail = []; this.dirty = true; }
+  setTracked(s) {
+    this.tracked = s;
+    const last = this.trackedTrail[this.trackedTrail.length - 1];
+    if (!last || Math.hypot(last.x - s.x, last.y - s.y) > 0.02) {
+      this.trackedTrail.push({ x: s.x, y: s.y });
+      if (this.trackedTrail.length > TRAIL_MAX) this.trackedTrail.shift();
+    }
+    this.dirty = true;
+  }
+  clearTrail() { this.trail = []; this.truthTrail = []; this.trackedTrail = []; this.dirty = true; }
 
   fit() {
     const pts = [...this.mission, ...this.draft.map((w) => w), ...this.trail.slice(-200)];
@@ -117,6 +129,13 @@ export class NavMap {
     this._path(this.draft, "#0033cc", [8, 5], false);
     this._line(this.truthTrail, "#08801f", [4, 4], 2);
     this._line(this.trail, "#c05000", [], 2);
+    this._line(this.trackedTrail, "#7a1fa2", [1, 3], 2);
+    this.canvas.dataset.tracked = String(this.trackedTrail.length);
+    if (this.tracked) {
+      const p = this.toScreen(this.tracked);
+      c.strokeStyle = "#7a1fa2"; c.lineWidth = 2;
+      c.beginPath(); c.arc(p.u, p.v, Math.max(4, this.tracked.sigma * this.scale), 0, 2 * Math.PI); c.stroke();
+    }
     if (this.truth) this._rov(this.truth.x, this.truth.y, this.truth.yaw, "#08801f", null);
     if (this.est) this._rov(this.est.x, this.est.y, this.est.yaw, "#c05000", this.est.sigma);
     c.fillStyle = "#000";
