@@ -59,7 +59,7 @@ class TrackerService:
                 "frames": self.core.frames, "frames_lost": self.core.frames_lost,
                 "online": self.online}
 
-    def start(self) -> "TrackerService":
+    def start(self) -> TrackerService:
         self._thread = threading.Thread(target=self._loop, name="tracker-capture", daemon=True)
         self._thread.start()
         return self

@@ -174,7 +174,7 @@ class OverheadRenderer:
             # cv2.randn is an order of magnitude faster than numpy's normal on a whole frame;
             # seeded from the renderer's own generator so frames stay reproducible.
             cv2.setRNGSeed(int(self._rng.integers(0, 2**31 - 1)))
-            cv2.randn(self._noise, (0.0,) * 3, (self.view.noise_sigma,) * 3)
+            cv2.randn(self._noise, np.zeros(3), np.full(3, self.view.noise_sigma))
             img = cv2.add(img, self._noise, dtype=cv2.CV_8U)
         self.frames += 1
         return img
