@@ -2,6 +2,7 @@
 
     rovnav lab montecarlo examples/missions/lawnmower.toml --seeds 5 \
         --conditions calm,current --variants thesis --out out/mc
+    rovnav lab chapter7 --out out/chapter7          # the thesis's tank experiments, a report
 """
 
 from __future__ import annotations
@@ -36,7 +37,35 @@ def build_parser() -> argparse.ArgumentParser:
     m.add_argument("--max-duration", type=float, default=None, metavar="S",
                    help="give up a run after S simulated seconds of AUTO")
     m.add_argument("--out", type=Path, required=True, help="folder for rows.json, summary.json, table.md")
+    c = sub.add_parser("chapter7", help="the thesis's chapter-7 experiments: markdown report + plots")
+    c.add_argument("--out", type=Path, required=True, help="folder for report.md, figures.json, PNGs")
+    c.add_argument("--seed", type=int, default=0)
+    c.add_argument("--stationary-s", type=float, default=600.0, metavar="S",
+                   help="length of the stationary test (thesis: 10 minutes)")
+    c.add_argument("--depth-hold-s", type=float, default=20.0, metavar="S")
+    c.add_argument("--heading-s", type=float, default=60.0, metavar="S")
+    c.add_argument("--square-mission", type=Path, default=None,
+                   help="mission file of the search pattern (default examples/missions/thesis-square.toml)")
+    c.add_argument("--no-camera", action="store_true",
+                   help="skip filming the square with the simulated overhead camera")
     return p
+
+
+def chapter7_main(args: argparse.Namespace) -> int:
+    from rovnav_lab import chapter7_report as report
+
+    for name in ("stationary_s", "depth_hold_s", "heading_s"):
+        if getattr(args, name) <= 1.0:
+            print(f"rovnav lab: --{name.replace('_', '-')} must be more than 1 s", file=sys.stderr)
+            return 2
+    plan = report.Plan(seed=args.seed, stationary_s=args.stationary_s, depth_hold_s=args.depth_hold_s,
+                       heading_s=args.heading_s, track_camera=not args.no_camera,
+                       square_mission=args.square_mission or report.c7.SQUARE_MISSION)
+    started = time.monotonic()
+    text = report.write_report(report.run_all(plan), plan, args.out)
+    sys.stdout.write(text)
+    print(f"chapter 7 in {time.monotonic() - started:.0f} s; written to {args.out}")
+    return 0
 
 
 def montecarlo_main(args: argparse.Namespace) -> int:
@@ -76,6 +105,8 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.command == "montecarlo":
             return montecarlo_main(args)
+        if args.command == "chapter7":
+            return chapter7_main(args)
     except (RovnavError, OSError) as err:
         print(f"rovnav lab: {err}", file=sys.stderr)
         return 2
