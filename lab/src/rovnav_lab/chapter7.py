@@ -32,10 +32,9 @@ from rovnav_estimator.core import Estimator
 from rovnav_estimator.params import EstimatorParams
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import ThrustLink
-from rovnav_lab.lockstep import EXCHANGE_PERIOD_S, PILOT_PERIOD_S, TICK_S, RunOptions, run_mission
+from rovnav_lab.lockstep import EXCHANGE_PERIOD_S, TICK_S, RunOptions, run_mission
 from rovnav_lab.metrics import rms, wrap_pi
 from rovnav_pilot.mission import Mission, Waypoint, load_mission_file
-from rovnav_pilot.pilot import Pilot
 from rovnav_sim.config import SimConfig
 from rovnav_sim.world import World
 
@@ -53,23 +52,20 @@ SQUARE_MISSION = Path(__file__).resolve().parents[3] / "examples" / "missions" /
 
 
 class Rig:
-    """The lockstep chain of :mod:`rovnav_lab.lockstep` (world, gateway decoder, estimator,
-    pilot, thrust link) for experiments that are not missions: at rest, holding, stepping."""
+    """The sensing half of :mod:`rovnav_lab.lockstep`'s chain (world, gateway decoder,
+    estimator) for the experiments at rest, where no pilot flies: the gateway's thrust link
+    sends neutral on the ICB wire, as it does with no demand."""
 
-    def __init__(self, seed: int, estimator: dict, sim: dict | None = None,
-                 gains: dict | None = None):
+    def __init__(self, seed: int, estimator: dict, sim: dict | None = None):
         self.world = World(SimConfig(seed=seed, **(sim or {})), seed=seed)
         self.decoder = NavModuleDecoder()
         self.estimator = Estimator(EstimatorParams())
         if estimator:
             self.estimator.set_params(estimator)
-        self.pilot = Pilot()
-        if gains:
-            self.pilot.set_gains(gains)
         self.link = ThrustLink()
         self.state: Any = None
         self.t = 0.0
-        self._next_pilot = self._next_exchange = 0.0
+        self._next_exchange = 0.0
         self.rows: list[tuple[float, ...]] = []
 
     def run(self, duration_s: float, log_period_s: float = 0.1, calib: list | None = None,
@@ -86,12 +82,7 @@ class Rig:
                     if calib is not None:
                         calib.append(msg)
                     self.state = self.estimator.update(msg)
-                    self.pilot.on_state(self.state, frame_t)
             self.t = self.world.t
-            if self.t >= self._next_pilot:
-                demand, _ = self.pilot.step(self.t)
-                self.link.on_demand(demand, self.t)
-                self._next_pilot += PILOT_PERIOD_S
             if self.t >= self._next_exchange:
                 raw = rovcom.encode_command(self.link.decide(self.t).command)
                 self.world.icb_exchange(raw)
