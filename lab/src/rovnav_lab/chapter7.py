@@ -32,7 +32,7 @@ from rovnav_estimator.core import Estimator
 from rovnav_estimator.params import EstimatorParams
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import ThrustLink
-from rovnav_lab.lockstep import EXCHANGE_PERIOD_S, TICK_S, RunOptions, run_mission
+from rovnav_lab.lockstep import TICK_S, RunOptions, run_mission
 from rovnav_lab.metrics import rms, wrap_pi
 from rovnav_pilot.mission import Mission, Waypoint, load_mission_file
 from rovnav_sim.config import SimConfig
@@ -88,7 +88,7 @@ class Rig:
                 self.world.icb_exchange(raw)
                 written = rovcom.decode_command(raw)
                 self.estimator.set_thrusters(written.port, written.starboard)
-                self._next_exchange += EXCHANGE_PERIOD_S
+                self._next_exchange += rovcom.EXCHANGE_S  # one RS-232 exchange
             if self.t >= next_log and self.state is not None:
                 tr, s = self.world.truth(), self.state
                 self.rows.append((self.t, tr["z_m"], tr["yaw_rad"], s.roll_rad, s.pitch_rad,
