@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.bootstrapped
 SRC_DIRS := $(wildcard libs/*/src services/*/src lab/src)
 PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt
 
-.PHONY: bootstrap up test test-fast lint typecheck bench firmware firmware-budget clean
+.PHONY: bootstrap up test test-fast lint typecheck bench bench-nav firmware firmware-budget clean
 
 bootstrap: $(STAMP)
 
@@ -41,6 +41,10 @@ typecheck: bootstrap
 
 bench: bootstrap
 	$(BIN)/python -m rovnav_lab.bench
+
+# Navigation benchmarks (BROAD: thesis filter vs ESKF vs VQF), one table per function.
+bench-nav: bootstrap
+	$(BIN)/python -m rovnav_lab.bench_nav
 
 firmware:
 	$(MAKE) -C firmware

@@ -162,6 +162,12 @@ class EstimatorState:
     speed_m_s: float = 0.0  # the surge speed the position estimate assumed
     calibrated: bool = False
     source_t: float = 0.0  # t of the navmodule sample this state came from
+    # The attitude filter's latest innovations y = z - h(x) and their variances diag(S): the
+    # accelerometer's specific force (BODY; zeros with the thesis filter) and the heading.
+    accel_innovation_m_s2: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    accel_innovation_var: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # (m/s^2)^2
+    heading_innovation_rad: float = 0.0
+    heading_innovation_var_rad2: float = 0.0
     extra: dict = field(default_factory=dict)
 
 

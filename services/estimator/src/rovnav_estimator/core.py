@@ -24,6 +24,7 @@ from rovnav.messages import EstimatorState, NavModuleSample
 from rovnav.protocol.frames import euler_rate_matrix, unwrap_to, wrap_pi
 from rovnav.protocol.pressure import depth_m
 
+from rovnav_estimator.attitude import EskfAttitude, make_attitude
 from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
 from rovnav_estimator.deadreckoning import PositionTracker
 from rovnav_estimator.model import (GRAVITY_M_S2, input_matrix, measurement_matrix,
@@ -37,6 +38,7 @@ class Estimator:
     def __init__(self, params: EstimatorParams):
         self.params = params
         self.kf = KalmanFilter(dim_x=6, dim_z=3, dim_u=3)
+        self.attitude: EskfAttitude | None = make_attitude(params)  # None: the thesis filter
         self.filter_ready = False
         self.calibrated = False
         self.position = PositionTracker()
@@ -50,6 +52,7 @@ class Estimator:
         self._roll_meas_rad = 0.0
         self._pitch_meas_rad = 0.0
         self._compass_used = False
+        self._eskf_yaw_rad = 0.0  # the ESKF's yaw, continuous (unwrapped)
         self._last_state: EstimatorState | None = None
 
     # --- inputs ------------------------------------------------------------------------------
@@ -122,7 +125,10 @@ class Estimator:
 
     def set_params(self, changes: dict) -> EstimatorParams:
         """Apply ``changes`` all-or-nothing; ConfigError (naming the key) changes nothing."""
+        before = self.params.attitude
         self.params = updated(self.params, normalize_changes(changes))
+        if self.params.attitude != before:
+            self._switch_attitude()
         return self.params
 
     def fix_position(self, x_m: float, y_m: float, sigma_m: float = 0.0) -> None:
@@ -138,7 +144,21 @@ class Estimator:
     # --- internals ---------------------------------------------------------------------------
     @property
     def yaw_rad(self) -> float:
-        return float(self.kf.x[4, 0]) if self.filter_ready else self._yaw_unfiltered_rad
+        if not self.filter_ready:
+            return self._yaw_unfiltered_rad
+        if self.attitude is not None:
+            return self._eskf_yaw_rad
+        return float(self.kf.x[4, 0])
+
+    def _switch_attitude(self) -> None:
+        """Another attitude filter selected: it starts from the current estimate."""
+        state = self._snapshot(self._last_t or 0.0)
+        self.attitude = make_attitude(self.params)
+        if self.filter_ready:
+            self.filter_ready = False
+            self._yaw_unfiltered_rad = state.yaw_rad
+            self._init_filter(Alignment(state.roll_rad, state.pitch_rad, state.yaw_rad,
+                                        list(state.gyro_bias_rad_s), None, 0, True))
 
     def _refuse(self, reason: str, t: float) -> EstimatorState:
         self.dropped[reason] += 1
@@ -176,6 +196,9 @@ class Estimator:
         bias_t = rates_to_tangent(a.gyro_bias_body_rad_s, a.roll_rad, a.pitch_rad)
         reference = self.yaw_rad
         yaw = reference if a.yaw_rad is None else unwrap_to(a.yaw_rad, reference)
+        if self.attitude is not None:
+            self.attitude.reset(a.roll_rad, a.pitch_rad, yaw, a.gyro_bias_body_rad_s)
+            self._eskf_yaw_rad = yaw
         # The thesis state b is added to the gyro rate, so it starts at minus the sensor bias.
         self.kf.x = np.array([[a.roll_rad], [-bias_t[0]], [a.pitch_rad], [-bias_t[1]],
                               [yaw], [-bias_t[2]]])
@@ -184,7 +207,21 @@ class Estimator:
         self._align_buffer = []
         self.filter_ready = True
 
+    def _eskf_step(self, att: EskfAttitude, sample: NavModuleSample, dt_s: float) -> None:
+        mag = sample.extra.get("mag_body") if sample.extra else None
+        heading = None
+        self._compass_used = False
+        if mag is None and sample.compass_fresh and heading_usable(sample):
+            heading = math.radians(sample.heading_deg)  # a new reading, not the held one
+            self._yaw_unfiltered_rad = unwrap_to(heading, self._yaw_unfiltered_rad)
+        att.step(sample.gyro_body_rad_s, sample.accel_body_m_s2, dt_s, heading, mag)
+        self._compass_used = att.heading_used
+        self._eskf_yaw_rad = unwrap_to(att.euler()[2], self._eskf_yaw_rad)  # continuous
+
     def _filter_step(self, sample: NavModuleSample, dt_s: float) -> None:
+        if self.attitude is not None:
+            self._eskf_step(self.attitude, sample, dt_s)
+            return
         p = self.params
         tau = p.bias_time_constant_s
         kf = self.kf
@@ -225,7 +262,16 @@ class Estimator:
 
     def _snapshot(self, t: float) -> EstimatorState:
         p = self.params
-        if self.filter_ready:
+        att = self.attitude
+        innovations = _thesis_innovations(self.kf, self._compass_used) if att is None else (
+            att.accel_innovation, att.accel_innovation_var, att.heading_innovation,
+            att.heading_innovation_var)
+        if self.filter_ready and att is not None:
+            roll, pitch, _ = att.euler()
+            yaw = self._eskf_yaw_rad
+            bias = list(att.b)
+            cov = att.covariance_diag()
+        elif self.filter_ready:
             x = self.kf.x[:, 0]
             roll, pitch, yaw = float(x[0]), float(x[2]), float(x[4])
             bias = [-float(x[1]), -float(x[3]), -float(x[5])]
@@ -244,6 +290,19 @@ class Estimator:
             position_sigma_m=self.position.sigma_m(k_dist, k_time),
             time_since_fix_s=self.position.time_since_fix_s,
             speed_m_s=self.speed_m_s, calibrated=self.calibrated, source_t=t,
+            accel_innovation_m_s2=list(innovations[0]), accel_innovation_var=list(innovations[1]),
+            heading_innovation_rad=innovations[2], heading_innovation_var_rad2=innovations[3],
             extra={"aligned": self.filter_ready, "compass_used": self._compass_used,
                    "samples_dropped": self.samples_dropped},
         )
+
+
+_NO_INNOVATION = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
+
+
+def _thesis_innovations(kf: KalmanFilter, compass_used: bool) -> tuple:
+    """The thesis filter's compass innovation y[2] and S[2, 2] (its tilt innovations are angles,
+    not the specific force, so the accelerometer fields stay zero)."""
+    if not compass_used:
+        return (*_NO_INNOVATION, 0.0, 0.0)
+    return (*_NO_INNOVATION, float(kf.y[2, 0]), float(kf.S[2, 2]))

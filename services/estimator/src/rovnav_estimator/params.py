@@ -43,6 +43,61 @@ class EstimatorParams:
         0.0, unit="m/s^2", min=0.0, max=100.0,
         help="skip the accelerometer roll/pitch update while | |f| - 9.81 | exceeds this (the "
              "vehicle is accelerating, eqs. 2.5/2.6 do not hold); 0 = always update (thesis)")
+    attitude: str = param(
+        "thesis", choices=("thesis", "eskf"),
+        help="attitude filter: 'thesis' = the 6-state Euler filter of thesis 5.4 (q_diag, "
+             "r_diag, ...); 'eskf' = quaternion error-state Kalman filter with gyro bias "
+             "(eskf_* parameters, noise per second), see attitude/eskf.py")
+    eskf_gyro_noise_rad_s_sqrt_hz: float = param(
+        1e-3, unit="rad/s/sqrt(Hz)", min=1e-7, max=1.0,
+        help="eskf: gyro white-noise density (ADIS16354 at 100 Hz, 4 taps: about 5e-4)")
+    eskf_gyro_bias_walk_rad_s2_sqrt_hz: float = param(
+        5e-5, unit="rad/s^2/sqrt(Hz)", min=0.0, max=1.0,
+        help="eskf: gyro bias random-walk density (ADIS16354 in-run 0.015 deg/s over ~300 s: 2e-5)")
+    eskf_accel_noise_m_s2_sqrt_hz: float = param(
+        0.5, unit="m/s^2/sqrt(Hz)", min=1e-6, max=100.0,
+        help="eskf: accelerometer noise density as a gravity sensor, including the vehicle's own "
+             "small accelerations (larger = slower tilt correction)")
+    eskf_accel_reject_m_s2: float = param(
+        1.5, unit="m/s^2", min=0.0, max=100.0,
+        help="eskf: skip the accelerometer while | |f| - 9.81 | exceeds this (translating)")
+    eskf_accel_gate_nis: float = param(
+        0.0, min=0.0, max=1e6,
+        help="eskf: skip an accelerometer update whose normalised innovation squared (3 dof) "
+             "exceeds this; 0 = no gate")
+    eskf_heading_noise_rad_sqrt_hz: float = param(
+        0.01, unit="rad/sqrt(Hz)", min=1e-6, max=10.0,
+        help="eskf: heading noise density (OS4000-T: 1.5 deg rms at 10 Hz is 0.008)")
+    eskf_heading_gate_nis: float = param(
+        16.0, min=0.0, max=1e6,
+        help="eskf: skip a heading whose normalised innovation squared (1 dof) exceeds this; "
+             "0 = no gate")
+    eskf_reject_max_s: float = param(
+        5.0, unit="s", min=0.0, max=3600.0,
+        help="eskf: after gating out a measurement kind this long, accept it again (re-converge "
+             "rather than lock a wrong estimate in)")
+    eskf_mag_norm_gate: float = param(
+        0.1, min=0.0, max=10.0,
+        help="eskf, raw magnetometer: disturbed when |B| differs from the reference by more "
+             "than this fraction")
+    eskf_mag_dip_gate_rad: float = param(
+        0.1745, unit="rad", min=0.0, max=3.1416,
+        help="eskf, raw magnetometer: disturbed when the dip angle differs from the reference "
+             "by more than this")
+    eskf_mag_learn_s: float = param(
+        1.0, unit="s", min=0.0, max=600.0,
+        help="eskf, raw magnetometer: the reference norm and dip are the mean over this long "
+             "after alignment (at rest)")
+    eskf_mag_new_field_s: float = param(
+        20.0, unit="s", min=0.0, max=3600.0,
+        help="eskf, raw magnetometer: a different but steady field becomes the reference "
+             "after this long")
+    eskf_p0_attitude_rad: float = param(
+        0.1, unit="rad", min=1e-6, max=3.2,
+        help="eskf: initial 1-sigma attitude error per axis after alignment")
+    eskf_p0_gyro_bias_rad_s: float = param(
+        0.01, unit="rad/s", min=1e-9, max=1.0,
+        help="eskf: initial 1-sigma gyro bias error per axis after alignment")
     surge_speed_m_s: float = param(
         1.0, unit="m/s", min=0.0, max=5.0,
         help="surge speed per unit of normalized surge (port + starboard)/2 (dead reckoning "

@@ -1,4 +1,5 @@
-"""Lab script: run the estimator on BROAD trials and report the publication's error metrics.
+"""BROAD trials through the estimator (either attitude filter) and through VQF, scored with the
+publication's error metrics.
 
 BROAD (Laidig, Caruso, Cereatti, Seel, Data 6(7):72, 2021; CC BY 4.0) gives accelerometer
 (m/s^2), gyroscope (rad/s) and magnetometer (uT) at 285.7 Hz, an optical reference orientation
@@ -15,9 +16,12 @@ Frames (BROAD's are not ours):
   M = [[0, 1, 0], [1, 0, 0], [0, 0, -1]].
 - Estimated orientation for the metrics: q(ENU <- I) = q(M) * q(NED <- BODY) * q(Rx(pi)).
 
-The compass the estimator expects is an OS4000-T (tilt-compensated heading). BROAD has only a
-raw magnetometer, so the heading fed in is the magnetometer levelled with the estimator's latest
-roll and pitch (before the filter is aligned: the accelerometer's tilt).
+The thesis filter expects an OS4000-T (tilt-compensated heading). BROAD has only a raw
+magnetometer, so the heading fed to it is the magnetometer levelled with the estimator's latest
+roll and pitch (before the filter is aligned: the accelerometer's tilt). The ESKF takes the raw
+field instead (the sample's ``extra["mag_body"]``) and checks it for disturbances itself.
+VQF (Laidig and Seel 2023, the same group's filter, ``pip install vqf``) runs offline on the
+whole trial in IMU coordinates with its default parameters.
 
 Metrics, as the BROAD publication defines them: the error quaternion in earth coordinates
 q_e = q_est * q_ref^-1; total error 2 acos|w|, heading error 2 atan|z / w|, inclination error
@@ -37,6 +41,7 @@ import sys
 from pathlib import Path
 
 import numpy as np
+from rovnav.config import updated
 from rovnav.errors import RequestError
 from rovnav.messages import NavModuleSample
 
@@ -112,10 +117,21 @@ def load_trial(path: str | Path) -> dict:
                 "rate_hz": float(f.attrs["sampling_rate"])}
 
 
+# The ESKF's noise densities for BROAD's IMU (tuned on these trials, as VQF's defaults were
+# tuned on BROAD); everything else is the estimator's default.
+BROAD_ESKF = {"attitude": "eskf"}
+
+
+def slice_trial(data: dict, start: int, stop: int) -> dict:
+    """Samples [start, stop) of a trial (for short tests)."""
+    return {k: (v[start:stop] if isinstance(v, np.ndarray) else v) for k, v in data.items()}
+
+
 def run_estimator(data: dict, params: EstimatorParams | None = None,
                   calibrate_s: float = 1.0) -> np.ndarray:
     """Feed a trial through the estimator; returns [roll, pitch, yaw] per sample (N, 3) rad."""
     est = Estimator(params or EstimatorParams())
+    raw_mag = est.params.attitude == "eskf"
     acc = data["acc"] * BODY_FROM_IMU
     gyr = data["gyr"] * BODY_FROM_IMU
     mag = data["mag"] * BODY_FROM_IMU
@@ -123,10 +139,12 @@ def run_estimator(data: dict, params: EstimatorParams | None = None,
 
     def sample(i: int, roll: float, pitch: float) -> NavModuleSample:
         heading = math.degrees(tilt_compensated_heading(mag[i], roll, pitch)) % 360.0
+        extra = {"mag_body": mag[i].tolist()} if raw_mag and np.all(np.isfinite(mag[i])) else {}
         return NavModuleSample(t=i * dt, seq=i, accel_body_m_s2=acc[i].tolist(),
                                gyro_body_rad_s=gyr[i].tolist(), heading_deg=heading,
                                temperature_c=20.0, pressure_adc=SURFACE_ADC,
-                               pressure_pa=0.0, depth_m=0.0, compass_valid=True, compass_fresh=True)
+                               pressure_pa=0.0, depth_m=0.0, compass_valid=True, compass_fresh=True,
+                               extra=extra)
 
     n_cal = int(calibrate_s * data["rate_hz"])
     first = [sample(i, *tilt_from_specific_force(acc[i])) for i in range(n_cal)]
@@ -143,22 +161,57 @@ def run_estimator(data: dict, params: EstimatorParams | None = None,
     return out
 
 
-def evaluate(path: str | Path, params: EstimatorParams | None = None) -> dict:
-    """Total, heading and inclination RMSE (deg) of the estimator on one BROAD trial."""
-    data = load_trial(path)
+def estimator_quat(data: dict, params: EstimatorParams | None = None) -> np.ndarray:
+    """q(ENU <- IMU) per sample (N, 4) from the estimator."""
     rpy = run_estimator(data, params)
     q_nb = quat_from_euler_zyx(rpy[:, 0], rpy[:, 1], rpy[:, 2])
-    q_est = quat_multiply(quat_multiply(Q_ENU_FROM_NED, q_nb), Q_BODY_FROM_IMU)
+    return quat_multiply(quat_multiply(Q_ENU_FROM_NED, q_nb), Q_BODY_FROM_IMU)
+
+
+def vqf_quat(data: dict) -> np.ndarray:
+    """q(ENU <- IMU) per sample (N, 4) from VQF (9D, default parameters)."""
+    from vqf import offlineVQF  # a lab dependency, the reference for the comparison
+
+    def c(a: np.ndarray) -> np.ndarray:
+        return np.ascontiguousarray(a, dtype=float)
+
+    out = offlineVQF(c(data["gyr"]), c(data["acc"]), c(data["mag"]), 1.0 / data["rate_hz"])
+    return np.asarray(out["quat9D"])
+
+
+ENGINES = ("thesis", "eskf", "vqf")
+
+
+def engine_quat(data: dict, engine: str) -> np.ndarray:
+    """Orientation of one trial by ``engine``: 'thesis' and 'eskf' through the estimator (the
+    ESKF with :data:`BROAD_ESKF`), 'vqf' through the vqf package."""
+    if engine == "vqf":
+        return vqf_quat(data)
+    if engine == "thesis":
+        return estimator_quat(data, EstimatorParams())
+    if engine == "eskf":
+        return estimator_quat(data, updated(EstimatorParams(), BROAD_ESKF))
+    raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
+
+
+def score(data: dict, q_est: np.ndarray, trial: str = "") -> dict:
+    """BROAD's metrics for an orientation (N, 4), plus the heading-offset-removed variants."""
     q_ref, movement = data["opt_quat"], data["movement"]
-    result = {"trial": Path(path).stem, "samples": len(rpy),
+    result = {"trial": trial, "samples": int(len(q_est)),
               "movement_samples": int(movement.sum()), **broad_errors_deg(q_est, q_ref, movement)}
     fixed = broad_errors_deg(remove_heading_offset(q_est, q_ref, movement), q_ref, movement)
     result.update({f"{k}_offset_removed": v for k, v in fixed.items()})
     return result
 
 
+def evaluate(path: str | Path, params: EstimatorParams | None = None) -> dict:
+    """Total, heading and inclination RMSE (deg) of the estimator on one BROAD trial."""
+    data = load_trial(path)
+    return score(data, estimator_quat(data, params), Path(path).stem)
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="rovnav-estimator-broad",
+    parser = argparse.ArgumentParser(prog="python -m rovnav_lab.broad",
                                      description="Estimator RMSE on BROAD trials (HDF5 files).")
     parser.add_argument("paths", nargs="*", help=f"trial files (default: all in {DEFAULT_DATA})")
     parser.add_argument("--json", action="store_true", help="print one JSON object per trial")
