@@ -10,6 +10,7 @@ from pathlib import Path
 from rovnav import config
 from rovnav.config import parse_set_args
 from rovnav.errors import RovnavError
+from rovnav_estimator.params import EstimatorParams
 from rovnav_lab.lockstep import RunOptions, run_mission
 from rovnav_lab.metrics import mission_metrics
 from rovnav_pilot.control import Gains
@@ -36,6 +37,9 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tether paid out (m)")
     run.add_argument("--gain", action="append", default=[], metavar="KEY=VALUE",
                      help="pilot gain change, repeatable (e.g. --gain guidance=ilos)")
+    run.add_argument("--estimator", action="append", default=[], metavar="KEY=VALUE",
+                     help="estimator parameter for the run, e.g. attitude=eskf (repeatable; "
+                          "lists comma-separated)")
     run.add_argument("--no-plots", action="store_true")
     return p
 
@@ -68,8 +72,11 @@ def main(argv: list[str] | None = None) -> int:
         changed = parse_set_args(args.gain)
         checked = config.load(Gains, overrides=changed)  # strings to typed values, ranges checked
         gains = {key: getattr(checked, key) for key in changed}
+        sets = parse_set_args(args.estimator)
+        estimator_checked = config.load(EstimatorParams, overrides=sets)
+        estimator = {key: getattr(estimator_checked, key) for key in sets}
         options = RunOptions(seed=args.seed, max_duration_s=args.max_duration, sim_overrides=sim,
-                             gains=gains)
+                             gains=gains, estimator_overrides=estimator)
         metrics = run_to_report(args.file, args.report, options, plots=not args.no_plots)
     except (RovnavError, OSError) as err:
         print(f"rovnav mission: {err}", file=sys.stderr)

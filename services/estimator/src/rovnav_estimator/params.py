@@ -54,6 +54,10 @@ class EstimatorParams:
     eskf_gyro_bias_walk_rad_s2_sqrt_hz: float = param(
         5e-5, unit="rad/s^2/sqrt(Hz)", min=0.0, max=1.0,
         help="eskf: gyro bias random-walk density (ADIS16354 in-run 0.015 deg/s over ~300 s: 2e-5)")
+    eskf_update_hz: float = param(
+        50.0, unit="Hz", min=0.1, max=10000.0,
+        help="eskf: rate of the Kalman filter step (P and the updates); the quaternion is "
+             "integrated at every sample, the measurements averaged in between")
     eskf_accel_noise_m_s2_sqrt_hz: float = param(
         0.5, unit="m/s^2/sqrt(Hz)", min=1e-6, max=100.0,
         help="eskf: accelerometer noise density as a gravity sensor, including the vehicle's own "
@@ -61,6 +65,10 @@ class EstimatorParams:
     eskf_accel_reject_m_s2: float = param(
         1.5, unit="m/s^2", min=0.0, max=100.0,
         help="eskf: skip the accelerometer while | |f| - 9.81 | exceeds this (translating)")
+    eskf_accel_dynamic_s: float = param(
+        1.0, unit="s", min=0.0, max=600.0,
+        help="eskf, adaptive R: the accelerometer's variance grows by A^2 times this, A^2 = "
+             "(|f| - 9.81)^2 held as a peak that decays over this long; 0 = fixed R")
     eskf_accel_gate_nis: float = param(
         0.0, min=0.0, max=1e6,
         help="eskf: skip an accelerometer update whose normalised innovation squared (3 dof) "
@@ -72,6 +80,11 @@ class EstimatorParams:
         16.0, min=0.0, max=1e6,
         help="eskf: skip a heading whose normalised innovation squared (1 dof) exceeds this; "
              "0 = no gate")
+    eskf_heading_updates_bias: bool = param(
+        True,
+        help="eskf: let heading measurements correct the gyro bias (on the ROV the compass is "
+             "the only yaw-bias information; off for magnetometers whose errors vary with "
+             "attitude)")
     eskf_reject_max_s: float = param(
         5.0, unit="s", min=0.0, max=3600.0,
         help="eskf: after gating out a measurement kind this long, accept it again (re-converge "

@@ -15,12 +15,18 @@ dT, so the behaviour does not depend on the sample rate:
 - heading (compass or levelled magnetometer) N_h (rad/sqrt(Hz)): R_h = N_h^2 / (time since the
   previous heading measurement)
 
-Measurements, each optional per step: the specific force (gravity direction; rejected while its
-norm is far from g or its innovation fails a chi-square gate), a heading (the OS4000-T gives a
-tilt-compensated heading, not a field), or a raw magnetometer vector whose field norm and dip
-angle are checked against a reference learned just after alignment (the vehicle at rest).
-Headings correct only the rotation about the vertical (H = e_z' R), so a wrong heading cannot
-tilt the estimate.
+Measurements, each optional per sample: the specific force (gravity direction; a sample is
+skipped while its norm is far from g, an update when its innovation fails a chi-square gate), a
+heading (the OS4000-T gives a tilt-compensated heading, not a field), or a raw magnetometer
+vector whose field norm and dip angle are checked against a reference learned just after
+alignment (the vehicle at rest). Headings correct only the rotation about the vertical
+(H = e_z' R), so a wrong heading cannot tilt the estimate.
+
+As inertial navigation systems do, the nominal quaternion is integrated at every IMU sample in
+plain floats, while the Kalman filter (P's propagation and the updates) runs at
+``eskf_update_hz``: between filter steps the accepted specific forces and levelled magnetometer
+fields are averaged in the T frame. With noise densities that is the same information (an
+average over dT has variance N^2 / dT) at a fraction of the cost.
 """
 
 from __future__ import annotations
@@ -96,18 +102,19 @@ class MagReference:
 
 
 class EskfAttitude:
-    """Quaternion attitude and gyro bias; ``predict`` per IMU sample, ``update_*`` when a
-    measurement comes. Angles out with :meth:`euler`; innovations of the latest updates in
-    ``accel_innovation``/``accel_innovation_var`` and ``heading_innovation``/``heading_innovation_var``."""
+    """Quaternion attitude and gyro bias. :meth:`step` per IMU sample; angles with :meth:`euler`.
+
+    After each filter update, ``accel_innovation`` (T frame, m/s^2: the averaged specific force
+    rotated to T, minus [0, 0, -g]) with ``accel_innovation_var`` (diag S) and
+    ``heading_innovation`` (rad) with ``heading_innovation_var`` (S) hold the innovations.
+    """
 
     def __init__(self, params: EstimatorParams):
         self.params = params
         self.q: quat.Quat = (1.0, 0.0, 0.0, 0.0)
         self.b = [0.0, 0.0, 0.0]
         self.P = np.zeros((6, 6))
-        self._F = np.eye(6)
         self._R: quat.Mat3 = quat.rotation_matrix(self.q)
-        self._heading_age_s = 0.0
         self.accel_innovation = [0.0, 0.0, 0.0]
         self.accel_innovation_var = [0.0, 0.0, 0.0]
         self.heading_innovation = 0.0
@@ -116,10 +123,7 @@ class EskfAttitude:
         self.heading_used = False
         self.mag_disturbed = False
         self.rejected = {"accel_norm": 0, "accel_gate": 0, "heading_gate": 0, "mag_disturbed": 0}
-        self._accel_reject_s = 0.0
-        self._heading_reject_s = 0.0
-        self.mag_reference = MagReference(params.eskf_mag_norm_gate, params.eskf_mag_dip_gate_rad,
-                                          params.eskf_mag_learn_s, params.eskf_mag_new_field_s)
+        self.reset(0.0, 0.0, 0.0, [0.0, 0.0, 0.0])
 
     # --- state -------------------------------------------------------------------------------
     def reset(self, roll_rad: float, pitch_rad: float, yaw_rad: float,
@@ -131,10 +135,22 @@ class EskfAttitude:
         self.b = [float(v) for v in gyro_bias_body_rad_s]
         a2, b2 = p.eskf_p0_attitude_rad ** 2, p.eskf_p0_gyro_bias_rad_s ** 2
         self.P = np.diag([a2, a2, a2, b2, b2, b2])
-        self._heading_age_s = 0.0
         self._accel_reject_s = self._heading_reject_s = 0.0
         self.mag_reference = MagReference(p.eskf_mag_norm_gate, p.eskf_mag_dip_gate_rad,
                                           p.eskf_mag_learn_s, p.eskf_mag_new_field_s)
+        self._heading_age_s = 0.0
+        self._dyn_m2_s4 = 0.0
+        self._clear_interval()
+
+    def _clear_interval(self) -> None:
+        self._dq: quat.Quat = (1.0, 0.0, 0.0, 0.0)  # BODY rotation since the last filter step
+        self._interval_s = 0.0
+        self._f_sum = [0.0, 0.0, 0.0]  # accepted specific forces in T, and their time
+        self._f_s = 0.0
+        self._m_sum = [0.0, 0.0, 0.0]  # undisturbed levelled fields in T, and their time
+        self._m_s = 0.0
+        self._heading_y: float | None = None  # latest compass innovation, and its interval
+        self._heading_y_age_s = 0.0
 
     def euler(self) -> tuple[float, float, float]:
         """(roll, pitch, yaw) rad, zyx; yaw in (-pi, pi]."""
@@ -145,83 +161,51 @@ class EskfAttitude:
         d = self.P.diagonal()
         return [float(d[0]), float(d[3]), float(d[1]), float(d[4]), float(d[2]), float(d[5])]
 
-    # --- predict -----------------------------------------------------------------------------
-    def predict(self, gyro_body_rad_s: list[float], dt_s: float) -> None:
-        """Integrate one gyro sample over ``dt_s`` (the rate held constant over the step)."""
-        self._heading_age_s += dt_s
+    # --- per IMU sample ----------------------------------------------------------------------
+    def step(self, gyro_body_rad_s: list[float], accel_body_m_s2: list[float], dt_s: float,
+             heading_rad: float | None = None, mag_body: list[float] | None = None) -> None:
+        """One IMU sample over ``dt_s``; ``heading_rad`` a fresh compass reading (0 north,
+        clockwise), ``mag_body`` a raw field (BODY, any unit). A filter step runs when
+        ``1 / eskf_update_hz`` has passed."""
         self.accel_used = self.heading_used = False
-        if dt_s <= 0.0:
-            return
-        p = self.params
-        b = self.b
-        wx, wy, wz = ((gyro_body_rad_s[0] - b[0]) * dt_s, (gyro_body_rad_s[1] - b[1]) * dt_s,
-                      (gyro_body_rad_s[2] - b[2]) * dt_s)
-        dq = quat.from_rotation_vector(wx, wy, wz)
-        # q <- q ⊗ q{(omega_m - b) dT}
-        self.q = quat.normalized(quat.multiply(self.q, dq))
-        self._R = quat.rotation_matrix(self.q)
-        # F = [[R{(omega_m - b) dT}', -I dT], [0, I]]
-        r = quat.rotation_matrix(dq)
-        F = self._F
-        F[:3, :3] = ((r[0], r[3], r[6]), (r[1], r[4], r[7]), (r[2], r[5], r[8]))
-        F[0, 3] = F[1, 4] = F[2, 5] = -dt_s
-        # P = F P F' + Q,  Q = diag(N_g^2 dT I, N_b^2 dT I)
-        P = F @ self.P @ F.T
-        qg = p.eskf_gyro_noise_rad_s_sqrt_hz ** 2 * dt_s
-        qb = p.eskf_gyro_bias_walk_rad_s2_sqrt_hz ** 2 * dt_s
-        P[0, 0] += qg
-        P[1, 1] += qg
-        P[2, 2] += qg
-        P[3, 3] += qb
-        P[4, 4] += qb
-        P[5, 5] += qb
-        self.P = P
-
-    # --- updates -----------------------------------------------------------------------------
-    def update_accel(self, accel_body_m_s2: list[float], dt_s: float) -> bool:
-        """Correct tilt with one specific-force sample (m/s^2, BODY); False if rejected."""
-        p = self.params
+        if dt_s > 0.0:
+            b = self.b
+            dq = quat.from_rotation_vector((gyro_body_rad_s[0] - b[0]) * dt_s,
+                                           (gyro_body_rad_s[1] - b[1]) * dt_s,
+                                           (gyro_body_rad_s[2] - b[2]) * dt_s)
+            # q <- q ⊗ q{(omega_m - b) dT}
+            self.q = quat.normalized(quat.multiply(self.q, dq))
+            self._dq = quat.multiply(self._dq, dq)
+            self._R = quat.rotation_matrix(self.q)
+            self._interval_s += dt_s
+            self._heading_age_s += dt_s
+        R = self._R
         fx, fy, fz = accel_body_m_s2
-        if abs(math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2) > p.eskf_accel_reject_m_s2:
+        excess = math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2
+        # The vehicle's own acceleration, as a peak of (|f| - g)^2 that decays with
+        # eskf_accel_dynamic_s: it raises the accelerometer's R for a while after any shaking.
+        tau = self.params.eskf_accel_dynamic_s
+        if tau > 0.0:
+            self._dyn_m2_s4 = max(excess * excess, self._dyn_m2_s4 * (1.0 - min(1.0, dt_s / tau)))
+        if abs(excess) > self.params.eskf_accel_reject_m_s2:
             self.rejected["accel_norm"] += 1  # translating: the reading is not gravity
             self._accel_reject_s += dt_s
-            return False
-        R = self._R
-        # h(x) = R' [0, 0, -g]: specific force at rest; y = z - h(x)
-        hx, hy, hz = -GRAVITY_M_S2 * R[6], -GRAVITY_M_S2 * R[7], -GRAVITY_M_S2 * R[8]
-        y = np.array([fx - hx, fy - hy, fz - hz])
-        # H = [[h]x, 0]: R_true' = (I - [dtheta]x) R', so dh = [h]x dtheta
-        Ht = np.array(((0.0, -hz, hy), (hz, 0.0, -hx), (-hy, hx, 0.0)))
-        H = np.zeros((3, 6))
-        H[:, :3] = Ht
-        r = p.eskf_accel_noise_m_s2_sqrt_hz ** 2 / max(dt_s, 1e-4)
-        # S = H P H' + R ;  K = P H' S^-1
-        PHt = self.P[:, :3] @ Ht.T
-        S = Ht @ PHt[:3] + r * np.eye(3)
-        S_inv = np.linalg.inv(S)
-        nis = float(y @ S_inv @ y)
-        self.accel_innovation = [float(v) for v in y]
-        self.accel_innovation_var = [float(S[0, 0]), float(S[1, 1]), float(S[2, 2])]
-        if 0.0 < p.eskf_accel_gate_nis < nis and self._accel_reject_s < p.eskf_reject_max_s:
-            self.rejected["accel_gate"] += 1
-            self._accel_reject_s += dt_s
-            return False
-        self._accel_reject_s = 0.0
-        K = PHt @ S_inv
-        self._correct(K, H, y, r * (K @ K.T))
-        self.accel_used = True
-        return True
+        else:
+            f = self._f_sum
+            f[0] += (R[0] * fx + R[1] * fy + R[2] * fz) * dt_s
+            f[1] += (R[3] * fx + R[4] * fy + R[5] * fz) * dt_s
+            f[2] += (R[6] * fx + R[7] * fy + R[8] * fz) * dt_s
+            self._f_s += dt_s
+        if mag_body is not None:
+            self._add_mag(mag_body, dt_s)
+        elif heading_rad is not None:
+            yaw = math.atan2(R[3], R[0])
+            self._heading_y = _wrap_pi(heading_rad - yaw)
+            self._heading_y_age_s, self._heading_age_s = self._heading_age_s, 0.0
+        if self._interval_s * self.params.eskf_update_hz >= 1.0:
+            self._filter_step()
 
-    def update_heading(self, heading_rad: float) -> bool:
-        """Correct the rotation about the vertical with a tilt-compensated heading (rad, 0 north,
-        clockwise: the OS4000-T's), False if it fails the gate."""
-        yaw = math.atan2(self._R[3], self._R[0])
-        age, self._heading_age_s = self._heading_age_s, 0.0
-        return self._heading_update(_wrap_pi(heading_rad - yaw), age)
-
-    def update_mag(self, mag_body: list[float]) -> bool:
-        """Correct heading with a raw magnetometer vector (BODY, any unit), levelled with the
-        current attitude; False when the field is disturbed (norm or dip) or fails the gate."""
+    def _add_mag(self, mag_body: list[float], dt_s: float) -> None:
         R = self._R
         mx, my, mz = mag_body
         nx = R[0] * mx + R[1] * my + R[2] * mz
@@ -230,24 +214,89 @@ class EskfAttitude:
         horizontal = math.hypot(nx, ny)
         norm = math.sqrt(horizontal * horizontal + nz * nz)
         if not norm > 0.0:
-            return False
-        age, self._heading_age_s = self._heading_age_s, 0.0
-        undisturbed = self.mag_reference.observe(norm, math.atan2(nz, horizontal), age)
+            return
+        undisturbed = self.mag_reference.observe(norm, math.atan2(nz, horizontal), dt_s)
         self.mag_disturbed = not undisturbed
         if not undisturbed:
             self.rejected["mag_disturbed"] += 1
-            return False
-        # The levelled field points to magnetic north: the heading error is minus its azimuth.
-        return self._heading_update(_wrap_pi(-math.atan2(ny, nx)), age)
+            return
+        # as unit vectors, so a field that varies in strength is averaged by direction
+        m = self._m_sum
+        m[0] += nx / norm * dt_s
+        m[1] += ny / norm * dt_s
+        self._m_s += dt_s
 
-    def _heading_update(self, y: float, age_s: float) -> bool:
-        """y = heading innovation (rad); age_s = time since the previous heading reading."""
+    # --- filter step -------------------------------------------------------------------------
+    def _filter_step(self) -> None:
+        p = self.params
+        dt = self._interval_s
+        # F = [[dR', -dT (I + dR') / 2], [0, I]]  (dR: the BODY rotation over the interval;
+        # the bias term at the interval's midpoint)
+        r = quat.rotation_matrix(self._dq)
+        F = np.eye(6)
+        F[:3, :3] = ((r[0], r[3], r[6]), (r[1], r[4], r[7]), (r[2], r[5], r[8]))
+        F[:3, 3:] = -0.5 * dt * (F[:3, :3] + _I6[:3, :3])
+        # P = F P F' + Q,  Q = diag(N_g^2 dT I, N_b^2 dT I)
+        P = F @ self.P @ F.T
+        qg = p.eskf_gyro_noise_rad_s_sqrt_hz ** 2 * dt
+        qb = p.eskf_gyro_bias_walk_rad_s2_sqrt_hz ** 2 * dt
+        P[0, 0] += qg
+        P[1, 1] += qg
+        P[2, 2] += qg
+        P[3, 3] += qb
+        P[4, 4] += qb
+        P[5, 5] += qb
+        self.P = P
+        if self._f_s > 0.0:
+            self._accel_update()
+        if self._m_s > 0.0:
+            m = self._m_sum
+            self._heading_update(_wrap_pi(-math.atan2(m[1], m[0])), self._m_s)
+        elif self._heading_y is not None:
+            self._heading_update(self._heading_y, self._heading_y_age_s)
+        self._clear_interval()
+
+    def _accel_update(self) -> None:
+        p = self.params
+        R = self._R
+        w = 1.0 / self._f_s
+        vx, vy, vz = self._f_sum[0] * w, self._f_sum[1] * w, self._f_sum[2] * w
+        # z = mean(R f_b) ;  h(x) = [0, 0, -g] ;  y = z - h(x)
+        y = np.array((vx, vy, vz + GRAVITY_M_S2))
+        # R_true f = (I + [R dtheta]x) R f  =>  z = h + [z]x R dtheta:  H = [[z]x R, 0]
+        Ht = np.array(((0.0, -vz, vy), (vz, 0.0, -vx), (-vy, vx, 0.0))) @ np.array(R).reshape(3, 3)
+        # The mean over f_s seconds of white noise N_a^2 plus the vehicle's own acceleration
+        # A^2 correlated over tau: R = (N_a^2 + A^2 tau) / f_s (adaptive R)
+        r = (p.eskf_accel_noise_m_s2_sqrt_hz ** 2 + self._dyn_m2_s4 * p.eskf_accel_dynamic_s) / self._f_s
+        # S = H P H' + R ;  K = P H' S^-1
+        PHt = self.P[:, :3] @ Ht.T
+        S = Ht @ PHt[:3]
+        S[0, 0] += r
+        S[1, 1] += r
+        S[2, 2] += r
+        S_inv = np.linalg.inv(S)
+        nis = float(y @ S_inv @ y)
+        self.accel_innovation = [float(v) for v in y]
+        self.accel_innovation_var = [float(S[0, 0]), float(S[1, 1]), float(S[2, 2])]
+        if 0.0 < p.eskf_accel_gate_nis < nis and self._accel_reject_s < p.eskf_reject_max_s:
+            self.rejected["accel_gate"] += 1
+            self._accel_reject_s += self._interval_s
+            return
+        self._accel_reject_s = 0.0
+        K = PHt @ S_inv
+        H = np.zeros((3, 6))
+        H[:, :3] = Ht
+        self._correct(K, H, y, r * (K @ K.T))
+        self.accel_used = True
+
+    def _heading_update(self, y: float, age_s: float) -> None:
+        """y = heading innovation (rad), standing for the ``age_s`` since the previous one."""
         p = self.params
         R = self._R
         # A reading stands for the interval since the previous one (a density over that
         # interval), but after a gap one reading is not worth more than about a second of them.
         age = min(max(age_s, 1e-4), 1.0)
-        # H = [e_z' R, 0]: a small BODY-frame rotation dtheta turns the vertical by (R dtheta)_z
+        # H = [e_z' R, 0]: a small BODY-frame rotation dtheta turns about the vertical by (R dtheta)_z
         h = np.array((R[6], R[7], R[8]))
         r = p.eskf_heading_noise_rad_sqrt_hz ** 2 / age
         # S = H P H' + R  (scalar) ;  K = P H' / S
@@ -258,14 +307,18 @@ class EskfAttitude:
         if 0.0 < p.eskf_heading_gate_nis < nis and self._heading_reject_s < p.eskf_reject_max_s:
             self.rejected["heading_gate"] += 1
             self._heading_reject_s += age
-            return False
+            return
         self._heading_reject_s = 0.0
         K = (PHt / S).reshape(6, 1)
+        if not p.eskf_heading_updates_bias:
+            # A heading with slowly varying errors (a magnetometer's residual iron, seen from
+            # ever-changing attitudes) would teach the bias, and through it the tilt, its
+            # errors. Zero gain on the bias is still a valid update: Joseph form holds for any K.
+            K[3:] = 0.0
         H = np.zeros((1, 6))
         H[0, :3] = h
         self._correct(K, H, np.array([y]), r * (K @ K.T))
         self.heading_used = True
-        return True
 
     def _correct(self, K: np.ndarray, H: np.ndarray, y: np.ndarray, KRKt: np.ndarray) -> None:
         # x = K y ;  P = (I - K H) P (I - K H)' + K R K'  (Joseph form)
@@ -280,14 +333,3 @@ class EskfAttitude:
         b[0] += float(x[3])
         b[1] += float(x[4])
         b[2] += float(x[5])
-
-    def step(self, gyro_body_rad_s: list[float], accel_body_m_s2: list[float], dt_s: float,
-             heading_rad: float | None = None, mag_body: list[float] | None = None) -> None:
-        """One IMU sample: predict, tilt from the accelerometer, then the magnetometer if given,
-        else the heading if given (a fresh compass reading)."""
-        self.predict(gyro_body_rad_s, dt_s)
-        self.update_accel(accel_body_m_s2, dt_s)
-        if mag_body is not None:
-            self.update_mag(mag_body)
-        elif heading_rad is not None:
-            self.update_heading(heading_rad)
