@@ -1,4 +1,5 @@
-"""The filter on real IMU data: one BROAD trial (accelerometer, gyro, magnetometer, mocap truth)."""
+"""The attitude filters on real IMU data: a slice of one BROAD trial (accelerometer, gyro,
+magnetometer, optical truth), scored with BROAD's metric."""
 
 from __future__ import annotations
 
@@ -6,23 +7,51 @@ from pathlib import Path
 
 import pytest
 
-pytest.importorskip("h5py")
+from rovnav_lab import bench_nav, broad
 
-from rovnav_estimator.broad_eval import evaluate  # noqa: E402
-
-TRIAL = Path("/work/shared/data/broad/02_undisturbed_slow_rotation_B.hdf5")
-MADGWICK_TUNED_TOTAL_DEG = 4.96  # BROAD case study, average over all 39 trials
+TRIAL = Path(broad.DEFAULT_DATA) / "02_undisturbed_slow_rotation_B.hdf5"
+pytestmark = pytest.mark.skipif(not TRIAL.exists(), reason="BROAD data not available")
 
 
-@pytest.mark.skipif(not TRIAL.exists(), reason="BROAD data not available")
-def test_slow_rotation_trial_with_thesis_tuning():
-    r = evaluate(TRIAL)
-    print(f"\n{r['trial']}: total {r['total_rmse_deg']:.2f} deg, heading {r['heading_rmse_deg']:.2f} deg, "
-          f"inclination {r['inclination_rmse_deg']:.2f} deg over {r['movement_samples']} movement samples "
-          f"(tuned Madgwick over all trials: {MADGWICK_TUNED_TOTAL_DEG} deg)")
-    # Measured 8.9 / 8.2 / 3.5 deg with the thesis's tuning; a frame or sign mistake gives tens
-    # of degrees, so these bounds catch regressions without pinning the exact value.
-    assert r["total_rmse_deg"] < 12.0
-    assert r["inclination_rmse_deg"] < 6.0
-    assert r["heading_rmse_deg"] < 11.0
-    assert r["movement_samples"] > 10_000
+@pytest.fixture(scope="module")
+def slice_02() -> dict:
+    data = broad.load_trial(TRIAL)
+    # 30 s at rest, then 45 s of slow rotations
+    return broad.slice_trial(data, 0, int(75 * data["rate_hz"]))
+
+
+def test_slice_has_movement(slice_02):
+    assert slice_02["movement"].sum() > 5_000
+
+
+@pytest.mark.parametrize("engine, bound_deg", [
+    # Measured on this slice: thesis 5.3, eskf 1.1, vqf 0.9 deg. A frame or sign mistake gives
+    # tens of degrees; the thesis filter's bound catches a regression of its own tuning.
+    ("thesis", 8.0), ("eskf", 2.0), ("vqf", 2.0)])
+def test_total_rmse_on_a_slice(slice_02, engine, bound_deg):
+    r = broad.score(slice_02, broad.engine_quat(slice_02, engine))
+    print(f"\n{engine}: total {r['total_rmse_deg']:.2f}, heading {r['heading_rmse_deg']:.2f}, "
+          f"inclination {r['inclination_rmse_deg']:.2f} deg")
+    assert r["total_rmse_deg"] < bound_deg
+
+
+def test_eskf_beats_the_thesis_filter_on_the_slice(slice_02):
+    thesis = broad.score(slice_02, broad.engine_quat(slice_02, "thesis"))["total_rmse_deg"]
+    eskf = broad.score(slice_02, broad.engine_quat(slice_02, "eskf"))["total_rmse_deg"]
+    assert eskf < 0.5 * thesis
+
+
+def test_bench_table_prints_every_engine(tmp_path, capsys):
+    short = tmp_path / "short.hdf5"
+    import h5py
+
+    with h5py.File(TRIAL, "r") as src, h5py.File(short, "w") as dst:
+        n = int(40 * src.attrs["sampling_rate"])
+        for key in ("imu_acc", "imu_gyr", "imu_mag", "movement", "opt_quat"):
+            dst[key] = src[key][:n]
+        dst.attrs["sampling_rate"] = src.attrs["sampling_rate"]
+    assert bench_nav.main(["--table", "broad", "--broad", str(short)]) == 0
+    out = capsys.readouterr().out
+    assert "short" in out and "mean" in out
+    for engine in broad.ENGINES:
+        assert engine in out

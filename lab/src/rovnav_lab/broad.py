@@ -119,7 +119,12 @@ def load_trial(path: str | Path) -> dict:
 
 # The ESKF's noise densities for BROAD's IMU (tuned on these trials, as VQF's defaults were
 # tuned on BROAD); everything else is the estimator's default.
-BROAD_ESKF = {"attitude": "eskf"}
+# BROAD's hand-held motions are violent (3-8 g, 25 rad/s): the specific force is averaged in the
+# T frame over 3 s before each accelerometer update, where the translations' accelerations
+# cancel (mean = change of velocity / 3 s), instead of the per-sample norm test the ROV uses.
+BROAD_ESKF = {"attitude": "eskf", "eskf_accel_noise_m_s2_sqrt_hz": 0.15,
+              "eskf_accel_window_s": 3.0, "eskf_accel_dynamic_s": 0.0,
+              "eskf_accel_reject_m_s2": 100.0}
 
 
 def slice_trial(data: dict, start: int, stop: int) -> dict:

@@ -114,8 +114,8 @@ def test_rejects_a_3_g_translation():
                heading_rad=truth.heading() if i % 10 == 0 else None)
         assert tilt_error_deg(f, truth) < 0.5
     assert f.rejected["accel_norm"] >= 199
-    # Without the norm test the same push tilts the estimate by degrees.
-    g = eskf(eskf_accel_reject_m_s2=100.0)
+    # Without the norm test and the adaptive R the same push tilts the estimate by degrees.
+    g = eskf(eskf_accel_reject_m_s2=100.0, eskf_accel_dynamic_s=0.0)
     g.reset(0.0, 0.0, 0.0, [0.0] * 3)
     for _ in range(int(2.0 * RATE_HZ)):
         g.step(truth.gyro(), truth.accel((3 * G, 0.0, 0.0)), DT)
@@ -143,6 +143,17 @@ def test_detects_a_magnetic_disturbance_and_keeps_the_heading():
     for _ in range(int(5.0 * RATE_HZ)):
         g.step(truth.gyro(), truth.accel(), DT, mag_body=truth.mag((0.0, -30.0, 0.0)))
     assert abs(math.degrees(g.euler()[2] - truth.euler()[2])) > 10.0
+
+
+def test_adaptive_r_alone_limits_the_tilt_of_a_3_g_push():
+    truth = Truth(seed=3)
+    f = eskf(eskf_accel_reject_m_s2=100.0)  # no norm test: only R grows with (|f| - g)^2
+    f.reset(0.0, 0.0, 0.0, [0.0] * 3)
+    run(f, truth, 5.0)
+    for _ in range(int(2.0 * RATE_HZ)):
+        truth.step()
+        f.step(truth.gyro(), truth.accel((3 * G, 0.0, 0.0)), DT)
+    assert tilt_error_deg(f, truth) < 1.0
 
 
 def test_estimates_a_known_gyro_bias():

@@ -65,6 +65,11 @@ class EstimatorParams:
     eskf_accel_reject_m_s2: float = param(
         1.5, unit="m/s^2", min=0.0, max=100.0,
         help="eskf: skip the accelerometer while | |f| - 9.81 | exceeds this (translating)")
+    eskf_accel_window_s: float = param(
+        0.0, unit="s", min=0.0, max=60.0,
+        help="eskf: average the specific force in the T frame over this long before one "
+             "accelerometer update (0 = every filter step); the vehicle's own accelerations "
+             "average out over a window (mean = change of velocity / window)")
     eskf_accel_dynamic_s: float = param(
         1.0, unit="s", min=0.0, max=600.0,
         help="eskf, adaptive R: the accelerometer's variance grows by A^2 times this, A^2 = "

@@ -140,13 +140,17 @@ class EskfAttitude:
                                           p.eskf_mag_learn_s, p.eskf_mag_new_field_s)
         self._heading_age_s = 0.0
         self._dyn_m2_s4 = 0.0
+        self._clear_accel()
         self._clear_interval()
+
+    def _clear_accel(self) -> None:
+        self._f_sum = [0.0, 0.0, 0.0]  # accepted specific forces in T, and their time
+        self._f_s = 0.0
+        self._f_window_s = 0.0
 
     def _clear_interval(self) -> None:
         self._dq: quat.Quat = (1.0, 0.0, 0.0, 0.0)  # BODY rotation since the last filter step
         self._interval_s = 0.0
-        self._f_sum = [0.0, 0.0, 0.0]  # accepted specific forces in T, and their time
-        self._f_s = 0.0
         self._m_sum = [0.0, 0.0, 0.0]  # undisturbed levelled fields in T, and their time
         self._m_s = 0.0
         self._heading_y: float | None = None  # latest compass innovation, and its interval
@@ -179,6 +183,7 @@ class EskfAttitude:
             self._R = quat.rotation_matrix(self.q)
             self._interval_s += dt_s
             self._heading_age_s += dt_s
+            self._f_window_s += dt_s
         R = self._R
         fx, fy, fz = accel_body_m_s2
         excess = math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2
@@ -247,8 +252,10 @@ class EskfAttitude:
         P[4, 4] += qb
         P[5, 5] += qb
         self.P = P
-        if self._f_s > 0.0:
-            self._accel_update()
+        if self._f_window_s >= p.eskf_accel_window_s:
+            if self._f_s > 0.0:
+                self._accel_update()
+            self._clear_accel()
         if self._m_s > 0.0:
             m = self._m_sum
             self._heading_update(_wrap_pi(-math.atan2(m[1], m[0])), self._m_s)
