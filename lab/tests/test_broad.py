@@ -25,7 +25,7 @@ def test_slice_has_movement(slice_02):
 
 
 @pytest.mark.parametrize("engine, bound_deg", [
-    # Measured on this slice: thesis 5.3, eskf 1.1, vqf 0.9 deg. A frame or sign mistake gives
+    # Measured on this slice: thesis 5.2, eskf 1.2, vqf 1.1 deg. A frame or sign mistake gives
     # tens of degrees; the thesis filter's bound catches a regression of its own tuning.
     ("thesis", 8.0), ("eskf", 2.0), ("vqf", 2.0)])
 def test_total_rmse_on_a_slice(slice_02, engine, bound_deg):
@@ -46,7 +46,7 @@ def test_bench_table_prints_every_engine(tmp_path, capsys):
     import h5py
 
     with h5py.File(TRIAL, "r") as src, h5py.File(short, "w") as dst:
-        n = int(40 * src.attrs["sampling_rate"])
+        n = int(45 * src.attrs["sampling_rate"])
         for key in ("imu_acc", "imu_gyr", "imu_mag", "movement", "opt_quat"):
             dst[key] = src[key][:n]
         dst.attrs["sampling_rate"] = src.attrs["sampling_rate"]
