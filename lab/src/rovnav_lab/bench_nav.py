@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import glob
 import sys
-import time
 from collections.abc import Callable
 from pathlib import Path
 
@@ -28,9 +27,9 @@ def broad_table(paths: list[str], engines: tuple[str, ...] = broad.ENGINES) -> l
         data = broad.load_trial(path)
         row: dict = {"trial": Path(path).stem}
         for engine in engines:
-            start = time.process_time()
-            q = broad.engine_quat(data, engine)
-            row[f"{engine}_us"] = 1e6 * (time.process_time() - start) / len(q)
+            stats: dict = {}
+            q = broad.engine_quat(data, engine, stats)
+            row[f"{engine}_us"] = stats["update_us"]
             row[engine] = broad.score(data, q)["total_rmse_deg"]
         rows.append(row)
     return rows
@@ -43,10 +42,11 @@ def print_broad_table(rows: list[dict], engines: tuple[str, ...] = broad.ENGINES
         print(f"{r['trial']:<48}" + "".join(f"{r[e]:10.2f}" for e in engines))
     if rows:
         print(f"{'mean':<48}" + "".join(f"{np.mean([r[e] for r in rows]):10.2f}" for e in engines))
-        print(f"{'CPU us per sample (whole Estimator.update)':<48}"
-              + "".join(f"{np.mean([r[e + '_us'] for r in rows]):10.1f}" for e in engines))
-    print("(vqf: the reference, offline C++; thesis and eskf: the estimator in Python, "
-          "per sample including EstimatorState)")
+        print(f"{'CPU us per sample (median of trials)':<48}"
+              + "".join(f"{np.median([r[e + '_us'] for r in rows]):10.1f}" for e in engines))
+    print("(vqf: the reference, offline, C++; thesis and eskf: Estimator.update in Python, "
+          "the whole update including its EstimatorState; the ESKF runs with the BROAD "
+          "tuning of rovnav_lab.broad.BROAD_ESKF)")
 
 
 def _broad(args: argparse.Namespace) -> None:

@@ -38,6 +38,7 @@ import glob
 import json
 import math
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -133,8 +134,9 @@ def slice_trial(data: dict, start: int, stop: int) -> dict:
 
 
 def run_estimator(data: dict, params: EstimatorParams | None = None,
-                  calibrate_s: float = 1.0) -> np.ndarray:
-    """Feed a trial through the estimator; returns [roll, pitch, yaw] per sample (N, 3) rad."""
+                  calibrate_s: float = 1.0, stats: dict | None = None) -> np.ndarray:
+    """Feed a trial through the estimator; returns [roll, pitch, yaw] per sample (N, 3) rad.
+    ``stats``, if given, receives ``update_us``: CPU time per ``Estimator.update`` call."""
     est = Estimator(params or EstimatorParams())
     raw_mag = est.params.attitude == "eskf"
     acc = data["acc"] * BODY_FROM_IMU
@@ -159,16 +161,29 @@ def run_estimator(data: dict, params: EstimatorParams | None = None,
         pass
     out = np.zeros((len(acc), 3))
     roll, pitch = tilt_from_specific_force(acc[0])
+    start = time.process_time()
     for i in range(len(acc)):
         st = est.update(sample(i, roll, pitch))
         roll, pitch = st.roll_rad, st.pitch_rad
         out[i] = (st.roll_rad, st.pitch_rad, st.yaw_rad)
+    spent = time.process_time() - start
+    if stats is not None:
+        # CPU time of the updates: the loop's, minus that of building the same samples and
+        # storing the same rows again (a clock read per update would cost more than one here)
+        start = time.process_time()
+        prev = np.vstack([out[:1], out[:-1]])
+        scratch = np.zeros_like(out)
+        for i in range(len(acc)):
+            sample(i, float(prev[i, 0]), float(prev[i, 1]))
+            scratch[i] = (prev[i, 0], prev[i, 1], prev[i, 2])
+        stats["update_us"] = 1e6 * (spent - (time.process_time() - start)) / max(1, len(acc))
     return out
 
 
-def estimator_quat(data: dict, params: EstimatorParams | None = None) -> np.ndarray:
-    """q(ENU <- IMU) per sample (N, 4) from the estimator."""
-    rpy = run_estimator(data, params)
+def estimator_quat(data: dict, params: EstimatorParams | None = None,
+                   stats: dict | None = None) -> np.ndarray:
+    """q(ENU <- IMU) per sample (N, 4) from the estimator (``stats``: see run_estimator)."""
+    rpy = run_estimator(data, params, stats=stats)
     q_nb = quat_from_euler_zyx(rpy[:, 0], rpy[:, 1], rpy[:, 2])
     return quat_multiply(quat_multiply(Q_ENU_FROM_NED, q_nb), Q_BODY_FROM_IMU)
 
@@ -187,15 +202,20 @@ def vqf_quat(data: dict) -> np.ndarray:
 ENGINES = ("thesis", "eskf", "vqf")
 
 
-def engine_quat(data: dict, engine: str) -> np.ndarray:
+def engine_quat(data: dict, engine: str, stats: dict | None = None) -> np.ndarray:
     """Orientation of one trial by ``engine``: 'thesis' and 'eskf' through the estimator (the
-    ESKF with :data:`BROAD_ESKF`), 'vqf' through the vqf package."""
+    ESKF with :data:`BROAD_ESKF`), 'vqf' through the vqf package. ``stats`` receives
+    ``update_us``, CPU time per sample."""
     if engine == "vqf":
-        return vqf_quat(data)
+        start = time.process_time()
+        q = vqf_quat(data)
+        if stats is not None:
+            stats["update_us"] = 1e6 * (time.process_time() - start) / max(1, len(q))
+        return q
     if engine == "thesis":
-        return estimator_quat(data, EstimatorParams())
+        return estimator_quat(data, EstimatorParams(), stats)
     if engine == "eskf":
-        return estimator_quat(data, updated(EstimatorParams(), BROAD_ESKF))
+        return estimator_quat(data, updated(EstimatorParams(), BROAD_ESKF), stats)
     raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
 
 

@@ -11,6 +11,7 @@ from __future__ import annotations
 import argparse
 import math
 import sys
+import time
 
 import numpy as np
 from rovnav.config import updated
@@ -34,6 +35,7 @@ def run_stationary(duration_s: float, seed: int = 0, calibrate_s: float = 3.0,
     estimators = {f: Estimator(updated(EstimatorParams(), {"attitude": f})) for f in filters}
     calib: list[NavModuleSample] = []
     errors: dict[str, list[tuple[float, float, float, float]]] = {f: [] for f in filters}
+    spent = {f: 0.0 for f in filters}  # wall s in Estimator.update
     calibrated = False
     next_exchange = 0.0
     while world.t < calibrate_s + duration_s:
@@ -45,7 +47,9 @@ def run_stationary(duration_s: float, seed: int = 0, calibrate_s: float = 3.0,
                 calib.append(msg)
             truth = world.truth()
             for name, est in estimators.items():
+                start = time.perf_counter()
                 st = est.update(msg)
+                spent[name] += time.perf_counter() - start
                 if calibrated:
                     errors[name].append((st.yaw_rad, st.yaw_rad - truth["yaw_rad"],
                                          st.roll_rad - truth["roll_rad"],
@@ -65,7 +69,7 @@ def run_stationary(duration_s: float, seed: int = 0, calibrate_s: float = 3.0,
                      "yaw_peak_to_peak_deg": math.degrees(float(np.ptp(a[:, 0]))),
                      "roll_rms_deg": math.degrees(rms(wrap_pi(a[:, 2]))),
                      "pitch_rms_deg": math.degrees(rms(wrap_pi(a[:, 3]))),
-                     "samples": len(rows)}
+                     "samples": len(rows), "update_us": 1e6 * spent[name] / max(1, len(rows))}
     return out
 
 
@@ -77,7 +81,8 @@ def main(argv: list[str] | None = None) -> int:
     for name, r in run_stationary(args.duration_s, args.seed).items():
         print(f"{name:8s} yaw RMS {r['yaw_rms_deg']:.3f} deg, yaw peak-to-peak "
               f"{r['yaw_peak_to_peak_deg']:.3f} deg, roll RMS {r['roll_rms_deg']:.3f}, pitch RMS "
-              f"{r['pitch_rms_deg']:.3f} deg over {r['samples']} samples")
+              f"{r['pitch_rms_deg']:.3f} deg over {r['samples']} samples, "
+              f"Estimator.update {r['update_us']:.1f} us per sample (wall)")
     return 0
 
 

@@ -53,6 +53,7 @@ class Estimator:
         self._pitch_meas_rad = 0.0
         self._compass_used = False
         self._eskf_yaw_rad = 0.0  # the ESKF's yaw, continuous (unwrapped)
+        self._eskf_euler = (0.0, 0.0, 0.0)  # the ESKF's (roll, pitch, yaw) of the latest step
         self._last_state: EstimatorState | None = None
 
     # --- inputs ------------------------------------------------------------------------------
@@ -199,6 +200,7 @@ class Estimator:
         if self.attitude is not None:
             self.attitude.reset(a.roll_rad, a.pitch_rad, yaw, a.gyro_bias_body_rad_s)
             self._eskf_yaw_rad = yaw
+            self._eskf_euler = self.attitude.euler()
         # The thesis state b is added to the gyro rate, so it starts at minus the sensor bias.
         self.kf.x = np.array([[a.roll_rad], [-bias_t[0]], [a.pitch_rad], [-bias_t[1]],
                               [yaw], [-bias_t[2]]])
@@ -216,7 +218,8 @@ class Estimator:
             self._yaw_unfiltered_rad = unwrap_to(heading, self._yaw_unfiltered_rad)
         att.step(sample.gyro_body_rad_s, sample.accel_body_m_s2, dt_s, heading, mag)
         self._compass_used = att.heading_used
-        self._eskf_yaw_rad = unwrap_to(att.euler()[2], self._eskf_yaw_rad)  # continuous
+        self._eskf_euler = att.euler()
+        self._eskf_yaw_rad = unwrap_to(self._eskf_euler[2], self._eskf_yaw_rad)  # continuous
 
     def _filter_step(self, sample: NavModuleSample, dt_s: float) -> None:
         if self.attitude is not None:
@@ -267,7 +270,7 @@ class Estimator:
             att.accel_innovation, att.accel_innovation_var, att.heading_innovation,
             att.heading_innovation_var)
         if self.filter_ready and att is not None:
-            roll, pitch, _ = att.euler()
+            roll, pitch, _ = self._eskf_euler
             yaw = self._eskf_yaw_rad
             bias = list(att.b)
             cov = att.covariance_diag()
