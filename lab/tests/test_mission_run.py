@@ -102,3 +102,16 @@ def test_lockstep_runs_the_pilots_own_cadence():
     assert slow.counters["pilot_steps"] / (slow.auto_t_s + slow.duration_s) == pytest.approx(5.0, rel=0.02)
     assert (slow.log["true_x_m"].shape != r.log["true_x_m"].shape
             or (slow.log["true_x_m"] != r.log["true_x_m"]).any())
+
+
+def test_estimator_settings_from_the_command_line(tmp_path, capsys):
+    out = tmp_path / "eskf"
+    rc = main(["run", str(MISSIONS / "line.toml"), "--report", str(out), "--seed", "0",
+               "--no-plots", "--estimator", "attitude=eskf"])
+    assert rc == 0
+    metrics = json.loads((out / "metrics.json").read_text())
+    # measured 0.28 deg with the ESKF (thesis filter: 1.5 deg) on this seed
+    assert metrics["yaw_rms_error_deg"] < 0.7
+    assert main(["run", str(MISSIONS / "line.toml"), "--report", str(out),
+                 "--estimator", "attitude=kalman"]) == 2
+    assert "attitude" in capsys.readouterr().err
