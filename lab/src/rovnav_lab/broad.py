@@ -125,7 +125,8 @@ def load_trial(path: str | Path) -> dict:
 # cancel (mean = change of velocity / 3 s), instead of the per-sample norm test the ROV uses.
 BROAD_ESKF = {"attitude": "eskf", "eskf_accel_noise_m_s2_sqrt_hz": 0.15,
               "eskf_accel_window_s": 3.0, "eskf_accel_dynamic_s": 0.0,
-              "eskf_accel_reject_m_s2": 100.0, "eskf_heading_noise_rad_sqrt_hz": 0.02}
+              "eskf_accel_reject_m_s2": 100.0, "eskf_heading_noise_rad_sqrt_hz": 0.02,
+              "eskf_gyro_bias_walk_rad_s2_sqrt_hz": 5e-5}
 
 
 def slice_trial(data: dict, start: int, stop: int) -> dict:

@@ -52,14 +52,16 @@ class EstimatorParams:
         1e-3, unit="rad/s/sqrt(Hz)", min=1e-7, max=1.0,
         help="eskf: gyro white-noise density (ADIS16354 at 100 Hz, 4 taps: about 5e-4)")
     eskf_gyro_bias_walk_rad_s2_sqrt_hz: float = param(
-        5e-5, unit="rad/s^2/sqrt(Hz)", min=0.0, max=1.0,
-        help="eskf: gyro bias random-walk density (ADIS16354 in-run 0.015 deg/s over ~300 s: 2e-5)")
+        2e-4, unit="rad/s^2/sqrt(Hz)", min=0.0, max=1.0,
+        help="eskf: gyro bias random-walk density (ADIS16354 in-run 0.015 deg/s over ~300 s is "
+             "2e-5; more lets the bias follow the wander, which keeps roll and pitch at rest "
+             "within 0.1-0.2 deg on the simulator)")
     eskf_update_hz: float = param(
         50.0, unit="Hz", min=0.1, max=10000.0,
         help="eskf: rate of the Kalman filter step (P and the updates); the quaternion is "
              "integrated at every sample, the measurements averaged in between")
     eskf_accel_noise_m_s2_sqrt_hz: float = param(
-        0.5, unit="m/s^2/sqrt(Hz)", min=1e-6, max=100.0,
+        0.05, unit="m/s^2/sqrt(Hz)", min=1e-6, max=100.0,
         help="eskf: accelerometer noise density as a gravity sensor, including the vehicle's own "
              "small accelerations (larger = slower tilt correction)")
     eskf_accel_reject_m_s2: float = param(
