@@ -210,3 +210,14 @@ def test_estimator_selects_the_eskf_and_publishes_its_innovations():
     state = est.update(_sample(400 * DT, 400, heading_deg=92.0))
     assert est.attitude is None
     assert math.degrees(state.yaw_rad) == pytest.approx(92.0, abs=0.5)
+
+
+def test_a_malformed_magnetometer_is_counted_and_dropped():
+    est = Estimator(updated(EstimatorParams(), {"attitude": "eskf"}))
+    est.calibrate([_sample(i * DT, i) for i in range(100)])
+    for i, bad in enumerate(([1.0, 2.0], ["x", 1.0, 2.0], [math.nan, 0.0, 1.0], 5)):
+        state = est.update(_sample((100 + i) * DT, 100 + i, extra={"mag_body": bad}))
+        assert math.isfinite(state.yaw_rad)
+    assert est.dropped["mag_body"] == 4
+    state = est.update(_sample(110 * DT, 110, extra={"mag_body": [20.0, 0.0, 45.0]}))
+    assert math.isfinite(state.yaw_rad)

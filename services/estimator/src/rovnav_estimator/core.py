@@ -210,9 +210,8 @@ class Estimator:
         self.filter_ready = True
 
     def _eskf_step(self, att: EskfAttitude, sample: NavModuleSample, dt_s: float) -> None:
-        mag = sample.extra.get("mag_body") if sample.extra else None
+        mag = self._mag_body(sample)
         heading = None
-        self._compass_used = False
         if mag is None and sample.compass_fresh and heading_usable(sample):
             heading = math.radians(sample.heading_deg)  # a new reading, not the held one
             self._yaw_unfiltered_rad = unwrap_to(heading, self._yaw_unfiltered_rad)
@@ -220,6 +219,20 @@ class Estimator:
         self._compass_used = att.heading_used
         self._eskf_euler = att.euler()
         self._eskf_yaw_rad = unwrap_to(self._eskf_euler[2], self._eskf_yaw_rad)  # continuous
+
+    def _mag_body(self, sample: NavModuleSample) -> list[float] | None:
+        """The optional raw field ``extra["mag_body"]``; a malformed one is counted and unused."""
+        raw = sample.extra.get("mag_body") if isinstance(sample.extra, dict) else None
+        if raw is None:
+            return None
+        try:
+            mag = [float(v) for v in raw]
+        except (TypeError, ValueError):
+            mag = []
+        if len(mag) != 3 or not all(math.isfinite(v) for v in mag):
+            self.dropped["mag_body"] += 1
+            return None
+        return mag
 
     def _filter_step(self, sample: NavModuleSample, dt_s: float) -> None:
         if self.attitude is not None:
