@@ -126,7 +126,7 @@ def load_trial(path: str | Path) -> dict:
 BROAD_ESKF = {"attitude": "eskf", "eskf_accel_noise_m_s2_sqrt_hz": 0.15,
               "eskf_accel_window_s": 3.0, "eskf_accel_dynamic_s": 0.0,
               "eskf_accel_reject_m_s2": 100.0, "eskf_heading_noise_rad_sqrt_hz": 0.02,
-              "eskf_gyro_bias_walk_rad_s2_sqrt_hz": 5e-5}
+              "eskf_gyro_bias_walk_rad_s2_sqrt_hz": 5e-5, "eskf_rest_s": 1.5}
 
 
 def slice_trial(data: dict, start: int, stop: int) -> dict:

@@ -221,3 +221,21 @@ def test_a_malformed_magnetometer_is_counted_and_dropped():
     assert est.dropped["mag_body"] == 4
     state = est.update(_sample(110 * DT, 110, extra={"mag_body": [20.0, 0.0, 45.0]}))
     assert math.isfinite(state.yaw_rad)
+
+
+def test_rest_detection_reads_the_bias_off_the_gyro():
+    bias = (0.004, -0.003, 0.005)
+    truth = Truth(rpy=(0.1, -0.05, 2.0), bias=bias, seed=7)
+    slow = eskf()
+    fast = eskf(eskf_rest_s=1.0)
+    for f in (slow, fast):
+        f.reset(*truth.euler(), [0.0] * 3)
+    for i in range(int(10 * RATE_HZ)):
+        truth.step()
+        g, a = truth.gyro(), truth.accel()
+        heading = truth.heading() if i % 10 == 0 else None
+        slow.step(g, a, DT, heading_rad=heading)
+        fast.step(g, a, DT, heading_rad=heading)
+    fast_error = max(abs(e - t) for e, t in zip(fast.b, bias))
+    slow_error = max(abs(e - t) for e, t in zip(slow.b, bias))
+    assert fast_error < 3e-4 < slow_error

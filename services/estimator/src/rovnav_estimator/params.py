@@ -112,6 +112,14 @@ class EstimatorParams:
         20.0, unit="s", min=0.0, max=3600.0,
         help="eskf, raw magnetometer: a different but steady field becomes the reference "
              "after this long")
+    eskf_rest_s: float = param(
+        0.0, unit="s", min=0.0, max=600.0,
+        help="eskf: after looking still this long (rate below eskf_rest_gyro_rad_s, | |f| - g | "
+             "below eskf_rest_accel_m_s2) the gyro's mean is taken as its bias; 0 = off")
+    eskf_rest_gyro_rad_s: float = param(
+        0.035, unit="rad/s", min=0.0, max=1.0, help="eskf: rest detection's rate threshold")
+    eskf_rest_accel_m_s2: float = param(
+        0.5, unit="m/s^2", min=0.0, max=10.0, help="eskf: rest detection's specific-force threshold")
     eskf_p0_attitude_rad: float = param(
         0.1, unit="rad", min=1e-6, max=3.2,
         help="eskf: initial 1-sigma attitude error per axis after alignment")

@@ -140,6 +140,7 @@ class EskfAttitude:
                                           p.eskf_mag_learn_s, p.eskf_mag_new_field_s)
         self._heading_age_s = 0.0
         self._dyn_m2_s4 = 0.0
+        self._rest_s = 0.0  # how long the vehicle has looked still
         self._clear_accel()
         self._clear_interval()
 
@@ -155,6 +156,8 @@ class EskfAttitude:
         self._m_s = 0.0
         self._heading_y: float | None = None  # latest compass innovation, and its interval
         self._heading_y_age_s = 0.0
+        self._rest_gyro = [0.0, 0.0, 0.0]  # gyro sum while at rest, and its time
+        self._rest_sum_s = 0.0
 
     def euler(self) -> tuple[float, float, float]:
         """(roll, pitch, yaw) rad, zyx; yaw in (-pi, pi]."""
@@ -201,6 +204,8 @@ class EskfAttitude:
             f[1] += (R[3] * fx + R[4] * fy + R[5] * fz) * dt_s
             f[2] += (R[6] * fx + R[7] * fy + R[8] * fz) * dt_s
             self._f_s += dt_s
+        if self.params.eskf_rest_s > 0.0:
+            self._detect_rest(gyro_body_rad_s, excess, dt_s)
         if mag_body is not None:
             self._add_mag(mag_body, dt_s)
         elif heading_rad is not None:
@@ -209,6 +214,40 @@ class EskfAttitude:
             self._heading_y_age_s, self._heading_age_s = self._heading_age_s, 0.0
         if self._interval_s * self.params.eskf_update_hz >= 1.0:
             self._filter_step()
+
+    def _detect_rest(self, gyro_body_rad_s: list[float], accel_excess_m_s2: float, dt_s: float) -> None:
+        """Still (rate and specific force near rest) for eskf_rest_s: the gyro reads its bias."""
+        p = self.params
+        b = self.b
+        gx, gy, gz = (gyro_body_rad_s[0] - b[0], gyro_body_rad_s[1] - b[1], gyro_body_rad_s[2] - b[2])
+        if (gx * gx + gy * gy + gz * gz > p.eskf_rest_gyro_rad_s ** 2
+                or abs(accel_excess_m_s2) > p.eskf_rest_accel_m_s2):
+            self._rest_s = 0.0
+            self._rest_gyro = [0.0, 0.0, 0.0]
+            self._rest_sum_s = 0.0
+            return
+        self._rest_s += dt_s
+        if self._rest_s >= p.eskf_rest_s:
+            r = self._rest_gyro
+            r[0] += gyro_body_rad_s[0] * dt_s
+            r[1] += gyro_body_rad_s[1] * dt_s
+            r[2] += gyro_body_rad_s[2] * dt_s
+            self._rest_sum_s += dt_s
+
+    def _rest_update(self) -> None:
+        # z = mean gyro at rest ;  h(x) = b ;  H = [0, I] ;  R = N_g^2 / T
+        p = self.params
+        T = self._rest_sum_s
+        y = np.array([v / T for v in self._rest_gyro]) - np.array(self.b)
+        r = p.eskf_gyro_noise_rad_s_sqrt_hz ** 2 / T
+        PHt = self.P[:, 3:]
+        S = self.P[3:, 3:] + r * np.eye(3)
+        K = PHt @ np.linalg.inv(S)
+        H = np.zeros((3, 6))
+        H[0, 3] = H[1, 4] = H[2, 5] = 1.0
+        self._correct(K, H, y, r * (K @ K.T))
+        self._rest_gyro = [0.0, 0.0, 0.0]
+        self._rest_sum_s = 0.0
 
     def _add_mag(self, mag_body: list[float], dt_s: float) -> None:
         R = self._R
@@ -256,6 +295,8 @@ class EskfAttitude:
             if self._f_s > 0.0:
                 self._accel_update()
             self._clear_accel()
+        if self._rest_sum_s > 0.0:
+            self._rest_update()
         if self._m_s > 0.0:
             m = self._m_sum
             self._heading_update(_wrap_pi(-math.atan2(m[1], m[0])), self._m_s)
