@@ -25,7 +25,7 @@ def test_slice_has_movement(slice_02):
 
 
 @pytest.mark.parametrize("engine, bound_deg", [
-    # Measured on this slice: thesis 5.2, eskf 1.2, vqf 1.1 deg. A frame or sign mistake gives
+    # Measured on this slice: thesis 5.2, eskf 1.0, vqf 1.1 deg. A frame or sign mistake gives
     # tens of degrees; the thesis filter's bound catches a regression of its own tuning.
     ("thesis", 8.0), ("eskf", 2.0), ("vqf", 2.0)])
 def test_total_rmse_on_a_slice(slice_02, engine, bound_deg):
