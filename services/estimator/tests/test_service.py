@@ -13,7 +13,8 @@ import time
 import pytest
 from rovnav import rpc
 from rovnav.keys import VehicleKeys
-from rovnav.messages import EstimatorState, ThrusterDemand, ThrustersWritten, decode, encode
+from rovnav.messages import (DvlVelocity, EstimatorState, ThrusterDemand, ThrustersWritten, UsblFix,
+                             decode, encode)
 from rovnav.service import ServiceShell
 from rovnav.session import SessionOptions
 
@@ -121,6 +122,29 @@ def test_run_position_and_calibrate_rpcs(running, rest_samples):
     rpc.call(client, KEYS.rpc("estimator", "run"), {"running": True})
     publish(client, rest_samples(5, t0=30.0))
     assert wait_for(lambda: len(states) == n + 5)
+
+
+def test_aiding_keys_reach_the_navigation_filter(running, rest_samples):
+    client, states, service = running
+    params = {"position": "model", "nav_q_position_m2_s": 100.0}
+    assert rpc.call(client, KEYS.rpc("estimator", "params"), params)["ok"]
+    publish(client, rest_samples(50))  # an uncertain filter: 100 m^2/s on the position
+    assert wait_for(lambda: len(states) >= 50)
+    t = states[-1].t
+    # a fix by RPC now, then an acoustic fix measured 0.2 s earlier: both must survive the
+    # re-run of the history
+    fix = {"x_m": 3.0, "y_m": -2.0, "sigma_m": 5.0}
+    assert rpc.call(client, KEYS.rpc("estimator", "position"), fix)["ok"]
+    client.put(KEYS.usbl_fix, encode(UsblFix(t, 0, 3.0, -2.0, 1.0, 0.5, t - 0.2, True)))
+    client.put(KEYS.dvl_velocity, encode(DvlVelocity(t, 0, 0.0, 0.0, 0.0, True, 0.01, 4.0, t)))
+    client.put(KEYS.dvl_velocity, encode(DvlVelocity(t, 1, 0.0, 0.0, 0.0, False, 0.01, 0.0, t)))
+    client.put(KEYS.usbl_fix, b"\xc1 garbage")
+    counters = service.estimator.nav.counters
+    assert wait_for(lambda: counters().get("dvl_invalid") == 1 and counters().get("dvl_used") == 1)
+    assert counters()["usbl_used"] == 1
+    reply = rpc.call(client, KEYS.rpc("estimator", "position"))
+    assert reply["x_m"] == pytest.approx(3.0, abs=0.5) and reply["sigma_m"] < 5.0
+    assert counters()["rpc_fix_used"] == 1
 
 
 def test_gateway_thrusters_preferred_over_pilot():

@@ -168,6 +168,19 @@ class EstimatorState:
     accel_innovation_var: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # (m/s^2)^2
     heading_innovation_rad: float = 0.0
     heading_innovation_var_rad2: float = 0.0
+    # Navigation filter (position = "model"; zero from the thesis dead reckoning): the 2x2
+    # horizontal position covariance [Pxx, Pxy, Pyy] (m^2, T frame; position_sigma_m is
+    # sqrt((Pxx + Pyy) / 2)), velocity through the water (BODY surge/sway) and water current
+    # (T frame), each with its 1-sigma.
+    position_cov_m2: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])
+    u_water_m_s: float = 0.0
+    v_water_m_s: float = 0.0
+    u_water_sigma_m_s: float = 0.0
+    v_water_sigma_m_s: float = 0.0
+    current_north_m_s: float = 0.0
+    current_east_m_s: float = 0.0
+    current_north_sigma_m_s: float = 0.0
+    current_east_sigma_m_s: float = 0.0
     extra: dict = field(default_factory=dict)
 
 

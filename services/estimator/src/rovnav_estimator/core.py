@@ -20,13 +20,14 @@ from collections import Counter
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from rovnav.config import as_dict, updated
-from rovnav.messages import EstimatorState, NavModuleSample
+from rovnav.messages import DvlVelocity, EstimatorState, NavModuleSample, UsblFix
 from rovnav.protocol.frames import euler_rate_matrix, unwrap_to, wrap_pi
 from rovnav.protocol.pressure import depth_m
 
 from rovnav_estimator.attitude import EskfAttitude, make_attitude
 from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
 from rovnav_estimator.deadreckoning import PositionTracker
+from rovnav_estimator.navfilter.tracker import ModelPositionTracker
 from rovnav_estimator.model import (GRAVITY_M_S2, input_matrix, measurement_matrix,
                                     rates_to_tangent, tilt_from_specific_force, transition_matrix)
 from rovnav_estimator.params import EstimatorParams, normalize_changes
@@ -42,6 +43,7 @@ class Estimator:
         self.filter_ready = False
         self.calibrated = False
         self.position = PositionTracker()
+        self.nav = ModelPositionTracker(params)  # used when params.position == "model"
         self.dropped: Counter[str] = Counter()  # reason -> count of refused inputs
         self._align_buffer: list[NavModuleSample] = []
         self._last_t: float | None = None
@@ -96,7 +98,7 @@ class Estimator:
             self._align_step(sample, t)
         else:
             self._filter_step(sample, dt_s)
-        self.position.step(self.speed_m_s, self.yaw_rad, dt_s)
+        self._step_position(sample, t, dt_s)
         self._last_state = self._snapshot(t)
         return self._last_state
 
@@ -114,6 +116,7 @@ class Estimator:
         self.calibrated = True
         if reset_position:
             self.position.fix(0.0, 0.0)
+            self.nav.reset(self._last_t or 0.0, 0.0, 0.0, 0.0)
         return {
             "surface_pa": self.params.surface_pa,
             "gyro_bias_rad_s": a.gyro_bias_body_rad_s,
@@ -126,10 +129,16 @@ class Estimator:
 
     def set_params(self, changes: dict) -> EstimatorParams:
         """Apply ``changes`` all-or-nothing; ConfigError (naming the key) changes nothing."""
-        before = self.params.attitude
+        before_attitude, before = self.params.attitude, self.params.position
         self.params = updated(self.params, normalize_changes(changes))
-        if self.params.attitude != before:
+        if self.params.attitude != before_attitude:
             self._switch_attitude()
+        self.nav.configure(self.params)
+        if before != "model" and self.params.position == "model":
+            # start the filter where the dead reckoning is, as uncertain as it says
+            k_dist, k_time = self.params.position_sigma_growth
+            self.nav.reset(self._last_t or 0.0, self.position.x_m, self.position.y_m,
+                           self.position.sigma_m(k_dist, k_time))
         return self.params
 
     def fix_position(self, x_m: float, y_m: float, sigma_m: float = 0.0) -> None:
@@ -138,6 +147,25 @@ class Estimator:
         if not all(math.isfinite(v) for v in values) or values[2] < 0.0:
             raise ValueError(f"position fix must be finite with sigma >= 0, got {values!r}")
         self.position.fix(*values)
+        if self.params.position == "model":
+            self.nav.fix(*values)
+
+    def on_dvl(self, dvl: DvlVelocity) -> bool:
+        """DVL bottom-track velocity for the navigation filter; True if used (counted by
+        reason in ``nav.counters()`` otherwise). Ignored by the thesis dead reckoning."""
+        return self.params.position == "model" and self.nav.on_dvl(dvl)
+
+    def on_usbl(self, fix: UsblFix) -> bool:
+        """An acoustic fix (applied at its ``measured_t``); True if used. The thesis dead
+        reckoning takes a fix at once, as the ``position`` RPC does."""
+        if self.params.position == "model":
+            return self.nav.on_usbl(fix)
+        values = (fix.x_m, fix.y_m, fix.sigma_m)
+        if not fix.valid or not all(math.isfinite(float(v)) for v in values) or fix.sigma_m < 0:
+            self.dropped["usbl"] += 1
+            return False
+        self.position.fix(*values)
+        return True
 
     def params_dict(self) -> dict:
         return as_dict(self.params)
@@ -160,6 +188,14 @@ class Estimator:
             self._yaw_unfiltered_rad = state.yaw_rad
             self._init_filter(Alignment(state.roll_rad, state.pitch_rad, state.yaw_rad,
                                         list(state.gyro_bias_rad_s), None, 0, True))
+
+    def _step_position(self, sample: NavModuleSample, t: float, dt_s: float) -> None:
+        if self.params.position == "model":
+            # yaw rate: the BODY z gyro (small roll/pitch), only for the turning coupling terms
+            self.nav.step(t, dt_s, self.yaw_rad, float(sample.gyro_body_rad_s[2]), self._port,
+                          self._starboard, self._depth_m)
+        else:
+            self.position.step(self.speed_m_s, self.yaw_rad, dt_s)
 
     def _refuse(self, reason: str, t: float) -> EstimatorState:
         self.dropped[reason] += 1
@@ -297,15 +333,20 @@ class Estimator:
             bias = [0.0, 0.0, 0.0]
             cov = [float(v) for v in p.p0_diag]
         k_dist, k_time = p.position_sigma_growth
+        sigma = self.position.sigma_m(k_dist, k_time)
+        position = {"x_m": self.position.x_m, "y_m": self.position.y_m, "position_sigma_m": sigma,
+                    "position_cov_m2": [sigma * sigma, 0.0, sigma * sigma],
+                    "time_since_fix_s": self.position.time_since_fix_s,
+                    "speed_m_s": self.speed_m_s}
+        if p.position == "model":
+            position = self.nav.state_fields()
         return EstimatorState(
             t=t, seq=0, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw,
-            x_m=self.position.x_m, y_m=self.position.y_m, z_m=self._depth_m,
+            z_m=self._depth_m,
             roll_unfiltered_rad=self._roll_meas_rad, pitch_unfiltered_rad=self._pitch_meas_rad,
             yaw_unfiltered_rad=self._yaw_unfiltered_rad,
             gyro_bias_rad_s=bias, covariance_diag=cov,
-            position_sigma_m=self.position.sigma_m(k_dist, k_time),
-            time_since_fix_s=self.position.time_since_fix_s,
-            speed_m_s=self.speed_m_s, calibrated=self.calibrated, source_t=t,
+            calibrated=self.calibrated, source_t=t, **position,
             accel_innovation_m_s2=list(innovations[0]), accel_innovation_var=list(innovations[1]),
             heading_innovation_rad=innovations[2], heading_innovation_var_rad2=innovations[3],
             extra={"aligned": self.filter_ready, "compass_used": self._compass_used,

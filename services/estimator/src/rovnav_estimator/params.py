@@ -15,11 +15,13 @@ from rovnav.config import param
 from rovnav.errors import ConfigError
 from rovnav.protocol.pressure import SEAWATER_GAMMA_N_M3, STANDARD_ATMOSPHERE_PA
 
+from rovnav_estimator.navfilter.params import NavFilterParams
+
 STATE_NAMES = ("roll", "b_roll", "pitch", "b_pitch", "yaw", "b_yaw")
 
 
 @dataclass
-class EstimatorParams:
+class EstimatorParams(NavFilterParams):
     q_diag: list[float] = param(
         [0.015] * 6, min=0.0,
         help="diagonal of the process noise Q per filter step, states "
@@ -165,6 +167,7 @@ class EstimatorParams:
                 raise ConfigError(f"{name} must have {length} values, got {len(values)}")
             if not all(math.isfinite(v) for v in values):
                 raise ConfigError(f"{name} must be finite, got {values!r}")
+        self.check_nav()
         if min(self.r_diag) <= 0.0:
             raise ConfigError(f"r_diag must be > 0 (a zero variance makes S singular), got {self.r_diag!r}")
 

@@ -13,7 +13,8 @@ import time
 from typing import Callable
 
 from rovnav.errors import ConfigError, RequestError
-from rovnav.messages import EstimatorState, NavModuleSample, ThrusterDemand, ThrustersWritten
+from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, ThrusterDemand,
+                             ThrustersWritten, UsblFix)
 from rovnav.service import ServiceShell
 
 from rovnav_estimator.core import Estimator
@@ -66,6 +67,14 @@ class EstimatorService:
         with self._lock:
             self.feed.on_demand(msg.port, msg.starboard, self.clock())
 
+    def on_dvl(self, msg: DvlVelocity, _key: str = "") -> None:
+        with self._lock:
+            self.estimator.on_dvl(msg)  # refused ones are counted in the core
+
+    def on_usbl(self, msg: UsblFix, _key: str = "") -> None:
+        with self._lock:
+            self.estimator.on_usbl(msg)
+
     # --- RPCs ----------------------------------------------------------------------------
     def handle_params(self, request: dict | None) -> dict:
         with self._lock:
@@ -88,6 +97,9 @@ class EstimatorService:
     def handle_position(self, request: dict | None) -> dict:
         if not request:
             with self._lock:
+                if self.estimator.params.position == "model":
+                    f = self.estimator.nav.state_fields()
+                    return {"x_m": f["x_m"], "y_m": f["y_m"], "sigma_m": f["position_sigma_m"]}
                 pos = self.estimator.position
                 return {"x_m": pos.x_m, "y_m": pos.y_m}
         x_m, y_m = _number(request, "x_m"), _number(request, "y_m")
@@ -121,6 +133,8 @@ def wire(shell: ServiceShell, estimator: Estimator,
     shell.subscribe(keys.navmodule, NavModuleSample, service.on_navmodule)
     shell.subscribe(keys.gateway_thrusters, ThrustersWritten, service.on_gateway_thrusters)
     shell.subscribe(keys.pilot_thrusters, ThrusterDemand, service.on_pilot_thrusters)
+    shell.subscribe(keys.dvl_velocity, DvlVelocity, service.on_dvl)
+    shell.subscribe(keys.usbl_fix, UsblFix, service.on_usbl)
     shell.rpc("params", service.handle_params)
     shell.rpc("run", service.handle_run)
     shell.rpc("position", service.handle_position)

@@ -1,0 +1,94 @@
+"""Parameters of the navigation filter (``position = "model"``), declared with unit and range.
+
+The vehicle-model numbers are the fit of ``lab/src/rovnav_lab/calibrate_nav.py`` on the
+simulator (seed 0, tether slack); refit them for a real vehicle (docs/operator-guide.md,
+"Calibrating the navigation model"). The noise densities are tuned so that the position sigma
+is honest (NEES near 2 on seeded lawnmower runs: ``lab/src/rovnav_lab/nees.py``).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, fields
+
+from rovnav.config import param
+from rovnav.errors import ConfigError
+
+from rovnav_estimator.navfilter.ekf import NavNoise
+from rovnav_estimator.navfilter.vehicle_model import VehicleModel
+
+
+@dataclass
+class NavFilterParams:
+    position: str = param(
+        "thesis", choices=("thesis", "model"),
+        help="horizontal position: 'thesis' = surge dead reckoning (scale x mean thrust along "
+             "the yaw, sigma from position_sigma_growth); 'model' = the navigation filter "
+             "(position, velocity through the water, current; optional DVL/USBL aiding)")
+    nav_m_surge_kg: float = param(5.54, unit="kg", min=0.1, max=100.0,
+                                  help="surge inertia m_u: mass plus added mass (fixed, not fitted)")
+    nav_m_sway_kg: float = param(9.656, unit="kg", min=0.1, max=100.0, help="sway inertia m_v")
+    nav_xu: float = param(0.9505, unit="N s/m", min=0.0, max=100.0, help="linear surge damping")
+    nav_xuu: float = param(6.044, unit="N s^2/m^2", min=0.0, max=500.0,
+                           help="quadratic surge damping")
+    nav_yv: float = param(5.872, unit="N s/m", min=0.0, max=100.0, help="linear sway damping")
+    nav_yvv: float = param(30.75, unit="N s^2/m^2", min=0.0, max=500.0,
+                           help="quadratic sway damping")
+    nav_thrust_max_n: float = param(5.642, unit="N", min=0.0, max=100.0,
+                                    help="one horizontal thruster at full forward command")
+    nav_reverse_ratio: float = param(0.463, min=0.0, max=1.0,
+                                     help="reverse / forward thrust for the same |command|")
+    nav_tether_enabled: bool = param(True, help="model the tether's drag on the vehicle")
+    nav_tether_paid_out_m: float = param(
+        0.0, unit="m", min=0.0, max=500.0,
+        help="tether paid out; the deployed length is max(this, distance to the deployment "
+             "point at the origin)")
+    nav_tether_diameter_m: float = param(0.0075, unit="m", min=0.001, max=0.05)
+    nav_tether_normal_drag: float = param(1.2, min=0.0, max=3.0,
+                                          help="tether normal drag coefficient C_n")
+    nav_q_position_m2_s: float = param(1e-4, unit="m^2/s", min=0.0,
+                                       help="process noise on position (unmodelled motion)")
+    nav_q_surge_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0,
+                                     help="process noise on surge (thrust/damping model error)")
+    nav_q_sway_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0,
+                                    help="process noise on sway")
+    nav_q_current_m2_s3: float = param(1e-6, unit="m^2/s^3", min=0.0,
+                                       help="random-walk density of the water current")
+    # Without a DVL or USBL nothing observes the current, so this prior *is* the position
+    # uncertainty after a few minutes. 0.1 m/s: an unknown site, rather too cautious than
+    # overconfident; 0 for a tank or still water (then the sigma is the model's alone).
+    nav_current_sigma0_m_s: float = param(
+        0.1, unit="m/s", min=0.0, max=2.0,
+        help="prior 1-sigma of the current per axis (unobservable without aiding: say what "
+             "the site may have)")
+    nav_period_s: float = param(0.02, unit="s", min=0.0, max=0.2,
+                                help="navigation filter prediction period (0: every sample)")
+    nav_gate_chi2: float = param(13.8, min=1.0, max=1000.0,
+                                 help="innovation gate on y' S^-1 y (2 dof: 13.8 = 99.9 %)")
+    nav_history_s: float = param(5.0, unit="s", min=0.0, max=60.0,
+                                 help="oldest measured_t an aiding measurement may have")
+    nav_max_consecutive_rejects: int = param(
+        5, min=1, max=1000, help="gated fixes in a row after which the filter widens and takes one")
+    dvl_min_sigma_m_s: float = param(0.01, unit="m/s", min=1e-4, max=1.0,
+                                     help="floor on the DVL's figure of merit")
+
+    def check_nav(self) -> None:
+        for f in fields(NavFilterParams):
+            value = getattr(self, f.name)
+            if isinstance(value, float) and not math.isfinite(value):
+                raise ConfigError(f"{f.name} must be finite, got {value!r}")
+
+    def vehicle_model(self) -> VehicleModel:
+        return VehicleModel(
+            m_surge_kg=self.nav_m_surge_kg, m_sway_kg=self.nav_m_sway_kg, xu=self.nav_xu,
+            xuu=self.nav_xuu, yv=self.nav_yv, yvv=self.nav_yvv,
+            thrust_max_n=self.nav_thrust_max_n, reverse_ratio=self.nav_reverse_ratio,
+            tether_diameter_m=self.nav_tether_diameter_m,
+            tether_normal_drag=self.nav_tether_normal_drag,
+            tether_paid_out_m=self.nav_tether_paid_out_m, tether_enabled=self.nav_tether_enabled)
+
+    def nav_noise(self) -> NavNoise:
+        return NavNoise(q_position_m2_s=self.nav_q_position_m2_s,
+                        q_surge_m2_s3=self.nav_q_surge_m2_s3, q_sway_m2_s3=self.nav_q_sway_m2_s3,
+                        q_current_m2_s3=self.nav_q_current_m2_s3,
+                        current_sigma0_m_s=self.nav_current_sigma0_m_s)

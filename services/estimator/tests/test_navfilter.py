@@ -1,0 +1,205 @@
+"""The navigation filter on synthetic truth: the truth is the filter's own model (plus a current
+and measurement noise), so what is checked is the filter's algebra, not the model's fidelity
+(that is the lab's NEES/coverage table)."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from rovnav.messages import DvlVelocity, UsblFix
+
+from rovnav_estimator import Estimator, EstimatorParams
+from rovnav_estimator.navfilter import NavFilter, StepInputs
+from rovnav_estimator.navfilter.ekf import NavNoise
+
+DT = 0.01
+PARAMS = EstimatorParams(position="model")
+MODEL = PARAMS.vehicle_model()
+
+
+def noise(current_sigma0: float = 0.2, q_current: float = 1e-6) -> NavNoise:
+    return NavNoise(q_position_m2_s=1e-4, q_surge_m2_s3=1e-4, q_sway_m2_s3=1e-4,
+                    q_current_m2_s3=q_current, current_sigma0_m_s=current_sigma0)
+
+
+class Truth:
+    """The model itself integrated finely, with a current: u, v through the water, yaw."""
+
+    def __init__(self, current=(0.0, 0.0)):
+        self.x = self.y = self.u = self.v = 0.0
+        self.yaw, self.current = 0.0, current
+
+    def step(self, dt: float, port: float, starboard: float, r: float) -> None:
+        m = MODEL
+        du, dv = m.accelerations(self.u, self.v, r, m.thrust_n(port) + m.thrust_n(starboard), (0.0, 0.0))
+        self.u, self.v = self.u + du * dt, self.v + dv * dt
+        self.yaw += r * dt
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        self.x += (c * self.u - s * self.v + self.current[0]) * dt
+        self.y += (s * self.u + c * self.v + self.current[1]) * dt
+
+    def ground_body(self) -> tuple[float, float]:
+        c, s = math.cos(self.yaw), math.sin(self.yaw)
+        cn, ce = self.current
+        return self.u + c * cn + s * ce, self.v - s * cn + c * ce
+
+
+def fly(f: NavFilter, truth: Truth, seconds: float, t0: float = 0.0, on_step=None) -> float:
+    """A lawnmower-like drive: forward with a turn every 20 s; returns the end time."""
+    t = t0
+    for k in range(int(round(seconds / DT))):
+        t = t0 + (k + 1) * DT
+        r = 0.3 if (t % 20.0) < 2.0 else 0.0
+        port, stbd = (0.5, 0.3) if r else (0.4, 0.4)
+        truth.step(DT, port, stbd, r)
+        f.predict(t, StepInputs(DT, truth.yaw, r, port, stbd, 3.0))
+        if on_step:
+            on_step(t)
+    return t
+
+
+def model_without_tether():
+    return PARAMS.vehicle_model().__class__(**{**MODEL.__dict__, "tether_enabled": False})
+
+
+def test_thrust_map_and_top_speed_match_the_specification():
+    # both thrusters full forward: the 1.29 m/s of thesis table 3.2 at steady state
+    u = 1.29
+    du, _ = MODEL.accelerations(u, 0.0, 0.0, 2 * MODEL.thrust_n(1.0), (0.0, 0.0))
+    assert du == pytest.approx(0.0, abs=0.01)
+    assert MODEL.thrust_n(-0.5) == pytest.approx(-0.463 * MODEL.thrust_n(0.5))
+    assert MODEL.thrust_n(2.0) == MODEL.thrust_n(1.0)
+
+
+def test_dead_reckoning_with_the_right_model_is_exact_and_sigma_grows():
+    f = NavFilter(model_without_tether(), noise())
+    truth = Truth()
+    fly(f, truth, 120.0)
+    assert math.hypot(f.x[0] - truth.x, f.x[1] - truth.y) < 0.05
+    assert f.x[2] == pytest.approx(truth.u, abs=1e-3)
+    # the current is unobservable: its uncertainty only grows, and the position's with it
+    assert f.sigmas()[4] >= 0.2 and f.position_sigma_m > 0.2 * 120 * 0.5
+
+
+def test_dvl_observes_the_current_and_bounds_the_error():
+    f = NavFilter(model_without_tether(), noise())
+    truth = Truth(current=(0.1, -0.05))
+    rng = np.random.default_rng(3)
+
+    def dvl(t: float) -> None:
+        if round(t / DT) % 20 == 0:
+            vx, vy = truth.ground_body()
+            f.update_dvl(t, vx + rng.normal(0, 0.01), vy + rng.normal(0, 0.01), 0.01)
+
+    fly(f, truth, 100.0, on_step=dvl)
+    assert f.x[4] == pytest.approx(0.1, abs=0.01) and f.x[5] == pytest.approx(-0.05, abs=0.01)
+    assert f.counters["dvl_used"] >= 490 and f.counters["dvl_gated"] <= 5
+
+
+def test_delayed_fix_equals_the_same_fix_on_time():
+    on_time, late = NavFilter(model_without_tether(), noise()), NavFilter(model_without_tether(), noise())
+    t_fix, z = 30.0, (14.0, -1.0)
+    t_a = fly(on_time, Truth(), 30.0)
+    assert t_a == pytest.approx(t_fix)
+    on_time.update_position(t_fix, *z, 1.5)
+    fly(on_time, _after(30.0), 0.8, t0=t_a)
+    fly(late, Truth(), 30.8)
+    assert late.update_position(t_fix + 1e-9, *z, 1.5)  # arrives 0.8 s after it was measured
+    np.testing.assert_allclose(late.x, on_time.x, atol=1e-6)
+    np.testing.assert_allclose(late.P, on_time.P, atol=1e-9)
+
+
+def test_a_late_fix_does_not_undo_a_newer_one():
+    f = NavFilter(model_without_tether(), noise())
+    fly(f, Truth(), 10.0)
+    assert f.update_position(f.t, 5.0, 5.0, 0.1)  # newest first: valid now
+    assert f.update_position(f.t - 1.0, 4.5, 4.5, 3.0)  # then an older, looser one
+    assert f.x[0] == pytest.approx(5.0, abs=0.2) and f.position_sigma_m < 0.2
+
+
+def _after(seconds: float) -> Truth:
+    truth = Truth()
+    fly(NavFilter(model_without_tether(), noise()), truth, seconds)
+    return truth
+
+
+def test_usbl_fixes_estimate_the_current_and_outliers_are_gated_and_counted():
+    f = NavFilter(model_without_tether(), noise())
+    truth = Truth(current=(0.12, 0.08))
+    rng = np.random.default_rng(7)
+    errors = []
+
+    def usbl(t: float) -> None:
+        if round(t / DT) % 100 == 0:
+            ex, ey = rng.normal(0, 1.5, 2)
+            if round(t) % 37 == 0:
+                ex += 20.0  # an outlier
+            f.update_position(t, truth.x + ex, truth.y + ey, 1.5, source="usbl")
+            errors.append(math.hypot(f.x[0] - truth.x, f.x[1] - truth.y))
+
+    fly(f, truth, 250.0, on_step=usbl)
+    assert f.counters["usbl_gated"] >= 5
+    assert f.counters["usbl_used"] >= 235
+    assert math.sqrt(np.mean(np.square(errors[60:]))) < 1.5
+    assert math.hypot(f.x[4] - 0.12, f.x[5] - 0.08) < 0.03
+
+
+def test_persistently_rejected_fixes_reinitialise_the_filter():
+    f = NavFilter(model_without_tether(), noise(current_sigma0=0.0, q_current=0.0), max_consecutive_rejects=3)
+    fly(f, Truth(), 10.0)
+    for k in range(3):
+        taken = f.update_position(f.t, 100.0, 100.0, 1.0)
+    assert taken and f.counters["fix_gated"] == 2 and f.counters["fix_reinit"] == 1
+    assert math.hypot(f.x[0] - 100.0, f.x[1] - 100.0) < 2.0
+
+
+def test_joseph_update_keeps_p_symmetric_positive():
+    f = NavFilter(MODEL, noise())
+    fly(f, Truth(), 5.0)
+    for _ in range(50):
+        f.update_position(f.t, f.x[0], f.x[1], 1e-3)
+        f.update_dvl(f.t, f.x[2], f.x[3], 1e-3)
+    np.testing.assert_allclose(f.P, f.P.T, atol=1e-12)
+    assert np.all(np.linalg.eigvalsh(f.P) > -1e-12)
+
+
+def test_too_old_measurement_is_counted_not_applied():
+    f = NavFilter(MODEL, noise(), history_s=1.0)
+    fly(f, Truth(), 5.0)
+    x = f.x.copy()
+    assert not f.update_position(1.0, 50.0, 50.0, 1.0, source="usbl")
+    assert f.counters["usbl_too_old"] == 1 and np.array_equal(f.x, x)
+
+
+def test_estimator_model_path_publishes_filter_fields_and_counts_bad_aiding(rest_samples):
+    est = Estimator(EstimatorParams(position="model"))
+    samples = rest_samples(400, 100.0)
+    est.calibrate(samples[:200])
+    est.set_thrusters(0.5, 0.5)
+    states = [est.update(s) for s in samples[200:]]
+    s = states[-1]
+    assert s.x_m > 0.1 and s.u_water_m_s > 0.3 and s.speed_m_s == s.u_water_m_s
+    assert s.position_sigma_m > 0 and s.position_cov_m2[0] > 0
+    assert s.current_north_sigma_m_s >= PARAMS.nav_current_sigma0_m_s
+    t = s.t
+    assert not est.on_dvl(DvlVelocity(t, 0, 0.4, 0.0, 0.0, False, 0.01, 5.0, t))
+    assert not est.on_dvl(DvlVelocity(t, 1, math.nan, 0.0, 0.0, True, 0.01, 5.0, t))
+    assert not est.on_usbl(UsblFix(t, 0, 1.0, 1.0, 3.0, -1.0, t, True))
+    assert est.on_usbl(UsblFix(t, 1, s.x_m, s.y_m, 3.0, 1.0, t - 0.5, True))
+    c = est.nav.counters()
+    assert (c["dvl_invalid"], c["dvl_malformed"], c["usbl_malformed"], c["usbl_used"]) == (1, 1, 1, 1)
+
+
+def test_switching_to_model_starts_where_the_dead_reckoning_is(rest_samples):
+    est = Estimator(EstimatorParams())
+    samples = rest_samples(300, 100.0)
+    est.calibrate(samples[:100])
+    est.set_thrusters(0.5, 0.5)
+    for s in samples[100:200]:
+        est.update(s)
+    before = est.position.x_m
+    est.set_params({"position": "model"})
+    state = [est.update(s) for s in samples[200:]][0]
+    assert state.x_m == pytest.approx(before, abs=0.05)
