@@ -61,6 +61,8 @@ EXPECTED = {
     "line.toml": ("line", 2),
     "lawnmower.toml": ("lawnmower", 8),
     "expanding-square.toml": ("expanding-square", 8),
+    "lawnmower-40x30.toml": ("lawnmower-40x30", 12),
+    "lawnmower-40x30-current.toml": ("lawnmower-40x30-current", 12),
 }
 
 
@@ -104,3 +106,24 @@ def test_file_without_name_uses_its_stem(tmp_path):
     f = tmp_path / "harbour-survey.toml"
     f.write_text('[pattern]\ntype="line"\nz_m=1.0\nradius_m=0.5\nlength_m=5.0\n')
     assert load_mission_file(f).name == "harbour-survey"
+
+
+def test_position_limit_from_file_request_and_pattern_and_sim_table_ignored():
+    m = load_mission_file(EXAMPLES / "lawnmower-40x30-current.toml")  # has a [sim] table
+    assert (m.max_position_sigma_m, m.position_lost_action) == (5.0, "hold")
+    r = mission_from_request({"name": "a", "waypoints": [wp()], "max_position_sigma_m": 3,
+                              "position_lost_action": "surface"})
+    assert (r.max_position_sigma_m, r.position_lost_action) == (3, "surface")
+    assert mission_from_request(r.as_dict()) == r
+    assert mission_from_request({"name": "a", "waypoints": [wp()]}).max_position_sigma_m is None
+
+
+@pytest.mark.parametrize("extra, match", [
+    ({"max_position_sigma_m": 0.0}, "max_position_sigma_m"),
+    ({"max_position_sigma_m": "far"}, "max_position_sigma_m"),
+    ({"max_position_sigma_m": math.nan}, "max_position_sigma_m"),
+    ({"position_lost_action": "panic"}, "position_lost_action"),
+])
+def test_bad_position_limit_is_refused(extra, match):
+    with pytest.raises(RequestError, match=match):
+        mission_from_request({"name": "a", "waypoints": [wp()], **extra})

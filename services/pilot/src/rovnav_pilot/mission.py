@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import math
 import tomllib
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping
 
@@ -24,6 +24,8 @@ MAX_RADIUS_M = 50.0
 MAX_DEPTH_M = 58.5
 MAX_NAME_LEN = 100
 WAYPOINT_FIELDS = ("x_m", "y_m", "z_m", "radius_m")
+# What the pilot does in AUTO while the estimator's position sigma exceeds the mission's limit.
+POSITION_LOST_ACTIONS = ("hold", "surface")
 
 
 @dataclass(frozen=True)
@@ -56,10 +58,18 @@ def _check_waypoint(index: int, wp: Waypoint) -> None:
 
 @dataclass(frozen=True)
 class Mission:
-    """A named, validated list of waypoints (tuple, in the order they are flown)."""
+    """A named, validated list of waypoints (tuple, in the order they are flown).
+
+    ``max_position_sigma_m``: the largest position 1-sigma (m, the estimator's
+    ``position_sigma_m``) the mission may be flown with; None = no limit. Beyond it the pilot
+    stops surging and does ``position_lost_action``: ``hold`` (depth and heading) or
+    ``surface``, until the sigma is back below 80 % of the limit (e.g. after a fix).
+    """
 
     name: str
     waypoints: tuple[Waypoint, ...]
+    max_position_sigma_m: float | None = None
+    position_lost_action: str = "hold"
 
     def __post_init__(self) -> None:
         if not isinstance(self.name, str) or not self.name.strip():
@@ -75,10 +85,29 @@ class Mission:
             if not isinstance(wp, Waypoint):
                 raise RequestError(f"waypoint {index}: not a Waypoint ({type(wp).__name__})")
             _check_waypoint(index, wp)
+        limit = self.max_position_sigma_m
+        if limit is not None and (isinstance(limit, bool) or not isinstance(limit, (int, float))
+                                  or not math.isfinite(limit) or limit <= 0.0):
+            raise RequestError(f"max_position_sigma_m must be a number > 0, got {limit!r}")
+        if self.position_lost_action not in POSITION_LOST_ACTIONS:
+            raise RequestError(f"position_lost_action must be one of "
+                               f"{', '.join(POSITION_LOST_ACTIONS)}, got {self.position_lost_action!r}")
 
     def as_dict(self) -> dict:
-        """The RPC/TOML shape: ``{"name", "waypoints": [{x_m, y_m, z_m, radius_m}, ...]}``."""
-        return {"name": self.name, "waypoints": [wp.as_dict() for wp in self.waypoints]}
+        """The RPC/TOML shape: ``{"name", "waypoints": [{x_m, y_m, z_m, radius_m}, ...]}`` plus
+        the position limit when set."""
+        out: dict = {"name": self.name, "waypoints": [wp.as_dict() for wp in self.waypoints]}
+        if self.max_position_sigma_m is not None:
+            out.update(max_position_sigma_m=self.max_position_sigma_m,
+                       position_lost_action=self.position_lost_action)
+        return out
+
+
+def with_limits(mission: Mission, fields: Mapping[str, Any]) -> Mission:
+    """``mission`` with ``max_position_sigma_m``/``position_lost_action`` from ``fields`` (a
+    request map or the ``[mission]`` table) when present; RequestError if bad."""
+    changes = {k: fields[k] for k in ("max_position_sigma_m", "position_lost_action") if k in fields}
+    return replace(mission, **changes) if changes else mission
 
 
 def _number(index: int, raw: Mapping[str, Any], name: str) -> float:
@@ -113,12 +142,14 @@ def mission_from_request(request: Any) -> Mission:
     if "waypoints" not in request:
         raise RequestError("mission lacks 'waypoints'")
     name = request.get("name", "mission")
-    return Mission(name, waypoints_from_list(request["waypoints"]))
+    return with_limits(Mission(name, waypoints_from_list(request["waypoints"])), request)
 
 
 def mission_from_table(data: Mapping[str, Any], default_name: str = "mission") -> Mission:
     """A Mission from a parsed TOML document: ``[mission] name`` plus either ``[[waypoints]]``
-    or a ``[pattern]`` table (the ``pattern`` RPC's fields, see :mod:`rovnav_pilot.patterns`)."""
+    or a ``[pattern]`` table (the ``pattern`` RPC's fields, see :mod:`rovnav_pilot.patterns`).
+    ``[mission]`` may set ``max_position_sigma_m`` and ``position_lost_action``. Other tables
+    (``[sim]``: the lab's simulated conditions) are not the pilot's and are ignored."""
     from rovnav_pilot.patterns import pattern_from_request  # patterns builds on this module
 
     header = data.get("mission", {})
@@ -129,11 +160,11 @@ def mission_from_table(data: Mapping[str, Any], default_name: str = "mission") -
     if has_wps == has_pattern:
         raise RequestError("a mission file needs exactly one of [[waypoints]] or [pattern]")
     if has_wps:
-        return Mission(name, waypoints_from_list(data["waypoints"]))
+        return with_limits(Mission(name, waypoints_from_list(data["waypoints"])), header)
     pattern = data["pattern"]
     if not isinstance(pattern, Mapping):
         raise RequestError("[pattern] must be a table")
-    return pattern_from_request({"name": name, **pattern})
+    return with_limits(pattern_from_request({"name": name, **pattern}), header)
 
 
 def load_mission_file(path: str | Path) -> Mission:

@@ -27,6 +27,9 @@ from rovnav_pilot.los import LosGuidance
 from rovnav_pilot.mission import Mission
 
 STATE_TIMEOUT_S = 0.5
+# Resume a mission held for position only once the sigma is well below the limit, so a sigma
+# hovering at the limit does not toggle surge on and off.
+POSITION_RESUME_FRACTION = 0.8
 MANUAL_TIMEOUT_S = 0.5
 # A longer gap between steps (a paused process, a stale spell) must not dump a big chunk into
 # the integrators at once.
@@ -58,6 +61,7 @@ class Pilot:
         self._hold: tuple[float, float] | None = None  # (yaw_rad unwrapped, depth_m)
         self._last_step_s: float | None = None
         self.states_rejected = 0
+        self.position_lost = False  # AUTO paused: position sigma beyond the mission's limit
 
     # --- inputs --------------------------------------------------------------------------
     def set_mission(self, mission: Mission) -> None:
@@ -67,6 +71,7 @@ class Pilot:
             raise RequestError(f"set_mission needs a Mission, got {type(mission).__name__}")
         self.mission = mission
         self._guidance = self._make_guidance(mission)
+        self.position_lost = False
 
     def _make_guidance(self, mission: Mission) -> Guidance:
         g = self.gains
@@ -174,10 +179,41 @@ class Pilot:
             thrust = self._hold_step(dt_s, report)
         return self._outputs(now_s, thrust, age, stale, report)
 
+    def _position_untrusted(self, dt_s: float, report: dict) -> tuple[float, float, float] | None:
+        """While the position sigma exceeds the mission's limit: no surge, hold depth and
+        heading (or surface), and say why. None when the position can be trusted."""
+        limit, state = self.mission.max_position_sigma_m, self._state
+        sigma = float(getattr(state, "position_sigma_m", 0.0))
+        report["position_sigma_m"] = sigma
+        if limit is None:
+            return None
+        if not math.isfinite(sigma) or sigma > limit:
+            self.position_lost = True
+        elif sigma < POSITION_RESUME_FRACTION * limit:
+            self.position_lost = False
+        if not self.position_lost:
+            return None
+        action = self.mission.position_lost_action
+        if self._hold is None:
+            self._hold = (state.yaw_rad, state.z_m)
+        yaw_sp, depth_sp = self._hold[0], 0.0 if action == "surface" else self._hold[1]
+        error = wrap_pi(yaw_sp - state.yaw_rad)
+        report.update(yaw_setpoint_rad=state.yaw_rad + error, yaw_error_rad=error,
+                      depth_setpoint_m=depth_sp, surge=0.0)
+        thrust = self._control(0.0, error, depth_sp - state.z_m, dt_s, report)
+        verb = "surfacing" if action == "surface" else "holding depth and heading"
+        report["reason"] = (f"position sigma {sigma:.1f} m exceeds the mission's "
+                            f"{limit:g} m: {verb} until a fix")
+        return thrust
+
     def _auto(self, dt_s: float, report: dict) -> tuple[float, float, float]:
         state, g = self._state, self.gains
         if state is None or self._guidance is None or self.mission is None:
             return 0.0, 0.0, 0.0  # not reached: auto needs a fresh state and a mission
+        untrusted = self._position_untrusted(dt_s, report)
+        if untrusted is not None:
+            return untrusted
+        self._hold = None
         out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, math.radians(g.yaw_gate_deg), dt_s)
         if out is None:
             # Mission complete: keep the last waypoint's depth and the present heading.
@@ -238,6 +274,8 @@ class Pilot:
                    "yaw_integral": self._yaw_pi.integral, "depth_integral": self._depth_pi.integral,
                    "guidance": self.gains.guidance,
                    "los_integral_m": getattr(g, "y_int_m", 0.0),
-                   "states_rejected": self.states_rejected},
+                   "states_rejected": self.states_rejected,
+                   "position_sigma_m": report.get("position_sigma_m", 0.0),
+                   "position_lost": self.position_lost},
         )
         return demand, status

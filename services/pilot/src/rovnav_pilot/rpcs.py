@@ -13,7 +13,7 @@ from typing import Any, Callable
 
 from rovnav import config
 from rovnav.errors import ConfigError, RequestError
-from rovnav_pilot.mission import mission_from_request
+from rovnav_pilot.mission import mission_from_request, with_limits
 from rovnav_pilot.patterns import pattern_from_request
 from rovnav_pilot.pilot import Pilot
 
@@ -45,7 +45,7 @@ class PilotRpcs:
         if not isinstance(upload, bool):
             raise RequestError(f"upload must be true or false, got {upload!r}")
         params = {k: v for k, v in request.items() if k != "upload"}
-        mission = pattern_from_request(params)
+        mission = with_limits(pattern_from_request(params), params)
         if upload:
             with self.lock:
                 self.pilot.set_mission(mission)
