@@ -24,7 +24,7 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 
-from rovnav.messages import NavModuleSample
+from rovnav.messages import DvlVelocity, NavModuleSample, UsblFix
 from rovnav.protocol import rovcom
 from rovnav_estimator.core import Estimator
 from rovnav_estimator.feed import EstimatorFeed
@@ -37,6 +37,7 @@ from rovnav_pilot.mission import Mission
 from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
 from rovnav_pilot.ticker import CONTROL_RATE_HZ, STATUS_RATE_HZ, PilotTicker
+from rovnav_sim.aiding import as_message
 from rovnav_sim.config import SimConfig
 from rovnav_sim.icb_line import IcbLine
 from rovnav_sim.world import World
@@ -55,6 +56,10 @@ class RunOptions:
     sim_overrides: dict = field(default_factory=dict)  # SimConfig fields
     estimator_overrides: dict = field(default_factory=dict)  # EstimatorParams changes
     gains: dict = field(default_factory=dict)  # pilot gains changes
+    aiding: dict = field(default_factory=dict)  # {"dvl": bool, "usbl": bool}: the sim's sensors
+    # name -> EstimatorParams changes: estimators run beside the one the pilot flies with, fed
+    # the same samples, thrust and aiding; logged as "<name>:est_x_m" etc. (see SHADOW_NAMES)
+    shadows: dict = field(default_factory=dict)
 
 
 @dataclass
@@ -82,7 +87,8 @@ class _Log:
              "true_yaw_rad", "est_x_m", "est_y_m", "est_z_m", "est_roll_rad", "est_pitch_rad",
              "est_yaw_rad", "raw_roll_rad", "raw_pitch_rad", "raw_yaw_rad", "est_sigma_m",
              "setpoint_z_m", "setpoint_yaw_rad", "waypoint_index", "thr_port", "thr_starboard",
-             "thr_vertical")
+             "thr_vertical", "est_pxx_m2", "est_pxy_m2", "est_pyy_m2", "est_current_n_m_s",
+             "est_current_e_m_s", "true_current_n_m_s", "true_current_e_m_s", "position_lost")
 
     def __init__(self) -> None:
         self.rows: list[tuple] = []
@@ -93,7 +99,10 @@ class _Log:
             truth["yaw_rad"], state.x_m, state.y_m, state.z_m, state.roll_rad, state.pitch_rad,
             state.yaw_rad, state.roll_unfiltered_rad, state.pitch_unfiltered_rad,
             state.yaw_unfiltered_rad, state.position_sigma_m, status.depth_setpoint_m,
-            status.yaw_setpoint_rad, status.waypoint_index, cmd.port, cmd.starboard, cmd.vertical))
+            status.yaw_setpoint_rad, status.waypoint_index, cmd.port, cmd.starboard, cmd.vertical,
+            *state.position_cov_m2, state.current_north_m_s, state.current_east_m_s,
+            truth["current_north_m_s"], truth["current_east_m_s"],
+            float(status.extra.get("position_lost", False))))
 
     def arrays(self) -> dict:
         cols: list = list(zip(*self.rows)) if self.rows else [[] for _ in self.NAMES]
@@ -128,6 +137,39 @@ class _GatewayIcb:
         return {**self.exchange.core.counters(t), "bytes_overrun": self.line.bytes_overrun}
 
 
+SHADOW_NAMES = ("est_x_m", "est_y_m", "est_sigma_m", "est_pxx_m2", "est_pxy_m2", "est_pyy_m2",
+                "est_current_n_m_s", "est_current_e_m_s")
+
+
+def _shadow_row(state) -> tuple:
+    return (state.x_m, state.y_m, state.position_sigma_m, *state.position_cov_m2,
+            state.current_north_m_s, state.current_east_m_s)
+
+
+def shadow_log(log: dict, name: str) -> dict:
+    """``log`` with the est_* position columns replaced by shadow estimator ``name``'s."""
+    return {**log, **{k: log[f"{name}:{k}"] for k in SHADOW_NAMES}}
+
+
+def _aiding_source(world: World, opts: RunOptions):
+    """``poll(t)`` -> the aiding messages the World's DVL and USBL reported since the last
+    poll, as their drivers publish them. Before the calibration the vehicle is at rest at the
+    origin: aiding is used from AUTO on, as an operator would start the USBL track."""
+    seq = [0]
+    start_s = opts.idle_s + opts.calibrate_s
+
+    def poll(t: float) -> list:
+        due = world.poll_aiding()
+        if t < start_s:
+            return []
+        out = []
+        for m in due:
+            out.append(as_message(m, t, seq[0]))
+            seq[0] += 1
+        return out
+    return poll
+
+
 def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResult:
     """Fly ``mission`` from the origin and return the log and outcome (no files written).
 
@@ -135,7 +177,8 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
     for, then the ``mode`` RPC's switch to AUTO until the mission completes or time runs out.
     """
     opts = options or RunOptions()
-    world = World(SimConfig(**{"seed": opts.seed, **opts.sim_overrides}), seed=opts.seed)
+    aiding = {f"{k}_enabled": True for k in ("dvl", "usbl") if opts.aiding.get(k)}
+    world = World(SimConfig(**{"seed": opts.seed, **aiding, **opts.sim_overrides}), seed=opts.seed)
     decoder = NavModuleDecoder()
     link = ThrustLink()
     icb = _GatewayIcb(world, link)
@@ -143,6 +186,14 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
     if opts.estimator_overrides:
         estimator.set_params(opts.estimator_overrides)
     feed = EstimatorFeed(estimator)
+    shadows = {name: Estimator(EstimatorParams()) for name in opts.shadows}
+    for name, changes in opts.shadows.items():
+        shadows[name].set_params(changes)
+    shadow_feeds = {name: EstimatorFeed(est) for name, est in shadows.items()}
+    feeds = [feed, *shadow_feeds.values()]
+    shadow_rows: dict[str, list[tuple]] = {name: [] for name in shadows}
+    shadow_state: dict = {}
+    poll_aiding = _aiding_source(world, opts)
     pilot = Pilot()
     if opts.gains:
         pilot.set_gains(opts.gains)
@@ -165,18 +216,29 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
     end_t = opts.idle_s + opts.calibrate_s + limit_s
     while t < end_t:
         if not calibration_started and t >= opts.idle_s:
-            feed.begin_calibration({"duration_s": opts.calibrate_s}, t)
+            for f in feeds:
+                f.begin_calibration({"duration_s": opts.calibrate_s}, t)
             calibration_started = True
         for frame_t, frame_id, data in world.step(TICK_S):
             msg = decoder.feed(frame_id, data, frame_t)
             if not isinstance(msg, NavModuleSample):
                 continue
             published = feed.on_navmodule(msg, frame_t)
+            for name, f in shadow_feeds.items():
+                shadow_state[name] = f.on_navmodule(msg, frame_t) or shadow_state.get(name)
             if published is not None:
                 state = published
                 pilot.on_state(state, frame_t)
         t = world.t
+        for aid in poll_aiding(t):
+            for est in (estimator, *shadows.values()):
+                if isinstance(aid, DvlVelocity):
+                    est.on_dvl(aid)
+                elif isinstance(aid, UsblFix):
+                    est.on_usbl(aid)
         if feed.calibration_due(t):
+            for f in shadow_feeds.values():
+                f.finish_calibration()
             feed.finish_calibration()
             decoder.set_surface_pa(estimator.params.surface_pa)
             pilot_rpcs.mode({"mode": "auto"})
@@ -187,22 +249,30 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
             if first_auto_step_t is None and tick.demand.mode == "auto":
                 first_auto_step_t = t
             link.on_demand(tick.demand, t)
-            feed.on_demand(tick.demand.port, tick.demand.starboard, t)
+            for f in feeds:
+                f.on_demand(tick.demand.port, tick.demand.starboard, t)
         report = icb.step(t)
         if report is not None:
-            feed.on_written(report.port, report.starboard, t)
+            for f in feeds:
+                f.on_written(report.port, report.starboard, t)
         if t >= next_log and state is not None and status is not None:
             log.add(t, world.truth(), state, status, icb.written)
+            for name in shadows:
+                shadow_rows[name].append(_shadow_row(shadow_state.get(name) or state))
             next_log += LOG_PERIOD_S
         if status is not None and status.mission_complete and complete_t is None:
             complete_t = t
             break
     link.on_demand(ticker.stop(t).demand, t)  # as the pilot leaves it: idle, neutral
 
+    arrays = log.arrays()
+    for name, rows in shadow_rows.items():
+        cols = list(zip(*rows)) if rows else [[] for _ in SHADOW_NAMES]
+        arrays.update({f"{name}:{k}": np.asarray(c, dtype=float) for k, c in zip(SHADOW_NAMES, cols)})
     planned = np.array([start_xy] + [(w.x_m, w.y_m) for w in mission.waypoints])
     finished_at = complete_t if complete_t is not None else t
     return RunResult(
-        mission=mission, log=log.arrays(), planned_xy=planned,
+        mission=mission, log=arrays, planned_xy=planned,
         waypoints_reached=int(status.waypoint_index) if status else 0,
         mission_complete=complete_t is not None,
         duration_s=finished_at - (auto_t if auto_t is not None else 0.0),
@@ -210,6 +280,7 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
                   "icb": icb.counters(t),
                   "estimator_dropped": dict(estimator.dropped),
                   "estimator_thrusters_refused": feed.thrusters.refused,
+                  "navfilter": estimator.nav.counters(),
                   "pilot_steps": ticker.steps, "pilot_steps_skipped": ticker.steps_skipped},
         auto_t_s=auto_t, first_auto_step_t_s=first_auto_step_t,
     )

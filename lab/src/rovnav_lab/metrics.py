@@ -35,6 +35,50 @@ def distance_to_polyline(points_xy: np.ndarray, path_xy: np.ndarray) -> np.ndarr
     return best
 
 
+def path_length_m(x_m: np.ndarray, y_m: np.ndarray) -> float:
+    """Length of the horizontal path through the points (m)."""
+    return float(np.sum(np.hypot(np.diff(x_m), np.diff(y_m)))) if len(x_m) > 1 else 0.0
+
+
+def position_nees(err_x_m: np.ndarray, err_y_m: np.ndarray, pxx_m2: np.ndarray,
+                  pxy_m2: np.ndarray, pyy_m2: np.ndarray) -> np.ndarray:
+    """Normalised estimation error squared e' P^-1 e per sample (2 dof; chi-square with mean 2
+    for an honest filter). A singular P (a fresh fix with sigma 0) gives NaN, not infinity."""
+    ex, ey = np.asarray(err_x_m, float), np.asarray(err_y_m, float)
+    a, b, d = np.asarray(pxx_m2, float), np.asarray(pxy_m2, float), np.asarray(pyy_m2, float)
+    det = a * d - b * b
+    with np.errstate(divide="ignore", invalid="ignore"):
+        nees = (d * ex * ex - 2.0 * b * ex * ey + a * ey * ey) / det
+    return np.where(det > 1e-12, nees, np.nan)
+
+
+def uncertainty_metrics(log: dict) -> dict:
+    """Coverage of the position covariance: the share of samples whose error lies inside the
+    1- and 2-sigma ellipse (NEES <= 1, <= 4; a Gaussian gives 39.3 % and 86.5 % in 2-D), and the
+    NEES mean (2 when honest). Logs without the covariance fall back to the circular sigma."""
+    ex = np.subtract(log["est_x_m"], log["true_x_m"])
+    ey = np.subtract(log["est_y_m"], log["true_y_m"])
+    if "est_pxx_m2" in log:
+        nees = position_nees(ex, ey, log["est_pxx_m2"], log["est_pxy_m2"], log["est_pyy_m2"])
+    else:
+        var = np.square(np.asarray(log["est_sigma_m"], float))
+        nees = position_nees(ex, ey, var, np.zeros_like(var), var)
+    nees = nees[np.isfinite(nees)]
+    if not nees.size:
+        return {"sigma_coverage_1": float("nan"), "sigma_coverage_2": float("nan"),
+                "nees_mean": float("nan")}
+    return {"sigma_coverage_1": float(np.mean(nees <= 1.0)),
+            "sigma_coverage_2": float(np.mean(nees <= 4.0)), "nees_mean": float(np.mean(nees))}
+
+
+def _current_error(log: dict) -> dict:
+    if "est_current_n_m_s" not in log or not len(log["est_current_n_m_s"]):
+        return {}
+    dn = np.subtract(log["est_current_n_m_s"], log["true_current_n_m_s"])
+    de = np.subtract(log["est_current_e_m_s"], log["true_current_e_m_s"])
+    return {"final_current_error_m_s": float(np.hypot(dn[-1], de[-1]))}
+
+
 def mission_metrics(log: dict, planned_xy: np.ndarray, waypoints_total: int,
                     waypoints_reached: int, mission_complete: bool, duration_s: float) -> dict:
     """The metrics.json fields. ``log`` holds equal-length arrays sampled during the run:
@@ -42,6 +86,8 @@ def mission_metrics(log: dict, planned_xy: np.ndarray, waypoints_total: int,
     tx, ty = np.asarray(log["true_x_m"]), np.asarray(log["true_y_m"])
     ex, ey = np.asarray(log["est_x_m"]), np.asarray(log["est_y_m"])
     pos_err = np.hypot(ex - tx, ey - ty)
+    distance_m = path_length_m(tx, ty)
+    final_err = float(pos_err[-1]) if pos_err.size else float("nan")
     return {
         "waypoints_total": int(waypoints_total),
         "waypoints_reached": int(waypoints_reached),
@@ -60,4 +106,10 @@ def mission_metrics(log: dict, planned_xy: np.ndarray, waypoints_total: int,
         "estimated_cross_track_rms_m": rms(distance_to_polyline(np.column_stack([ex, ey]), planned_xy)),
         "final_position_sigma_m":
             float(log["est_sigma_m"][-1]) if len(log.get("est_sigma_m", [])) else float("nan"),
+        "position_rms_error_m": rms(pos_err),
+        **_current_error(log),
+        "distance_travelled_m": distance_m,
+        "final_error_pct_distance": 100.0 * final_err / distance_m if distance_m > 0 else math.nan,
+        **(uncertainty_metrics(log) if pos_err.size else
+           {"sigma_coverage_1": math.nan, "sigma_coverage_2": math.nan, "nees_mean": math.nan}),
     }

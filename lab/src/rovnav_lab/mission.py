@@ -5,16 +5,21 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+import tomllib
+from dataclasses import fields, replace
 from pathlib import Path
 
 from rovnav import config
 from rovnav.config import parse_set_args
-from rovnav.errors import RovnavError
-from rovnav_estimator.params import EstimatorParams
+from rovnav.errors import ConfigError, RovnavError
 from rovnav_lab.lockstep import RunOptions, run_mission
 from rovnav_lab.metrics import mission_metrics
+from rovnav_estimator.params import EstimatorParams
 from rovnav_pilot.control import Gains
 from rovnav_pilot.mission import load_mission_file
+from rovnav_sim.config import SimConfig
+
+AIDING_KEYS = ("dvl", "usbl")
 
 
 def _pair(text: str) -> tuple[float, float]:
@@ -37,15 +42,46 @@ def build_parser() -> argparse.ArgumentParser:
                      help="tether paid out (m)")
     run.add_argument("--gain", action="append", default=[], metavar="KEY=VALUE",
                      help="pilot gain change, repeatable (e.g. --gain guidance=ilos)")
-    run.add_argument("--estimator", action="append", default=[], metavar="KEY=VALUE",
-                     help="estimator parameter for the run, e.g. attitude=eskf (repeatable; "
-                          "lists comma-separated)")
+    run.add_argument("--estimator", "--set", action="append", default=[], metavar="KEY=VALUE",
+                     dest="estimator",
+                     help="estimator parameter for the run, e.g. attitude=eskf or position=model "
+                          "(repeatable; lists comma-separated)")
+    run.add_argument("--dvl", action="store_true", help="DVL bottom-track aiding")
+    run.add_argument("--usbl", action="store_true", help="USBL fixes")
     run.add_argument("--no-plots", action="store_true")
     return p
 
 
+def sim_table(file: Path) -> tuple[dict, dict]:
+    """The mission file's optional ``[sim]`` table as (SimConfig overrides, aiding switches).
+
+    ``[sim]`` holds SimConfig fields (``current_north_m_s``, ``tether_length_m``, ...) and the
+    aiding sensors ``dvl``/``usbl`` (true/false); anything else is a ConfigError naming it.
+    """
+    try:
+        with file.open("rb") as fh:
+            table = tomllib.load(fh).get("sim", {})
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
+        raise ConfigError(f"cannot read mission file {file}: {err}") from err
+    if not isinstance(table, dict):
+        raise ConfigError(f"mission file {file}: [sim] must be a table")
+    known = {f.name for f in fields(SimConfig)}
+    unknown = sorted(set(table) - known - set(AIDING_KEYS))
+    if unknown:
+        raise ConfigError(f"mission file {file}: unknown [sim] key(s) {', '.join(unknown)}")
+    aiding = {k: table[k] for k in AIDING_KEYS if k in table}
+    for k, v in aiding.items():
+        if not isinstance(v, bool):
+            raise ConfigError(f"mission file {file}: [sim] {k} must be true or false, got {v!r}")
+    return {k: v for k, v in table.items() if k in known}, aiding
+
+
 def run_to_report(file: Path, out_dir: Path, options: RunOptions, plots: bool = True) -> dict:
     mission = load_mission_file(file)
+    sim, aiding = sim_table(file)
+    # the command line wins over the file
+    options = replace(options, sim_overrides={**sim, **options.sim_overrides},
+                      aiding={**aiding, **options.aiding})
     result = run_mission(mission, options)
     metrics = mission_metrics(result.log, result.planned_xy, len(mission.waypoints),
                               result.waypoints_reached, result.mission_complete, result.duration_s)
@@ -68,6 +104,7 @@ def main(argv: list[str] | None = None) -> int:
         sim["current_north_m_s"], sim["current_east_m_s"] = args.current
     if args.tether_length is not None:
         sim["tether_length_m"] = args.tether_length
+    aiding = {k: True for k in AIDING_KEYS if getattr(args, k)}
     try:
         changed = parse_set_args(args.gain)
         checked = config.load(Gains, overrides=changed)  # strings to typed values, ranges checked
@@ -76,7 +113,7 @@ def main(argv: list[str] | None = None) -> int:
         estimator_checked = config.load(EstimatorParams, overrides=sets)
         estimator = {key: getattr(estimator_checked, key) for key in sets}
         options = RunOptions(seed=args.seed, max_duration_s=args.max_duration, sim_overrides=sim,
-                             gains=gains, estimator_overrides=estimator)
+                             gains=gains, aiding=aiding, estimator_overrides=estimator)
         metrics = run_to_report(args.file, args.report, options, plots=not args.no_plots)
     except (RovnavError, OSError) as err:
         print(f"rovnav mission: {err}", file=sys.stderr)

@@ -53,8 +53,12 @@ BUILTIN_CONDITIONS = {
     "current": Condition("current", {"current_north_m_s": 0.0, "current_east_m_s": 0.18,
                                      "tether_length_m": 76.0}),
     "tether": Condition("tether", {"tether_length_m": 76.0}),
+    # the simulator's aiding sensors (services/sim/README.md), in calm water
+    "dvl": Condition("dvl", {"dvl_enabled": True}),
+    "usbl": Condition("usbl", {"usbl_enabled": True}),
 }
-BUILTIN_VARIANTS = {"thesis": Variant("thesis")}
+BUILTIN_VARIANTS = {"thesis": Variant("thesis"),
+                    "model": Variant("model", {"position": "model"})}  # the navigation filter
 
 
 @dataclass(frozen=True)
