@@ -11,7 +11,6 @@ from rovnav_lab.lockstep import RunOptions, run_mission, shadow_log
 from rovnav_lab.metrics import mission_metrics, path_length_m, position_nees, uncertainty_metrics
 from rovnav_lab.mission import sim_table
 from rovnav_lab.nees import ensemble_nees, run_nees
-from rovnav_lab.navtable import CONDITIONS
 from rovnav_pilot.mission import load_mission_file
 
 MISSIONS = Path(__file__).resolve().parents[2] / "examples" / "missions"

@@ -267,7 +267,7 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
 
     arrays = log.arrays()
     for name, rows in shadow_rows.items():
-        cols = list(zip(*rows)) if rows else [[] for _ in SHADOW_NAMES]
+        cols: list = list(zip(*rows)) if rows else [[] for _ in SHADOW_NAMES]
         arrays.update({f"{name}:{k}": np.asarray(c, dtype=float) for k, c in zip(SHADOW_NAMES, cols)})
     planned = np.array([start_xy] + [(w.x_m, w.y_m) for w in mission.waypoints])
     finished_at = complete_t if complete_t is not None else t

@@ -149,7 +149,7 @@ def test_usbl_fixes_estimate_the_current_and_outliers_are_gated_and_counted():
 def test_persistently_rejected_fixes_reinitialise_the_filter():
     f = NavFilter(model_without_tether(), noise(current_sigma0=0.0, q_current=0.0), max_consecutive_rejects=3)
     fly(f, Truth(), 10.0)
-    for k in range(3):
+    for _ in range(3):
         taken = f.update_position(f.t, 100.0, 100.0, 1.0)
     assert taken and f.counters["fix_gated"] == 2 and f.counters["fix_reinit"] == 1
     assert math.hypot(f.x[0] - 100.0, f.x[1] - 100.0) < 2.0
@@ -201,5 +201,5 @@ def test_switching_to_model_starts_where_the_dead_reckoning_is(rest_samples):
         est.update(s)
     before = est.position.x_m
     est.set_params({"position": "model"})
-    state = [est.update(s) for s in samples[200:]][0]
+    state = est.update(samples[200])  # the first state after the switch
     assert state.x_m == pytest.approx(before, abs=0.05)

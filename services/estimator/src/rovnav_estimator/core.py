@@ -15,6 +15,7 @@ During that window the published angles are the unfiltered measurements.
 from __future__ import annotations
 
 import math
+from typing import Any
 from collections import Counter
 
 import numpy as np
@@ -334,10 +335,10 @@ class Estimator:
             cov = [float(v) for v in p.p0_diag]
         k_dist, k_time = p.position_sigma_growth
         sigma = self.position.sigma_m(k_dist, k_time)
-        position = {"x_m": self.position.x_m, "y_m": self.position.y_m, "position_sigma_m": sigma,
-                    "position_cov_m2": [sigma * sigma, 0.0, sigma * sigma],
-                    "time_since_fix_s": self.position.time_since_fix_s,
-                    "speed_m_s": self.speed_m_s}
+        position: dict[str, Any] = {
+            "x_m": self.position.x_m, "y_m": self.position.y_m, "position_sigma_m": sigma,
+            "position_cov_m2": [sigma * sigma, 0.0, sigma * sigma],
+            "time_since_fix_s": self.position.time_since_fix_s, "speed_m_s": self.speed_m_s}
         if p.position == "model":
             position = self.nav.state_fields()
         return EstimatorState(

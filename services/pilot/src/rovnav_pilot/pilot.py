@@ -182,6 +182,8 @@ class Pilot:
     def _position_untrusted(self, dt_s: float, report: dict) -> tuple[float, float, float] | None:
         """While the position sigma exceeds the mission's limit: no surge, hold depth and
         heading (or surface), and say why. None when the position can be trusted."""
+        if self.mission is None or self._state is None:
+            return None
         limit, state = self.mission.max_position_sigma_m, self._state
         sigma = float(getattr(state, "position_sigma_m", 0.0))
         report["position_sigma_m"] = sigma

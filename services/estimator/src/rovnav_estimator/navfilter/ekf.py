@@ -197,6 +197,8 @@ class NavFilter:
         # re-run the predictions since measured_t with the inputs they had, and the
         # measurements taken since (already gated once: applied as they were)
         for later in list(hist)[k + 1:]:
+            if later.inputs is None:  # only a reset has none, and a reset ends the history
+                continue
             x, P = self._propagate(x, P, later.inputs)
             for z_l, H_l, R_l in later.updates:
                 x, P = _kalman_update(x, P, z_l, H_l, R_l)
