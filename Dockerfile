@@ -16,6 +16,10 @@ COPY libs/ libs/
 COPY services/ services/
 COPY lab/ lab/
 COPY firmware/ firmware/
+# Vehicle descriptions (thruster directions, limits, mounting): rovnav.vehicle finds the
+# default here, since a non-editable install has no checkout to look in.
+COPY vehicles/ vehicles/
+ENV ROVNAV_VEHICLES_DIR=/opt/rovnav/vehicles
 # The simulator's navigation module: the firmware compiled for the host (libnavmodule.so),
 # built here so the sim never compiles at run time (its user cannot write /opt/rovnav).
 ENV ROVNAV_FIRMWARE_DIR=/opt/rovnav/firmware
@@ -38,6 +42,8 @@ RUN pip install \
     && python -c "import rovnav, rovnav_launcher, rovnav_recorder, rovnav_dvl, rovnav_usbl, rovnav_mavlink, rovnav_tracker" \
     && python -c "from rovnav_sim.config import SimConfig; from rovnav_sim.world import World; \
 assert World(SimConfig()).step(0.1), 'the firmware sends nothing'"
+# The default vehicle file is where rovnav.vehicle looks for it (ROVNAV_VEHICLES_DIR above).
+RUN python -c "from rovnav.vehicle import load_vehicle; print(load_vehicle().path)"
 
 # Non-root; dialout and video let the hardware variant open /dev/ttyUSB0 and /dev/video0.
 RUN useradd --create-home --uid 1000 --groups dialout,video rovnav \

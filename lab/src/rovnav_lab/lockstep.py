@@ -33,6 +33,7 @@ from rovnav_gateway.icb_exchange import IcbExchange
 from rovnav_gateway.icb_link import PUBLISH_PERIOD_S
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import ThrustLink
+from rovnav_gateway.thrust_map import ForceCommand
 from rovnav_pilot.mission import Mission
 from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
@@ -118,16 +119,18 @@ class _GatewayIcb:
     def __init__(self, world: World, link: ThrustLink):
         self.exchange = IcbExchange(link)
         self.line = IcbLine(world.icb_receive, on_overrun=world.icb.overrun)
-        self.written = rovcom.NEUTRAL
+        self.thrust_map = link.thrust_map
+        self.written = link.thrust_map.to_force(rovcom.NEUTRAL)
         self._next_publish_s = 0.0
 
-    def step(self, t: float) -> rovcom.Command | None:
+    def step(self, t: float) -> ForceCommand | None:
         """One step of the link thread at ``t``; the report when one is published."""
         # no OS buffers here, so a timeout's discard_pending has nothing to reset
         step = self.exchange.step(t, b"".join(self.line.advance(t)))
         if step.write is not None:
             self.line.arrive(t, step.write)
-            self.written = rovcom.decode_command(step.write)  # quantized, as the gateway reports
+            # force terms, after quantization, as the gateway reports it
+            self.written = self.thrust_map.force_from_bytes(step.write)
         if t < self._next_publish_s:
             return None
         self._next_publish_s = t + PUBLISH_PERIOD_S

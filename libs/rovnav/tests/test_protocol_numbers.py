@@ -158,11 +158,12 @@ def test_commands_and_ack_round_trip():
 # --- VideoRay RS-232 (Appendix A) -----------------------------------------------------------
 
 def test_rovcom_command_bytes():
+    # direction-bit terms: the sign is the bit (Appendix A's D4/D5/D6), not a force direction
     raw = rovcom.encode_command(rovcom.Command(port=1.0, starboard=-0.5, vertical=0.25, lights=1.0))
     assert raw[:2] == b"\x23\x31" and len(raw) == 8
     assert raw[2] == 220 and raw[3] == 110 and raw[4] == 55 and raw[5] == 200
-    assert raw[7] & rovcom.PORT_FORWARD and not raw[7] & rovcom.STBD_FORWARD
-    assert raw[7] & rovcom.VERTICAL_DOWN
+    assert raw[7] == 0x10 | 0x40  # D4 and D6 set, D5 clear
+    assert raw[7] & rovcom.PORT_BIT and not raw[7] & rovcom.STBD_BIT and raw[7] & rovcom.VERTICAL_BIT
     back = rovcom.decode_command(raw)
     assert (back.port, back.starboard, back.vertical, back.lights) == (1.0, -0.5, 0.25, 1.0)
     assert rovcom.encode_command(rovcom.NEUTRAL) == b"\x23\x31\x00\x00\x00\x00\x00\x00"

@@ -66,8 +66,9 @@ def test_neutral_first_then_demand_then_stale_neutral_then_shutdown(rig, icb):
         put_demand(pub, port=0.5, starboard=-0.5, vertical=1.0, lights=0.25)
         last_put_s = time.monotonic()
         time.sleep(0.05)
+    # on the wire in direction-bit terms: the Pro 3's port thruster is reversed
     wanted = rovcom.decode_command(rovcom.encode_command(
-        rovcom.Command(port=0.5, starboard=-0.5, vertical=1.0, lights=0.25)))
+        rovcom.Command(port=-0.5, starboard=-0.5, vertical=1.0, lights=0.25)))
     assert any(c == wanted for _, c in icb.commands)
     assert wait_for(lambda: icb.commands[-1][1] == rovcom.NEUTRAL, timeout_s=10.0)
     last_wanted_s = max(t for t, c in icb.commands if c == wanted)
@@ -86,7 +87,7 @@ def test_neutral_first_then_demand_then_stale_neutral_then_shutdown(rig, icb):
     assert s.exchange_rate_hz > 0  # exchanges per second: a figure of `make bench`
     # stop: last command on the wire is neutral, reported as shutdown
     put_demand(pub, port=1.0)
-    assert wait_for(lambda: icb.commands[-1][1].port == 1.0)
+    assert wait_for(lambda: icb.commands[-1][1].port == -1.0)  # forward force: port bit 0
     gw.stop()
     rig["stopped"] = True
     assert icb.commands[-1][1] == rovcom.NEUTRAL
@@ -96,13 +97,14 @@ def test_neutral_first_then_demand_then_stale_neutral_then_shutdown(rig, icb):
 def test_bad_demands_are_refused(rig, icb):
     gw, pub = rig["gw"], rig["pub"]
     put_demand(pub, port=0.3)
-    assert wait_for(lambda: icb.commands and icb.commands[-1][1].port == pytest.approx(0.3, abs=0.005))
+    # forward force on the reversed port thruster is a negative direction-bit input
+    assert wait_for(lambda: icb.commands and icb.commands[-1][1].port == pytest.approx(-0.3, abs=0.005))
     put_demand(pub, port=float("nan"))
     put_demand(pub, port=2.0)
     pub.put(b"\xc1garbage")
     put_demand(pub, port=0.3)
     assert wait_for(lambda: gw.thrust.demands_refused == 2)
-    assert all(c.port in (0.0, pytest.approx(0.3, abs=0.005)) for _, c in icb.commands)
+    assert all(c.port in (0.0, pytest.approx(-0.3, abs=0.005)) for _, c in icb.commands)
     c = rpc.call(rig["client"], KEYS.rpc(SERVICE, "status"))["icb"]
     assert c["demands_refused"] == 2 and c["connected"] and c["exchanges"] > 0
     assert sum(rig["shell"].dropped.values()) == 1

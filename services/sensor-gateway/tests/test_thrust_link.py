@@ -27,13 +27,14 @@ def test_demand_then_stale_after_half_a_second_of_receipt_time():
     # the sender's t is far in the future: it must not matter
     assert link.on_demand(demand(t=1e9), now_s=100.0)
     d = link.decide(100.2)
-    assert d.reason == "demand" and d.command.port == 0.5 and d.command.lights == 0.5
+    force = link.thrust_map.to_force(d.command)
+    assert d.reason == "demand" and force.port == 0.5 and force.lights == 0.5
     assert d.demand_age_s == pytest.approx(0.2)
     assert link.decide(100.5).reason == "demand"
     d = link.decide(100.51)
     assert d.reason == "stale" and d.command == rovcom.NEUTRAL
     link.on_demand(demand(port=-1.0), now_s=101.0)
-    assert link.decide(101.1).command.port == -1.0
+    assert link.thrust_map.to_force(link.decide(101.1).command).port == -1.0
 
 
 @pytest.mark.parametrize("bad", [
@@ -45,7 +46,7 @@ def test_bad_demands_are_refused_and_keep_the_last_good_one(bad):
     assert not link.on_demand(demand(**bad), now_s=0.1)
     assert link.demands_refused == 1 and link.demands_accepted == 1
     d = link.decide(0.2)
-    assert d.reason == "demand" and d.command.port == 0.5
+    assert d.reason == "demand" and link.thrust_map.to_force(d.command).port == 0.5
     assert d.demand_age_s == pytest.approx(0.2)  # the refused one did not refresh the age
     assert link.decide(0.6).reason == "stale"
 

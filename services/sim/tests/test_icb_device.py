@@ -4,6 +4,7 @@ import pytest
 
 from rovnav.protocol import rovcom
 
+from rovnav_sim import propellers
 from rovnav_sim.icb_device import COMPUTER, PANEL, IcbDevice
 
 
@@ -12,6 +13,7 @@ def make(heading=123.0, depth=2.0):
 
 
 def cmd(**kw) -> bytes:
+    """8 bytes from direction-bit terms (sign = bit); ``dev.command`` is in force terms."""
     return rovcom.encode_command(rovcom.Command(**kw))
 
 
@@ -20,13 +22,14 @@ def test_reply_carries_heading_and_depth_in_videoray_units():
     reply = rovcom.decode_reply(dev.receive(0.5, cmd(port=0.5)))
     assert reply.heading_deg == 123
     assert reply.depth_m == pytest.approx(2.0, abs=0.1)
-    assert dev.mode == COMPUTER and dev.command.port == pytest.approx(0.5, abs=0.01)
+    # D4 = 1 pushes the port thruster backward (its propeller is mounted the other way)
+    assert dev.mode == COMPUTER and dev.command.port == pytest.approx(-0.5, abs=0.01)
 
 
 def test_panel_mode_after_5_s_of_silence_ignores_the_pc():
     dev = make()
     assert dev.receive(5.5, cmd(port=1.0)) == b""
-    assert dev.mode == PANEL and dev.command == rovcom.NEUTRAL
+    assert dev.mode == PANEL and dev.command == propellers.STOPPED
     assert dev.receive(6.0, cmd(port=1.0)) == b""
     dev.power_on(10.0)
     assert len(dev.receive(14.0, cmd(port=1.0))) == 7
@@ -44,7 +47,7 @@ def test_resynchronises_on_the_header_after_garbage():
     dev = make()
     garbage = b"\x00\x23\x99\xff\x23\x31\xff\xff\xff\x00\x00\x00"  # a header with bad values
     out = dev.receive(0.1, garbage + cmd(port=-1.0) + cmd(port=1.0)[:5])
-    assert len(out) == 7 and dev.command.port == -1.0
+    assert len(out) == 7 and dev.command.port == 1.0
     assert dev.bytes_discarded >= len(garbage) - 1 and dev.bad_commands == 1
-    assert len(dev.receive(0.2, cmd(port=1.0)[5:])) == 7 and dev.command.port == 1.0
+    assert len(dev.receive(0.2, cmd(port=1.0)[5:])) == 7 and dev.command.port == -1.0
     assert dev.exchanges == 2

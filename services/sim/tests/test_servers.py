@@ -159,7 +159,8 @@ def exchange(port: serial.Serial, command: bytes) -> bytes:
 
 def test_pyserial_exchange_control_mode_and_persistence(live):
     with serial.serial_for_url(f"socket://127.0.0.1:{live.icb.port}", timeout=1.0) as port:
-        reply = exchange(port, rovcom.encode_command(rovcom.Command(port=0.5, starboard=0.5)))
+        # the thesis's surge in direction-bit terms: u_starboard = +K, u_port = -K
+        reply = exchange(port, rovcom.encode_command(rovcom.Command(port=-0.5, starboard=0.5)))
         r = rovcom.decode_reply(reply)
         assert r.depth_raw == rovcom.DEPTH_RAW_SURFACE
         assert live.world.icb.mode == "computer"

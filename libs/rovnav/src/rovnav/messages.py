@@ -24,7 +24,7 @@ from rovnav.errors import MessageError
 
 T = TypeVar("T")
 
-MODES = ("idle", "manual", "auto", "hold")
+MODES = ("idle", "manual", "auto", "hold", "motor_test")  # motor_test: pilot's motor_test RPC only
 
 
 def pack(obj: Any) -> bytes:
@@ -188,7 +188,7 @@ class EstimatorState:
 class PilotStatus:
     t: float
     seq: int
-    mode: str  # idle | manual | auto | hold
+    mode: str  # idle | manual | auto | hold | motor_test
     mission_name: str
     waypoint_index: int
     waypoints_total: int

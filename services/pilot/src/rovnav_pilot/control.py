@@ -1,13 +1,18 @@
 """Gains and the PI controllers of thesis 5.5 (eqs. 5.7-5.11) in rovnav's force convention.
 
-Force convention (``rovnav.protocol.rovcom``): port/starboard positive = forward force, vertical
-positive = downward force. With yaw positive clockwise seen from above, a positive yaw error
-needs more port than starboard thrust, so
+Force convention (``pilot/thrusters``, docs/api.md): port/starboard positive = forward force,
+vertical positive = downward force. With yaw positive clockwise seen from above, a positive yaw
+error needs more port than starboard thrust, so
 
     u_psi = Kp e_psi + Ki int(e_psi)          port = surge + u_psi,  starboard = surge - u_psi
     u_z   = Kpz e_z  + Kiz int(e_z)           vertical = u_z  (e_z = z_d - z, positive = go deeper)
 
-The thesis's minus signs and +/-Kpx come from its propeller-rotation convention; they cancel here.
+The thesis writes the same controllers in control-input terms, a positive input being a
+direction bit of 1 on the RS-232 wire. Its propellers "are mounted in opposite directions",
+so a positive input drives the starboard thruster forward and the port thruster backward:
+surge is +Kpx on starboard and -Kpx on port, and the yaw term enters both with the same sign
+(eqs. 5.8-5.11). In force terms that is the mix above. The pilot never sees direction bits:
+the gateway maps force to bits through the vehicle file (``vehicles/*.toml``, port reversed).
 """
 
 from __future__ import annotations

@@ -23,7 +23,7 @@ __all__ = ["CONTROL_RATE_HZ", "STATUS_RATE_HZ", "PilotNode"]
 
 class PilotNode:
     """Wires one Pilot to a ServiceShell: ``estimator/state`` in, ``pilot/thrusters`` (20 Hz)
-    and ``pilot/status`` (5 Hz) out, the five pilot RPCs served."""
+    and ``pilot/status`` (5 Hz) out, the pilot RPCs served."""
 
     def __init__(self, shell: ServiceShell, pilot: Pilot, *, rate_hz: float = CONTROL_RATE_HZ,
                  status_rate_hz: float = STATUS_RATE_HZ, clock: Callable[[], float] = time.monotonic,

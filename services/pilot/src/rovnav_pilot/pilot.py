@@ -10,7 +10,9 @@ without input for 0.5 s; ``auto`` fly the mission, then ``hold``; ``hold`` keep 
 heading with zero surge. AUTO and HOLD go neutral while the state is stale (older than 0.5 s)
 and resume when fresh states return. MANUAL does not need the estimator (the operator flies by
 camera, e.g. to recover the vehicle when the estimator is down): its safety is the joystick
-timeout.
+timeout. ``motor_test`` runs one thruster alone (:mod:`rovnav_pilot.motor_test`): entered only
+from IDLE with a fresh state through :meth:`Pilot.start_motor_test`, it returns to IDLE when its
+time is up, and a mode change or a stale state aborts it (neutral at once).
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ from rovnav_pilot.control import PI, Gains, clamp, mix, yaw_headroom
 from rovnav_pilot.guidance import Guidance, wrap_pi
 from rovnav_pilot.los import LosGuidance
 from rovnav_pilot.mission import Mission
+from rovnav_pilot.motor_test import MotorTestRequest, MotorTestRun
 
 STATE_TIMEOUT_S = 0.5
 # Resume a mission held for position only once the sigma is well below the limit, so a sigma
@@ -62,6 +65,7 @@ class Pilot:
         self._last_step_s: float | None = None
         self.states_rejected = 0
         self.position_lost = False  # AUTO paused: position sigma beyond the mission's limit
+        self.motor_test: MotorTestRun | None = None  # the running or the last test
 
     # --- inputs --------------------------------------------------------------------------
     def set_mission(self, mission: Mission) -> None:
@@ -95,6 +99,8 @@ class Pilot:
         """Switch mode; RequestError (and nothing changed) if refused."""
         if mode not in MODES:
             raise RequestError(f"mode must be one of {', '.join(MODES)}, got {mode!r}")
+        if mode == "motor_test":
+            raise RequestError("motor_test is entered with the motor_test RPC (thruster, thrust, seconds)")
         if mode == "auto":
             if self._guidance is None:
                 raise RequestError("auto needs a mission: upload one first")
@@ -103,6 +109,8 @@ class Pilot:
                 raise RequestError(f"auto needs a fresh estimator state (last one {age:.2f} s old)")
         if mode == self.mode:
             return
+        if self.mode == "motor_test":
+            self._end_motor_test(now_s, f"aborted: mode changed to {mode}")
         self._yaw_pi.reset()
         self._depth_pi.reset()
         if mode == "auto" and self._guidance is not None:  # refused above without one
@@ -117,6 +125,24 @@ class Pilot:
         elif mode == "manual":
             self._manual_rx_s = -math.inf  # old joystick input must not move the vehicle
         self.mode = mode
+
+    def start_motor_test(self, request: MotorTestRequest, now_s: float) -> MotorTestRun:
+        """Run one thruster alone (request checked by ``motor_test.request_from``); RequestError
+        (nothing changed) unless IDLE with a fresh estimator state."""
+        if self.mode != "idle":
+            raise RequestError(f"motor test needs the pilot in idle, it is in {self.mode}",
+                               {"result": "not_idle"})
+        age = self.state_age_s(now_s)
+        if age > STATE_TIMEOUT_S:
+            raise RequestError(f"motor test needs a fresh estimator state (last one {age:.2f} s old)",
+                               {"result": "state_stale"})
+        self.motor_test = MotorTestRun(request, now_s)
+        self.mode = "motor_test"
+        return self.motor_test
+
+    def _end_motor_test(self, now_s: float, outcome: str) -> None:
+        if self.motor_test is not None:
+            self.motor_test.finish(now_s, outcome)
 
     def set_gains(self, changes: Mapping[str, Any]) -> Gains:
         """Apply ``changes`` all-or-nothing; ConfigError names the bad key and its range."""
@@ -171,6 +197,8 @@ class Pilot:
             else:
                 surge, yaw, heave = self._manual
                 thrust = mix(surge, yaw, heave)
+        elif self.mode == "motor_test":
+            thrust = self._motor_test_step(now_s, stale, report)
         elif self.mode in ("auto", "hold") and stale:
             report["reason"] = "state stale: neutral"
         elif self.mode == "auto":
@@ -207,6 +235,18 @@ class Pilot:
         report["reason"] = (f"position sigma {sigma:.1f} m exceeds the mission's "
                             f"{limit:g} m: {verb} until a fix")
         return thrust
+
+    def _motor_test_step(self, now_s: float, stale: bool, report: dict) -> tuple[float, float, float]:
+        run = self.motor_test
+        r = run.request
+        if stale or now_s >= run.end_s:
+            self._end_motor_test(now_s, "aborted: state stale" if stale else "done")
+            self.mode = "idle"
+            report["reason"] = f"motor test {run.outcome}: idle"
+            return (0.0, 0.0, 0.0)
+        report["reason"] = (f"motor test: {r.thruster} at {r.thrust:+.2f} for {r.seconds:g} s "
+                            f"({run.remaining_s(now_s):.1f} s left)")
+        return r.demand()
 
     def _auto(self, dt_s: float, report: dict) -> tuple[float, float, float]:
         state, g = self._state, self.gains
@@ -278,6 +318,7 @@ class Pilot:
                    "los_integral_m": getattr(g, "y_int_m", 0.0),
                    "states_rejected": self.states_rejected,
                    "position_sigma_m": report.get("position_sigma_m", 0.0),
-                   "position_lost": self.position_lost},
+                   "position_lost": self.position_lost,
+                   **({"motor_test": self.motor_test.as_dict(now_s)} if self.motor_test else {})},
         )
         return demand, status

@@ -14,6 +14,7 @@ from typing import Any, Callable
 from rovnav import config
 from rovnav.errors import ConfigError, RequestError
 from rovnav_pilot.mission import mission_from_request, with_limits
+from rovnav_pilot.motor_test import request_from as motor_test_request
 from rovnav_pilot.patterns import pattern_from_request
 from rovnav_pilot.pilot import Pilot
 
@@ -26,7 +27,7 @@ class PilotRpcs:
 
     def handlers(self) -> dict[str, Callable[[dict | None], dict]]:
         return {"mission": self.mission, "pattern": self.pattern, "mode": self.mode,
-                "gains": self.gains, "manual": self.manual}
+                "gains": self.gains, "manual": self.manual, "motor_test": self.motor_test}
 
     def mission(self, request: dict | None) -> dict:
         with self.lock:
@@ -78,3 +79,16 @@ class PilotRpcs:
         with self.lock:
             self.pilot.manual_input(**args, now_s=self.clock(), lights=request.get("lights"))
         return {}
+
+    def motor_test(self, request: dict | None) -> dict:
+        """Start a motor test ({thruster, thrust, seconds}); None reads the running or last one.
+        The reply comes at once; ``pilot/status`` shows the test and its end."""
+        if request is None:
+            with self.lock:
+                now, run = self.clock(), self.pilot.motor_test
+                return {"mode": self.pilot.mode, "motor_test": run.as_dict(now) if run else None}
+        checked = motor_test_request(request)  # validate outside the lock
+        with self.lock:
+            now = self.clock()
+            run = self.pilot.start_motor_test(checked, now)
+            return {"mode": self.pilot.mode, "motor_test": run.as_dict(now)}

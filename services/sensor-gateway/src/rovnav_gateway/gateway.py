@@ -17,6 +17,7 @@ import can
 from rovnav.errors import LinkError
 from rovnav.messages import NavModuleAck, ThrusterDemand
 from rovnav.service import ServiceShell
+from rovnav.vehicle import Vehicle
 
 from rovnav_gateway import urlhandler
 from rovnav_gateway.can_link import AckWaiter, CanLink
@@ -24,6 +25,7 @@ from rovnav_gateway.gateway_rpc import ACK_TIMEOUT_S, GatewayRpc, serve_in_worke
 from rovnav_gateway.icb_link import IcbLink
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import STALE_AFTER_S, ThrustLink
+from rovnav_gateway.thrust_map import ThrustMap
 
 SERVICE = "sensor-gateway"
 
@@ -34,13 +36,15 @@ class Gateway:
     def __init__(self, shell: ServiceShell, bus_kwargs: dict | None, serial_url: str | None, *,
                  stale_after_s: float = STALE_AFTER_S, ack_timeout_s: float = ACK_TIMEOUT_S,
                  can_retry_s: float = 1.0, serial_retry_s: float = 1.0,
-                 bus_factory: Callable[..., can.BusABC] = can.Bus):
+                 bus_factory: Callable[..., can.BusABC] = can.Bus, vehicle: Vehicle | None = None):
+        """``vehicle`` (``rovnav.vehicle``) maps force demands to the wire; default: the
+        default vehicle file."""
         self.shell = shell
         keys = shell.keys
         urlhandler.install()  # socket:// devices (SLCAN and ICB over TCP) read in bursts
         self.decoder = NavModuleDecoder()
         self.waiter = AckWaiter()
-        self.thrust = ThrustLink(stale_after_s)
+        self.thrust = ThrustLink(stale_after_s, None if vehicle is None else ThrustMap(vehicle))
         self._thrust_lock = threading.Lock()
         self._pub_sample = shell.publisher(keys.navmodule, stamp_publish_time=True)
         self._pub_ack = shell.publisher(keys.navmodule_ack)

@@ -187,7 +187,7 @@ class IcbLink:
 
     def _written(self, now: float, written: tuple[Decision, bytes]) -> ThrustersWritten:
         decision, raw = written
-        cmd = rovcom.decode_command(raw)  # what the ICB understands: after quantization
+        cmd = self.thrust.thrust_map.force_from_bytes(raw)  # force terms, after quantization
         with self.thrust_lock:
             age = self.thrust.decide(now).demand_age_s
         if age == float("inf"):

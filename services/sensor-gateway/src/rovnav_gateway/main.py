@@ -10,6 +10,7 @@ import sys
 from rovnav.errors import ConfigError, LinkError
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, options_from
+from rovnav.vehicle import ENV_FILE, load_vehicle
 
 from rovnav_gateway.can_link import bus_overrides
 from rovnav_gateway.gateway import SERVICE, Gateway
@@ -34,6 +35,9 @@ def build_parser() -> argparse.ArgumentParser:
                        help="e.g. /dev/ttyUSB0 or socket://HOST:PORT (default $ROVNAV_GATEWAY_SERIAL "
                             f"or {DEFAULT_SERIAL_URL})")
     ser_g.add_argument("--no-serial", action="store_true", help="do not open the ICB port")
+    p.add_argument("--vehicle-file", metavar="FILE",
+                   help=f"vehicle description (vehicles/*.toml: thruster slots and directions); "
+                        f"default ${ENV_FILE} or videoray-pro3")
     p.add_argument("--stale-after", type=float, default=STALE_AFTER_S, metavar="S",
                    help="neutral thrust when no demand arrived for this long (s, default 0.5)")
     p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
@@ -53,6 +57,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         bus_kwargs = None if args.no_can else \
             bus_overrides(args.can_interface, args.can_channel, args.can_bitrate, args.can_option)
+        vehicle = load_vehicle(args.vehicle_file)
         opts = options_from(args)
         shell = ServiceShell(SERVICE, opts, announce=False)
     except (ConfigError, LinkError) as err:
@@ -60,8 +65,9 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     serial_url = None if args.no_serial else args.serial
     with shell:
-        gateway = Gateway(shell, bus_kwargs, serial_url, stale_after_s=args.stale_after).start()
-        log.info("sensor-gateway up: vehicle %s, CAN %s, ICB %s", opts.vehicle,
+        gateway = Gateway(shell, bus_kwargs, serial_url, stale_after_s=args.stale_after,
+                          vehicle=vehicle).start()
+        log.info("sensor-gateway up: vehicle %s (%s), CAN %s, ICB %s", opts.vehicle, vehicle.path,
                  "off" if bus_kwargs is None else (bus_kwargs or "python-can config"), serial_url or "off")
         try:
             shell.run_until_stopped()

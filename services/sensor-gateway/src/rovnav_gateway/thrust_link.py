@@ -1,5 +1,9 @@
 """Which thruster command goes on the RS-232 wire: the fail-safe policy, clock-injected.
 
+Demands arrive in force terms and are mapped to direction bits by the vehicle's
+:class:`~rovnav_gateway.thrust_map.ThrustMap`, so a :class:`Decision`'s ``command`` is what goes
+on the wire (``rovnav.protocol.rovcom`` terms).
+
 Times are the gateway's own monotonic clock (seconds) at *receipt*, never the sender's ``t``,
 so a publisher with a wrong clock cannot keep the thrusters running.
 """
@@ -11,6 +15,9 @@ from dataclasses import dataclass
 
 from rovnav.messages import ThrusterDemand
 from rovnav.protocol import rovcom
+from rovnav.vehicle import load_vehicle
+
+from rovnav_gateway.thrust_map import ThrustMap
 
 STALE_AFTER_S = 0.5
 REASONS = ("demand", "stale", "startup", "shutdown")
@@ -18,7 +25,7 @@ REASONS = ("demand", "stale", "startup", "shutdown")
 
 @dataclass(frozen=True)
 class Decision:
-    command: rovcom.Command
+    command: rovcom.Command  # direction-bit terms, ready for rovcom.encode_command
     reason: str  # demand | stale | startup | shutdown
     demand_age_s: float  # since the last good demand arrived; inf before the first
 
@@ -31,10 +38,12 @@ def _in_range(value: object, lo: float, hi: float) -> bool:
 class ThrustLink:
     """Holds the latest good :class:`ThrusterDemand` and decides each exchange's command."""
 
-    def __init__(self, stale_after_s: float = STALE_AFTER_S):
+    def __init__(self, stale_after_s: float = STALE_AFTER_S, thrust_map: ThrustMap | None = None):
+        """``thrust_map`` defaults to the default vehicle file's (``rovnav.vehicle``)."""
         if not (math.isfinite(stale_after_s) and stale_after_s > 0):
             raise ValueError(f"stale_after_s must be > 0, got {stale_after_s!r}")
         self.stale_after_s = stale_after_s
+        self.thrust_map = thrust_map if thrust_map is not None else ThrustMap(load_vehicle())
         self.demands_accepted = 0
         self.demands_refused = 0
         self._command: rovcom.Command | None = None
@@ -49,8 +58,8 @@ class ThrustLink:
         if not ok:
             self.demands_refused += 1
             return False
-        self._command = rovcom.Command(port=float(demand.port), starboard=float(demand.starboard),
-                                       vertical=float(demand.vertical), lights=float(demand.lights))
+        self._command = self.thrust_map.to_wire(float(demand.port), float(demand.starboard),
+                                                float(demand.vertical), float(demand.lights))
         self._received_s = now_s
         self.demands_accepted += 1
         return True

@@ -4,7 +4,8 @@ After power-on the ICB waits up to 5 s for any byte; one arriving enters compute
 otherwise it stays in panel mode and ignores the PC until the next power cycle. In computer
 control it collects 8-byte commands (resynchronising on the 0x23 0x31 header after garbage),
 applies each and answers 7 bytes with its own heading and depth. The last command persists if
-the PC stops sending, as on the real vehicle.
+the PC stops sending, as on the real vehicle. ``command`` is what the propellers do with it
+(:mod:`rovnav_sim.propellers`, the simulator's own reading of the bytes and of the mounting).
 """
 
 from __future__ import annotations
@@ -13,6 +14,8 @@ from typing import Callable
 
 from rovnav.errors import ProtocolError
 from rovnav.protocol import rovcom
+
+from rovnav_sim import propellers
 
 WAITING, COMPUTER, PANEL = "waiting", "computer", "panel"
 
@@ -29,7 +32,7 @@ class IcbDevice:
     def power_on(self, t_s: float) -> None:
         self.power_on_t = t_s
         self.mode = WAITING
-        self.command = rovcom.NEUTRAL
+        self.command = propellers.STOPPED
         self.raw_command = b""
         self._buf = bytearray()
         self.exchanges = 0
@@ -67,7 +70,7 @@ class IcbDevice:
                 break
             raw = bytes(self._buf[:rovcom.COMMAND_LEN])
             try:
-                cmd = rovcom.decode_command(raw)
+                cmd = propellers.from_command_bytes(raw)
             except ProtocolError:
                 # a header inside garbage: skip it and look for the next one
                 self.bad_commands += 1

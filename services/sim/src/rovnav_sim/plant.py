@@ -163,6 +163,13 @@ class Plant:
             self.ground_velocity_t(), (e.current_north_m_s, e.current_east_m_s),
             e.tether_length_m)
 
+    def thrust_n(self, port: float, starboard: float, vertical: float) -> dict[str, float]:
+        """Each thruster's force (N, positive = forward / down) for normalized force commands."""
+        p = self.p
+        return {"port": thrust_n(port, p.thrust_forward_max_n, p.reverse_ratio),
+                "starboard": thrust_n(starboard, p.thrust_forward_max_n, p.reverse_ratio),
+                "vertical": thrust_n(vertical, p.vertical_thrust_max_n, p.reverse_ratio)}
+
     def step(self, dt_s: float, port: float, starboard: float, vertical: float) -> None:
         p, s = self.p, self.s
         # The tether is quasi-static: its force changes slowly, so refresh it at 50 Hz.
@@ -170,9 +177,7 @@ class Plant:
         if self._tether_age_s >= self.tether_period_s:
             self._tether_age_s = 0.0
             self._update_tether()
-        f_port = thrust_n(port, p.thrust_forward_max_n, p.reverse_ratio)
-        f_stbd = thrust_n(starboard, p.thrust_forward_max_n, p.reverse_ratio)
-        f_vert = thrust_n(vertical, p.vertical_thrust_max_n, p.reverse_ratio)
+        f_port, f_stbd, f_vert = self.thrust_n(port, starboard, vertical).values()
 
         # tether pull, T frame -> BODY (yaw only: roll/pitch are a few degrees)
         tn, te, td = self.tether_force_t_n

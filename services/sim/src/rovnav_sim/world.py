@@ -194,7 +194,10 @@ class World:
         return {
             "t": self.t, "seq": 0, "roll_rad": s.roll_rad, "pitch_rad": s.pitch_rad,
             "yaw_rad": s.yaw_rad, "x_m": s.x_m, "y_m": s.y_m, "z_m": s.z_m,
+            # what the propellers do with the bytes received (normalized force, +forward/+down)
             "thrusters": {"port": cmd.port, "starboard": cmd.starboard, "vertical": cmd.vertical},
+            "thrust_n": self.plant.thrust_n(cmd.port, cmd.starboard, cmd.vertical),
+            "icb_currents": list(cmd.currents), "icb_direction_bits": list(cmd.direction_bits),
             "u_m_s": s.u_m_s, "v_m_s": s.v_m_s, "w_m_s": s.w_m_s, "r_rad_s": s.r_rad_s,
             "current_north_m_s": e.current_north_m_s, "current_east_m_s": e.current_east_m_s,
             "tether_length_m": self.plant.tether_deployed_m, "tether_force_n": [tn, te],

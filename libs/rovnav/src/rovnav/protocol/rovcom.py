@@ -4,11 +4,14 @@
 arrive (the ICB polls). One exchange is 15 bytes x 10 bits = 15.6 ms, so at most 64 per second.
 At power-on the ICB waits 5 s for any byte to enter computer-control mode.
 
-rovnav's normalized thrust: port/starboard in [-1, 1], positive = forward force; vertical in
-[-1, 1], positive = downward force; lights in [0, 1]. Appendix A's direction bits are taken at
-their word: D4 = 1 port forward, D5 = 1 starboard forward, D6 = 1 vertical down. (The thesis's
-controller, eqs. 5.7-5.11, writes inputs in a propeller-rotation convention in which surge is
-+Kpx on starboard and -Kpx on port; the pilot works in force, so no such sign games reach here.)
+This module is the wire codec only, in *direction-bit terms*: a :class:`Command`'s port,
+starboard and vertical are signed in [-1, 1] with the sign the thruster's direction bit (positive =
+bit 1) and the magnitude its current / 220. Appendix A labels the bits D4 "port forward", D5
+"STBD forward", D6 "vertical down", but on the vehicle the port propeller is mounted the other
+way (thesis 5.5: identical inputs yaw it; surge is u_starboard = +Kpx, u_port = -Kpx), so a
+bit is not a force direction. Which way each bit pushes the vehicle is the vehicle file's
+business (``vehicles/*.toml``, :mod:`rovnav.vehicle`), mapped in one place, the gateway's
+``rovnav_gateway.thrust_map``.
 """
 
 from __future__ import annotations
@@ -31,13 +34,18 @@ CONTROL_MODE_WINDOW_S = 5.0
 
 # byte 8 bits
 TILT_DOWN, TILT_ENABLE, FOCUS_FAR, FOCUS_ENABLE = 0x01, 0x02, 0x04, 0x08
-PORT_FORWARD, STBD_FORWARD, VERTICAL_DOWN = 0x10, 0x20, 0x40
+# D4, D5, D6: the thrusters' direction bits (Appendix A's labels: port/STBD "forward",
+# vertical "down"; see the module docstring for why they are not force directions)
+PORT_BIT, STBD_BIT, VERTICAL_BIT = 0x10, 0x20, 0x40
 # byte 7 bits
 MANIP_OPEN, MANIP_ENABLE, REAR_CAMERA = 0x01, 0x02, 0x40
 
 
 @dataclass(frozen=True)
 class Command:
+    """One command in direction-bit terms: sign = direction bit (positive = 1), magnitude =
+    current / 220 (lights: current / 200)."""
+
     port: float = 0.0
     starboard: float = 0.0
     vertical: float = 0.0
@@ -62,10 +70,10 @@ def _magnitude(value: float, name: str) -> tuple[int, bool]:
 
 
 def encode_command(cmd: Command) -> bytes:
-    """The 8 command bytes for ``cmd`` (values outside [-1, 1] saturate; NaN raises)."""
-    port, port_fwd = _magnitude(cmd.port, "port")
-    stbd, stbd_fwd = _magnitude(cmd.starboard, "starboard")
-    vert, vert_down = _magnitude(cmd.vertical, "vertical")
+    """The 8 command bytes for ``cmd`` (direction-bit terms; outside [-1, 1] saturates; NaN raises)."""
+    port, port_bit = _magnitude(cmd.port, "port")
+    stbd, stbd_bit = _magnitude(cmd.starboard, "starboard")
+    vert, vert_bit = _magnitude(cmd.vertical, "vertical")
     if not isinstance(cmd.lights, (int, float)) or not math.isfinite(cmd.lights):
         raise ProtocolError(f"lights must be a finite number, got {cmd.lights!r}")
     lights = round(max(0.0, min(1.0, float(cmd.lights))) * LIGHTS_MAX)
@@ -73,13 +81,13 @@ def encode_command(cmd: Command) -> bytes:
         | (REAR_CAMERA if cmd.rear_camera else 0)
     b8 = (TILT_DOWN if cmd.tilt_down else 0) | (TILT_ENABLE if cmd.tilt_enable else 0) \
         | (FOCUS_FAR if cmd.focus_far else 0) | (FOCUS_ENABLE if cmd.focus_enable else 0) \
-        | (PORT_FORWARD if port_fwd else 0) | (STBD_FORWARD if stbd_fwd else 0) \
-        | (VERTICAL_DOWN if vert_down else 0)
+        | (PORT_BIT if port_bit else 0) | (STBD_BIT if stbd_bit else 0) \
+        | (VERTICAL_BIT if vert_bit else 0)
     return COMMAND_HEADER + bytes([port, stbd, vert, lights, b7, b8])
 
 
 def decode_command(data: bytes) -> Command:
-    """Inverse of :func:`encode_command` (what the ICB understands from 8 bytes)."""
+    """Inverse of :func:`encode_command`: the currents and direction bits in 8 bytes."""
     if len(data) != COMMAND_LEN or data[:2] != COMMAND_HEADER:
         raise ProtocolError(f"not a Pro III command: {bytes(data).hex()}")
     port, stbd, vert, lights, b7, b8 = data[2:]
@@ -90,9 +98,9 @@ def decode_command(data: bytes) -> Command:
         return (mag / THRUST_MAX) * (1.0 if positive else -1.0)
 
     return Command(
-        port=signed(port, bool(b8 & PORT_FORWARD)),
-        starboard=signed(stbd, bool(b8 & STBD_FORWARD)),
-        vertical=signed(vert, bool(b8 & VERTICAL_DOWN)),
+        port=signed(port, bool(b8 & PORT_BIT)),
+        starboard=signed(stbd, bool(b8 & STBD_BIT)),
+        vertical=signed(vert, bool(b8 & VERTICAL_BIT)),
         lights=lights / LIGHTS_MAX,
         manipulator_open=bool(b7 & MANIP_OPEN), manipulator_enable=bool(b7 & MANIP_ENABLE),
         rear_camera=bool(b7 & REAR_CAMERA), tilt_down=bool(b8 & TILT_DOWN),
