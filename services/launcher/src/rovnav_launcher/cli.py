@@ -8,6 +8,7 @@
     rovnav navmodule ...                                               rovnav_gateway.navmodule_cli
     rovnav navmodule flash FILE.hex [--interface I --channel C]        firmware/tools/rovnav_flash.py
     rovnav tracker track VIDEO --calibration C.toml --out T.csv       rovnav_tracker.cli
+    rovnav thrusters test port|starboard|vertical [--thrust T --seconds S]  rovnav_launcher.thrusters
     rovnav compose [--hardware] [--check FILE]                         docker compose files
 """
 
@@ -33,6 +34,7 @@ DELEGATED = {
     "lab": ("rovnav_lab.lab_cli", "main", "rovnav-lab"),
     "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-sensor-gateway"),
     "tracker": ("rovnav_tracker.cli", "main", "rovnav-tracker"),
+    "thrusters": ("rovnav_launcher.thrusters", "main", "rovnav-launcher"),
 }
 HELP = {
     "up": "start a Zenoh router and every service, supervised (Ctrl-C stops all)",
@@ -44,6 +46,7 @@ HELP = {
     "navmodule": "commands to the navigation module through the gateway; "
                  "`navmodule flash FILE.hex` programs it over CAN",
     "tracker": "overhead-camera tracker offline (rovnav tracker calibrate/track ...)",
+    "thrusters": "motor test: one thruster alone through the pilot (bring-up, direction check)",
     "compose": "print or check the docker compose file generated from the service table",
 }
 
@@ -178,7 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
                                      epilog="`rovnav COMMAND --help` shows each command's options.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
-    for name in ("run", "record", "replay", "mission", "lab", "navmodule", "compose"):
+    for name in ("run", "record", "replay", "mission", "lab", "navmodule", "thrusters", "compose"):
         sub.add_parser(name, help=HELP[name], add_help=False)
     return parser
 

@@ -1,0 +1,206 @@
+"""``rovnav thrusters test port|starboard|vertical --thrust 0.2 --seconds 2``: a motor test.
+
+Calls the pilot's ``motor_test`` RPC (refused unless the pilot is idle; thrust in [-0.5, 0.5],
+seconds in (0, 5]), watches ``pilot/status`` until the test ends, and reports what happened:
+the bytes the gateway wrote (``gateway/thrusters``), the heading change the estimator saw
+(``estimator/state``) and, on the simulator (``sim/truth``), the force each thruster made and
+the motion that resulted. It says whether the motion is the one the demand asks for (port
+forward turns clockwise, starboard forward anticlockwise, vertical positive goes down).
+
+Exit code 0 when the test ran to its end, 1 when it was refused or aborted, 2 when nobody
+answered or the arguments are wrong.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import math
+import sys
+import threading
+import time
+from typing import Any
+
+from rovnav import rpc
+from rovnav.errors import ConfigError, LinkError, MessageError
+from rovnav.keys import VehicleKeys
+from rovnav.messages import unpack
+from rovnav.session import add_session_args, open_session, options_from
+
+RPC_TIMEOUT_S = 3.0
+END_SLACK_S = 3.0  # after the test's own duration, how long to wait for the pilot to end it
+MOVED_RAD_S = math.radians(2.0)  # a yaw rate below this is "did not turn"
+MOVED_M_S = 0.02
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="rovnav thrusters", description="Thruster bring-up commands.")
+    add_session_args(p)
+    sub = p.add_subparsers(dest="action", required=True)
+    test = sub.add_parser("test", help="run one thruster alone (the pilot must be idle)")
+    test.add_argument("thruster", choices=("port", "starboard", "vertical"))
+    test.add_argument("--thrust", type=float, default=0.2,
+                      help="normalized force, +forward (+down for vertical), in [-0.5, 0.5]; default 0.2")
+    test.add_argument("--seconds", type=float, default=2.0, help="duration, (0, 5] s; default 2")
+    test.add_argument("--json", action="store_true", help="print the report as JSON")
+    return p
+
+
+class Watch:
+    """Samples received during the test, stamped with this process's monotonic clock."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self.samples: dict[str, list[tuple[float, dict]]] = {}
+        self.bad = 0
+
+    def on(self, name: str):
+        def callback(sample: Any) -> None:
+            try:
+                value = unpack(sample.payload.to_bytes())
+            except MessageError:
+                value = None
+            with self.lock:
+                if not isinstance(value, dict):
+                    self.bad += 1
+                    return
+                self.samples.setdefault(name, []).append((time.monotonic(), value))
+        return callback
+
+    def get(self, name: str) -> list[tuple[float, dict]]:
+        with self.lock:
+            return list(self.samples.get(name, []))
+
+
+def _during(samples: list[tuple[float, dict]], start_s: float, end_s: float) -> list[dict]:
+    return [v for t, v in samples if start_s <= t <= end_s]
+
+
+def expected_motion(thruster: str, thrust: float) -> str:
+    """What a positive-force test should do, in the words of the report."""
+    sign = 1 if thrust > 0 else -1
+    if thruster == "vertical":
+        return "down" if sign > 0 else "up"
+    clockwise = (thruster == "port") == (sign > 0)
+    return ("clockwise" if clockwise else "anticlockwise") + (" and forward" if sign > 0 else " and backward")
+
+
+def summarize(thruster: str, thrust: float, watch: Watch, start_s: float, end_s: float) -> dict:
+    """The report's numbers from the samples received between ``start_s`` and ``end_s``."""
+    report: dict[str, Any] = {"thruster": thruster, "thrust": thrust,
+                              "expected_motion": expected_motion(thruster, thrust)}
+    written = [w for w in _during(watch.get("gateway/thrusters"), start_s, end_s)
+               if w.get("reason") == "demand" and abs(float(w.get(thruster, 0.0))) > 0.0]
+    if written:
+        raws = [bytes(w["raw"]).hex(" ") for w in written if isinstance(w.get("raw"), bytes)]
+        last = written[-1]
+        report["bytes_written"] = max(set(raws), key=raws.count) if raws else ""
+        report["gateway_force"] = {k: last.get(k) for k in ("port", "starboard", "vertical")}
+    else:
+        report["bytes_written"] = ""
+    states = _during(watch.get("estimator/state"), start_s, end_s)
+    if len(states) >= 2:
+        report["estimated_yaw_change_deg"] = math.degrees(states[-1]["yaw_rad"] - states[0]["yaw_rad"])
+    truths = _during(watch.get("sim/truth"), start_s, end_s)
+    if truths:
+        running = [t for t in truths if abs(float(t.get("thrusters", {}).get(thruster, 0.0))) > 0.0]
+        peak = max(running or truths, key=lambda t: abs(t.get("thrust_n", {}).get(thruster, 0.0)))
+        r = [t.get("r_rad_s", 0.0) for t in truths]
+        u = [t.get("u_m_s", 0.0) for t in truths]
+        w = [t.get("w_m_s", 0.0) for t in truths]
+        report["sim"] = {
+            "thrust_n": peak.get("thrust_n", {}),
+            "received": {"currents": peak.get("icb_currents"), "direction_bits": peak.get("icb_direction_bits")},
+            "yaw_rate_deg_s": math.degrees(max(r, key=abs)),
+            "yaw_change_deg": math.degrees(truths[-1]["yaw_rad"] - truths[0]["yaw_rad"]),
+            "speed_m_s": max(u, key=abs), "heave_m_s": max(w, key=abs),
+            "moved": math.dist((truths[0]["x_m"], truths[0]["y_m"], truths[0]["z_m"]),
+                               (truths[-1]["x_m"], truths[-1]["y_m"], truths[-1]["z_m"])),
+        }
+        report["sim"]["observed_motion"] = observed_motion(thruster, report["sim"])
+        report["sim"]["agrees"] = report["sim"]["observed_motion"] == report["expected_motion"]
+    return report
+
+
+def observed_motion(thruster: str, sim: dict) -> str:
+    if thruster == "vertical":
+        w = sim["heave_m_s"]
+        return "none" if abs(w) < MOVED_M_S else "down" if w > 0 else "up"
+    r, u = math.radians(sim["yaw_rate_deg_s"]), sim["speed_m_s"]
+    if abs(r) < MOVED_RAD_S:
+        return "none"
+    turn = "clockwise" if r > 0 else "anticlockwise"
+    return turn + ("" if abs(u) < MOVED_M_S else " and forward" if u > 0 else " and backward")
+
+
+def print_report(report: dict, out=sys.stdout) -> None:
+    print(f"motor test: {report['thruster']} at {report['thrust']:+.2f}: {report.get('outcome', '?')}", file=out)
+    print(f"  bytes written: {report['bytes_written'] or '(none seen on gateway/thrusters)'}", file=out)
+    if "gateway_force" in report:
+        f = report["gateway_force"]
+        print(f"  gateway force: port {f['port']:+.2f}  starboard {f['starboard']:+.2f}  "
+              f"vertical {f['vertical']:+.2f}", file=out)
+    if "estimated_yaw_change_deg" in report:
+        print(f"  heading change (estimator): {report['estimated_yaw_change_deg']:+.1f} deg", file=out)
+    print(f"  expected motion: {report['expected_motion']}", file=out)
+    sim = report.get("sim")
+    if sim:
+        n = sim["thrust_n"]
+        print(f"  simulator force: " + "  ".join(f"{k} {v:+.2f} N" for k, v in n.items()), file=out)
+        print(f"  simulator motion: yaw rate {sim['yaw_rate_deg_s']:+.1f} deg/s, speed "
+              f"{sim['speed_m_s']:+.2f} m/s, heave {sim['heave_m_s']:+.2f} m/s, moved {sim['moved']:.2f} m: "
+              f"{sim['observed_motion']} ({'as expected' if sim['agrees'] else 'NOT as expected'})", file=out)
+
+
+def run_test(session, keys: VehicleKeys, thruster: str, thrust: float, seconds: float) -> tuple[int, dict]:
+    watch = Watch()
+    subs = [session.declare_subscriber(getattr(keys, attr), watch.on(name)) for attr, name in (
+        ("gateway_thrusters", "gateway/thrusters"), ("sim_truth", "sim/truth"),
+        ("estimator_state", "estimator/state"), ("pilot_status", "pilot/status"))]
+    try:
+        time.sleep(0.3)  # a little of the before, for the yaw and position baselines
+        start_s = time.monotonic()
+        reply = rpc.call(session, keys.rpc("pilot", "motor_test"),
+                         {"thruster": thruster, "thrust": thrust, "seconds": seconds}, RPC_TIMEOUT_S)
+        if not reply.get("ok"):
+            return 1, {"thruster": thruster, "thrust": thrust, "outcome": "refused",
+                       "error": reply.get("error", "")}
+        outcome = ""
+        deadline = start_s + seconds + END_SLACK_S
+        while not outcome and time.monotonic() < deadline:
+            time.sleep(0.1)
+            for _, status in watch.get("pilot/status")[-3:]:
+                test = status.get("extra", {}).get("motor_test") or status.get("motor_test")
+                if isinstance(test, dict) and test.get("outcome") and status.get("mode") != "motor_test":
+                    outcome = test["outcome"]
+        end_s = time.monotonic()
+        report = summarize(thruster, thrust, watch, start_s, end_s)
+        report["outcome"] = outcome or "no end seen on pilot/status"
+        return (0 if outcome == "done" else 1), report
+    finally:
+        for sub in subs:
+            sub.undeclare()
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = build_parser().parse_args(argv)
+    try:
+        opts = options_from(args)
+        session = open_session(opts)
+    except (ConfigError, LinkError) as err:
+        print(f"rovnav thrusters: {err}", file=sys.stderr)
+        return 2
+    try:
+        code, report = run_test(session, VehicleKeys(opts.vehicle), args.thruster, args.thrust, args.seconds)
+    except LinkError as err:
+        print(f"rovnav thrusters: {err} (is the pilot running?)", file=sys.stderr)
+        return 2
+    finally:
+        session.close()
+    if args.json:
+        print(json.dumps(report, indent=2))
+    elif report.get("outcome") == "refused":
+        print(f"rovnav thrusters: motor test refused: {report['error']}", file=sys.stderr)
+    else:
+        print_report(report)
+    return code
