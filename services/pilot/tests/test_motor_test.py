@@ -110,8 +110,13 @@ def test_rpc_replies_and_refusals(make_state):
     p.on_state(make_state(), 0.0)
     reply = rpcs.handlers()["motor_test"]({"thruster": "port", "thrust": 0.2, "seconds": 2})
     assert reply["mode"] == "motor_test" and reply["motor_test"]["thruster"] == "port"
-    assert reply["motor_test"]["remaining_s"] == 2.0
+    assert reply["motor_test"]["remaining_s"] == 2.0 and reply["motor_test"]["id"] == 1
     with pytest.raises(RequestError, match="idle"):
         rpcs.motor_test({"thruster": "port", "thrust": 0.2, "seconds": 2})
     clock[0] = 0.5
     assert rpcs.motor_test(None)["motor_test"]["remaining_s"] == pytest.approx(1.5)
+    clock[0] = 2.0
+    p.on_state(make_state(), 2.0)
+    p.step(2.0)  # done: idle again
+    reply = rpcs.motor_test({"thruster": "vertical", "thrust": 0.1, "seconds": 1})
+    assert reply["motor_test"]["id"] == 2

@@ -31,13 +31,14 @@ RPC_TIMEOUT_S = 3.0
 END_SLACK_S = 3.0  # after the test's own duration, how long to wait for the pilot to end it
 MOVED_RAD_S = math.radians(2.0)  # a yaw rate below this is "did not turn"
 MOVED_M_S = 0.02
+NAMES = ("gateway/thrusters", "sim/truth", "estimator/state", "pilot/status")
 
 
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rovnav thrusters", description="Thruster bring-up commands.")
-    add_session_args(p)
     sub = p.add_subparsers(dest="action", required=True)
     test = sub.add_parser("test", help="run one thruster alone (the pilot must be idle)")
+    add_session_args(test)
     test.add_argument("thruster", choices=("port", "starboard", "vertical"))
     test.add_argument("--thrust", type=float, default=0.2,
                       help="normalized force, +forward (+down for vertical), in [-0.5, 0.5]; default 0.2")
@@ -102,23 +103,23 @@ def summarize(thruster: str, thrust: float, watch: Watch, start_s: float, end_s:
     if len(states) >= 2:
         report["estimated_yaw_change_deg"] = math.degrees(states[-1]["yaw_rad"] - states[0]["yaw_rad"])
     truths = _during(watch.get("sim/truth"), start_s, end_s)
-    if truths:
-        running = [t for t in truths if abs(float(t.get("thrusters", {}).get(thruster, 0.0))) > 0.0]
-        peak = max(running or truths, key=lambda t: abs(t.get("thrust_n", {}).get(thruster, 0.0)))
-        r = [t.get("r_rad_s", 0.0) for t in truths]
-        u = [t.get("u_m_s", 0.0) for t in truths]
-        w = [t.get("w_m_s", 0.0) for t in truths]
+    running = [t for t in truths if abs(float(t.get("thrusters", {}).get(thruster, 0.0))) > 0.0]
+    if running:
+        # the response: from before the thruster started to its last moment running (a
+        # vehicle still moving from an earlier test is not taken for this one's doing)
+        before, end = truths[0], running[-1]
         report["sim"] = {
-            "thrust_n": peak.get("thrust_n", {}),
-            "received": {"currents": peak.get("icb_currents"), "direction_bits": peak.get("icb_direction_bits")},
-            "yaw_rate_deg_s": math.degrees(max(r, key=abs)),
-            "yaw_change_deg": math.degrees(truths[-1]["yaw_rad"] - truths[0]["yaw_rad"]),
-            "speed_m_s": max(u, key=abs), "heave_m_s": max(w, key=abs),
-            "moved": math.dist((truths[0]["x_m"], truths[0]["y_m"], truths[0]["z_m"]),
-                               (truths[-1]["x_m"], truths[-1]["y_m"], truths[-1]["z_m"])),
+            "thrust_n": end.get("thrust_n", {}),
+            "received": {"currents": end.get("icb_currents"), "direction_bits": end.get("icb_direction_bits")},
+            "yaw_rate_deg_s": math.degrees(end["r_rad_s"] - before["r_rad_s"]),
+            "yaw_change_deg": math.degrees(end["yaw_rad"] - before["yaw_rad"]),
+            "speed_m_s": end["u_m_s"] - before["u_m_s"], "heave_m_s": end["w_m_s"] - before["w_m_s"],
+            "moved_m": math.dist((before["x_m"], before["y_m"], before["z_m"]),
+                                 (end["x_m"], end["y_m"], end["z_m"])),
         }
         report["sim"]["observed_motion"] = observed_motion(thruster, report["sim"])
         report["sim"]["agrees"] = report["sim"]["observed_motion"] == report["expected_motion"]
+    report["samples"] = {name: len(_during(watch.get(name), start_s, end_s)) for name in NAMES}
     return report
 
 
@@ -147,8 +148,8 @@ def print_report(report: dict, out=sys.stdout) -> None:
     if sim:
         n = sim["thrust_n"]
         print(f"  simulator force: " + "  ".join(f"{k} {v:+.2f} N" for k, v in n.items()), file=out)
-        print(f"  simulator motion: yaw rate {sim['yaw_rate_deg_s']:+.1f} deg/s, speed "
-              f"{sim['speed_m_s']:+.2f} m/s, heave {sim['heave_m_s']:+.2f} m/s, moved {sim['moved']:.2f} m: "
+        print(f"  simulator response: yaw rate {sim['yaw_rate_deg_s']:+.1f} deg/s, speed "
+              f"{sim['speed_m_s']:+.2f} m/s, heave {sim['heave_m_s']:+.2f} m/s, moved {sim['moved_m']:.2f} m: "
               f"{sim['observed_motion']} ({'as expected' if sim['agrees'] else 'NOT as expected'})", file=out)
 
 
@@ -165,13 +166,14 @@ def run_test(session, keys: VehicleKeys, thruster: str, thrust: float, seconds: 
         if not reply.get("ok"):
             return 1, {"thruster": thruster, "thrust": thrust, "outcome": "refused",
                        "error": reply.get("error", "")}
+        test_id = (reply.get("motor_test") or {}).get("id")
         outcome = ""
         deadline = start_s + seconds + END_SLACK_S
         while not outcome and time.monotonic() < deadline:
             time.sleep(0.1)
             for _, status in watch.get("pilot/status")[-3:]:
                 test = status.get("extra", {}).get("motor_test") or status.get("motor_test")
-                if isinstance(test, dict) and test.get("outcome") and status.get("mode") != "motor_test":
+                if isinstance(test, dict) and test.get("id") == test_id and test.get("outcome"):
                     outcome = test["outcome"]
         end_s = time.monotonic()
         report = summarize(thruster, thrust, watch, start_s, end_s)

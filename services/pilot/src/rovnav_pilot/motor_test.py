@@ -57,10 +57,11 @@ def request_from(request: Any) -> MotorTestRequest:
 
 
 class MotorTestRun:
-    """One running test: started at ``start_s``; ``outcome`` is set when it ends."""
+    """One running test: started at ``start_s``; ``outcome`` is set when it ends. ``test_id``
+    counts the pilot's tests, so a client can tell its own test's end from an earlier one's."""
 
-    def __init__(self, request: MotorTestRequest, start_s: float):
-        self.request, self.start_s = request, start_s
+    def __init__(self, request: MotorTestRequest, start_s: float, test_id: int = 1):
+        self.request, self.start_s, self.test_id = request, start_s, test_id
         self.end_s = start_s + request.seconds
         self.ran_s = 0.0
         self.outcome = ""  # "" while running, then "done" or "aborted: <why>"
@@ -75,7 +76,7 @@ class MotorTestRun:
 
     def as_dict(self, now_s: float) -> dict:
         r = self.request
-        return {"thruster": r.thruster, "thrust": r.thrust, "seconds": r.seconds,
+        return {"id": self.test_id, "thruster": r.thruster, "thrust": r.thrust, "seconds": r.seconds,
                 "remaining_s": 0.0 if self.outcome else self.remaining_s(now_s),
                 "ran_s": self.ran_s if self.outcome else max(0.0, now_s - self.start_s),
                 "running": not self.outcome, "outcome": self.outcome}

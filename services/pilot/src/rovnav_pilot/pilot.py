@@ -136,7 +136,8 @@ class Pilot:
         if age > STATE_TIMEOUT_S:
             raise RequestError(f"motor test needs a fresh estimator state (last one {age:.2f} s old)",
                                {"result": "state_stale"})
-        self.motor_test = MotorTestRun(request, now_s)
+        test_id = self.motor_test.test_id + 1 if self.motor_test else 1
+        self.motor_test = MotorTestRun(request, now_s, test_id)
         self.mode = "motor_test"
         return self.motor_test
 
