@@ -46,6 +46,8 @@ class FakeVehicle:
                       "los_lookahead_m": 3.0, "ilos_kappa": 0.5}
         self.params = {"q_diag": [1e-4, 1e-8, 1e-4, 1e-8, 1e-4, 1e-8], "r_diag": [0.01, 0.01, 0.02],
                        "bias_time_constant_s": 300.0, "surge_speed_m_s": 0.8, "position_sigma_growth": 0.1}
+        self.motor_tests: list[dict] = []
+        self._motor_test: dict | None = None  # the running stand-in test, until it ends
         self._stop = threading.Event()
         self._declared = []
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -112,11 +114,48 @@ class FakeVehicle:
         self.manual.append(req)
         return {}
 
+    # A stand-in for the pilot's motor test (docs/api.md): refused unless idle; while it runs,
+    # pilot/status says motor_test and the "gateway" and "sim" publish what a Pro 3 would.
+    WIRE = {"port": (2, 0x10, -1), "starboard": (3, 0x20, 1), "vertical": (4, 0x40, 1)}
+
+    def on_motor_test(self, req):
+        if self.mode != "idle":
+            raise RequestError(f"motor test needs the pilot in idle, it is in {self.mode}")
+        thrust = req.get("thrust")
+        if not isinstance(thrust, (int, float)) or not -0.5 <= thrust <= 0.5:
+            raise RequestError(f"thrust must be in [-0.5, 0.5], got {thrust!r}")
+        test = {"id": len(self.motor_tests) + 1, "thruster": req["thruster"], "thrust": float(thrust),
+                "seconds": float(req["seconds"]), "outcome": "", "end_s": time.time() + req["seconds"]}
+        self.motor_tests.append(test)
+        self._motor_test, self.mode = test, "motor_test"
+        return {"mode": "motor_test", "motor_test": {k: v for k, v in test.items() if k != "end_s"}}
+
+    def _motor_test_samples(self, t: float) -> dict:
+        """The thrusters' part of this step's samples: gateway/thrusters and sim/truth fields."""
+        test = self._motor_test
+        force = {"port": 0.0, "starboard": 0.0, "vertical": 0.0}
+        if test is not None and t >= test["end_s"]:
+            test["outcome"], self.mode, self._motor_test = "done", "idle", None
+        elif test is not None:
+            force[test["thruster"]] = test["thrust"]
+        raw = bytearray(b"\x23\x31" + bytes(6))
+        for name, (slot, bit, sign) in self.WIRE.items():
+            raw[slot] = round(abs(force[name]) * 220)
+            raw[7] |= bit if sign * force[name] > 0 else 0
+        yaw_rate = 0.3 * (force["port"] - force["starboard"])
+        return {"written": {"port": force["port"], "starboard": force["starboard"],
+                            "vertical": force["vertical"], "lights": 0.0, "raw": bytes(raw),
+                            "reason": "demand" if test else "startup"},
+                "truth": {"thrusters": force, "r_rad_s": yaw_rate, "w_m_s": 0.2 * force["vertical"],
+                          "u_m_s": 0.3 * (force["port"] + force["starboard"]),
+                          "thrust_n": {k: 5.64 * v * abs(v) for k, v in force.items()}}}
+
     # --- samples -------------------------------------------------------------------------
     def start(self) -> FakeVehicle:
         k, s = self.keys, self.session
         for name, fn in (("mission", self.on_mission), ("mode", self.on_mode), ("gains", self.on_gains),
-                         ("pattern", self.on_pattern), ("manual", self.on_manual)):
+                         ("pattern", self.on_pattern), ("manual", self.on_manual),
+                         ("motor_test", self.on_motor_test)):
             self._declared.append(rpc.serve(s, k.rpc("pilot", name), fn))
         self._declared.append(rpc.serve(s, k.rpc("estimator", "params"), self.on_params))
         for svc in ("estimator", "pilot", "video", "sim", "sensor-gateway"):
@@ -147,15 +186,19 @@ class FakeVehicle:
                 "z_m": 1.5 + 0.5 * math.sin(a), "roll_unfiltered_rad": 0.05 * math.sin(3 * a) + 0.01,
                 "pitch_unfiltered_rad": 0.03 * math.cos(2 * a) - 0.01, "yaw_unfiltered_rad": a + 1.6,
                 "position_sigma_m": 0.3 + 0.05 * (t - t0), "calibrated": True}))
+            thrusters = self._motor_test_samples(t)
             if i % 2 == 0:
                 s.put(k.sim_truth, pack({"t": t, "seq": i, "roll_rad": 0, "pitch_rad": 0, "yaw_rad": a + 1.57,
                                          "x_m": 4.2 * math.sin(a), "y_m": 4 - 4.2 * math.cos(a), "z_m": 1.5,
-                                         "thrusters": {"port": 0, "starboard": 0, "vertical": 0}}))
+                                         **thrusters["truth"]}))
+                s.put(k.gateway_thrusters, pack({"t": t, "seq": i, **thrusters["written"]}))
             if i % 10 == 0:
                 s.put(k.pilot_status, pack({
                     "t": t, "seq": i, "mode": self.mode, "mission_name": self.mission["name"],
                     "waypoint_index": 0, "waypoints_total": len(self.mission["waypoints"]),
-                    "mission_complete": False, "depth_setpoint_m": 2.0, "state_stale": False}))
+                    "mission_complete": False, "depth_setpoint_m": 2.0, "state_stale": False,
+                    **({"motor_test": {k: v for k, v in self.motor_tests[-1].items() if k != "end_s"}}
+                       if self.motor_tests else {})}))
                 s.put(k.icb, pack({"t": t, "seq": i, "heading_deg": 90.0, "depth_raw": 100, "depth_m": 1.5,
                                    "link_ok": True, "exchange_rate_hz": 10.0}))
                 s.put(k.navmodule, pack({"t": t, "seq": i, "triplets_dropped": 3, "frames_corrupt": 1,

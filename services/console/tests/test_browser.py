@@ -189,3 +189,29 @@ def test_pattern_preview_then_mode_and_manual(page, fake_vehicle):
     ARTIFACTS.mkdir(exist_ok=True)
     page.wait_for_timeout(2000)  # let the plots and the trail fill in for the picture
     page.screenshot(path=str(ARTIFACTS / "console.png"), full_page=True)
+
+
+def test_motor_test_panel_is_for_the_operator_and_shows_what_happened(page, fake_vehicle):
+    assert page.is_hidden("#motor-test")  # watchers cannot start thrusters
+    log_in(page)
+    page.wait_for_selector("#motor-test:not([hidden])")
+    page.select_option("#mt-thruster", "port")
+    page.fill("#mt-thrust", "0.2")
+    page.fill("#mt-seconds", "1")
+    page.click("#mt-form button[type=submit]")
+    page.wait_for_function("document.getElementById('mt-result').textContent.startsWith('running: port +0.20')")
+    page.wait_for_function("document.getElementById('mt-result').textContent.includes('port +0.20: done')",
+                           timeout=5000)
+    result = page.text_content("#mt-result")
+    assert fake_vehicle.motor_tests[0]["thruster"] == "port" and fake_vehicle.motor_tests[0]["seconds"] == 1.0
+    assert "bytes written: 23 31 2c 00 00 00 00 00" in result  # 0.2 x 220 = 44; port reversed: D4 = 0
+    assert "expected: clockwise and forward" in result
+    assert "clockwise and forward (as expected)" in result and "simulator force: port +0.23 N" in result
+    assert page.get_attribute("#mt-result", "class") == "ok"
+    # refused unless idle: the pilot's words are shown
+    page.click("button[data-mode=manual]")
+    page.wait_for_function("document.getElementById('mode-pill').textContent.startsWith('MANUAL')")
+    page.click("#mt-form button[type=submit]")
+    page.wait_for_function("document.getElementById('mt-result').textContent.includes('refused')")
+    assert "needs the pilot in idle, it is in manual" in page.text_content("#mt-result")
+    assert page.get_attribute("#mt-result", "class") == "error" and len(fake_vehicle.motor_tests) == 1

@@ -7,6 +7,7 @@ import { ManualFlight } from "./manual.js";
 import { NavMap } from "./map.js";
 import { MissionEditor } from "./mission.js";
 import { TrackerPanel } from "./tracker.js";
+import { MotorTestPanel } from "./motortest.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
@@ -29,6 +30,7 @@ const plots = {
 new ManualFlight(() => state.latest["pilot/status"]?.mode === "manual", vehicle,
   (text) => { $("manual-out").textContent = text; });
 bindForms(vehicle);
+const motorTest = new MotorTestPanel($("motor-test"), vehicle);
 
 // --- WebSocket ---------------------------------------------------------------------------
 function connect() {
@@ -54,6 +56,7 @@ function onText(msg) {
   state.latest[msg.topic] = msg.data;
   state.rxAt[msg.topic] = performance.now();
   const d = msg.data;
+  motorTest.onSample(msg.topic, d);
   if (msg.topic === "estimator/state") onState(d);
   else if (msg.topic === "sim/truth") map.setTruth({ x: d.x_m, y: d.y_m, yaw: d.yaw_rad });
   else if (msg.topic === "tracker/position") {
@@ -233,6 +236,7 @@ $("btn-trail-clear").addEventListener("click", () => map.clearTrail());
 function renderLogin() {
   $("login-form").hidden = state.authenticated;
   $("operator").hidden = !state.authenticated;
+  $("motor-test").hidden = !state.authenticated; // commands are the operator's
 }
 $("login-form").addEventListener("submit", async (e) => {
   e.preventDefault();
