@@ -127,6 +127,27 @@ def test_page_shows_live_values_and_the_simulators_video(page, system):
     assert "IDLE" in _text(page, "#mode-pill")
 
 
+def test_motor_test_from_the_console_moves_the_simulated_vehicle(page, system):
+    _, _, client = system
+    assert page.is_hidden("#motor-test")
+    page.fill("#password", PASSWORD)
+    page.click("#login-form button")
+    page.wait_for_selector("#motor-test:not([hidden])")
+    page.select_option("#mt-thruster", "starboard")
+    page.fill("#mt-thrust", "0.3")
+    page.fill("#mt-seconds", "2")
+    page.click("#mt-form button[type=submit]")
+    page.wait_for_function("document.getElementById('mode-pill').textContent.startsWith('MOTOR_TEST')",
+                           timeout=5000)
+    _wait_text(page, "#mt-result", "starboard +0.30: done")
+    result = _text(page, "#mt-result")
+    assert "bytes written: 23 31 00 42 00 00 00 20" in result, result  # D5 = 1: forward
+    assert "anticlockwise and forward (as expected)" in result, result
+    assert wait(lambda: client.get("pilot/status")["mode"] == "idle", 5)
+    page.click("#logout")  # the next test starts logged out
+    page.wait_for_selector("#login-form:not([hidden])")
+
+
 def _click_world(page, x_m: float, y_m: float, depth_m: str, radius_m: str) -> None:
     """Click the map at T-frame (x north, y east) and answer the depth and radius prompt."""
     box = page.locator("#map").bounding_box()
