@@ -6,7 +6,9 @@ rovnav's thrust is in force terms everywhere above the RS-232 wire (``pilot/thru
 is in direction-bit terms. Between them is the vehicle file (``vehicles/*.toml``): each
 thruster's slot, whether its direction bit is reversed relative to force, and its largest
 current. On the VideoRay Pro 3 the port thruster is reversed (thesis 5.5), so a forward demand
-goes out as D5 = 1 (starboard) and D4 = 0 (port), equal currents.
+goes out as D5 = 1 (starboard) and D4 = 0 (port), equal currents. LABUST's Pro III driver does
+the same: ``port_direction = !(thrust[port] > 0)``, ``stbd_direction = thrust[stbd] > 0``
+(pi19404/labust-ros-pkg, labust_hardware_devices/videoray/src/VR3Details.cpp).
 """
 
 from __future__ import annotations
