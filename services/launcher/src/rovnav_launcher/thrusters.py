@@ -147,7 +147,7 @@ def print_report(report: dict, out=sys.stdout) -> None:
     sim = report.get("sim")
     if sim:
         n = sim["thrust_n"]
-        print(f"  simulator force: " + "  ".join(f"{k} {v:+.2f} N" for k, v in n.items()), file=out)
+        print("  simulator force: " + "  ".join(f"{k} {v:+.2f} N" for k, v in n.items()), file=out)
         print(f"  simulator response: yaw rate {sim['yaw_rate_deg_s']:+.1f} deg/s, speed "
               f"{sim['speed_m_s']:+.2f} m/s, heave {sim['heave_m_s']:+.2f} m/s, moved {sim['moved_m']:.2f} m: "
               f"{sim['observed_motion']} ({'as expected' if sim['agrees'] else 'NOT as expected'})", file=out)

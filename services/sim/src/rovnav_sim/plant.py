@@ -177,7 +177,8 @@ class Plant:
         if self._tether_age_s >= self.tether_period_s:
             self._tether_age_s = 0.0
             self._update_tether()
-        f_port, f_stbd, f_vert = self.thrust_n(port, starboard, vertical).values()
+        forces = self.thrust_n(port, starboard, vertical)
+        f_port, f_stbd, f_vert = forces["port"], forces["starboard"], forces["vertical"]
 
         # tether pull, T frame -> BODY (yaw only: roll/pitch are a few degrees)
         tn, te, td = self.tether_force_t_n
