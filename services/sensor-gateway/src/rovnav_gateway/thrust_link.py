@@ -80,4 +80,5 @@ class ThrustLink:
         return Decision(self._command, "demand", age)
 
     def counters(self) -> dict:
-        return {"demands_accepted": self.demands_accepted, "demands_refused": self.demands_refused}
+        return {"demands_accepted": self.demands_accepted, "demands_refused": self.demands_refused,
+                "vehicle_file": self.thrust_map.vehicle.path}
