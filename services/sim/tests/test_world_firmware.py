@@ -145,7 +145,8 @@ def test_compass_garbage_is_counted_and_validity_lapses():
 def test_truth_and_icb_thrusters():
     from rovnav.protocol import rovcom
     w = world(tether_enabled=False)
-    reply = w.icb_exchange(rovcom.encode_command(rovcom.Command(port=1.0, starboard=1.0)))
+    # full surge as the thesis writes it in direction-bit terms (u_starboard = +1, u_port = -1)
+    reply = w.icb_exchange(rovcom.encode_command(rovcom.Command(port=-1.0, starboard=1.0)))
     assert rovcom.decode_reply(reply).depth_raw == rovcom.DEPTH_RAW_SURFACE
     w.step(20.0)
     truth = w.truth()
