@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import threading
 import time
+from typing import ClassVar
 
 import cv2
 import numpy as np
@@ -116,7 +117,8 @@ class FakeVehicle:
 
     # A stand-in for the pilot's motor test (docs/api.md): refused unless idle; while it runs,
     # pilot/status says motor_test and the "gateway" and "sim" publish what a Pro 3 would.
-    WIRE = {"port": (2, 0x10, -1), "starboard": (3, 0x20, 1), "vertical": (4, 0x40, 1)}
+    WIRE: ClassVar[dict[str, tuple[int, int, int]]] = {
+        "port": (2, 0x10, -1), "starboard": (3, 0x20, 1), "vertical": (4, 0x40, 1)}
 
     def on_motor_test(self, req):
         if self.mode != "idle":

@@ -199,7 +199,8 @@ def test_motor_test_panel_is_for_the_operator_and_shows_what_happened(page, fake
     page.fill("#mt-thrust", "0.2")
     page.fill("#mt-seconds", "1")
     page.click("#mt-form button[type=submit]")
-    page.wait_for_function("document.getElementById('mt-result').textContent.startsWith('running: port +0.20')")
+    page.wait_for_function(
+        "document.getElementById('mt-result').textContent.startsWith('running: port +0.20')")
     page.wait_for_function("document.getElementById('mt-result').textContent.includes('port +0.20: done')",
                            timeout=5000)
     result = page.text_content("#mt-result")

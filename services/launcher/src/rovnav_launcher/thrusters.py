@@ -110,7 +110,8 @@ def summarize(thruster: str, thrust: float, watch: Watch, start_s: float, end_s:
         before, end = truths[0], running[-1]
         report["sim"] = {
             "thrust_n": end.get("thrust_n", {}),
-            "received": {"currents": end.get("icb_currents"), "direction_bits": end.get("icb_direction_bits")},
+            "received": {"currents": end.get("icb_currents"),
+                         "direction_bits": end.get("icb_direction_bits")},
             "yaw_rate_deg_s": math.degrees(end["r_rad_s"] - before["r_rad_s"]),
             "yaw_change_deg": math.degrees(end["yaw_rad"] - before["yaw_rad"]),
             "speed_m_s": end["u_m_s"] - before["u_m_s"], "heave_m_s": end["w_m_s"] - before["w_m_s"],
@@ -135,7 +136,8 @@ def observed_motion(thruster: str, sim: dict) -> str:
 
 
 def print_report(report: dict, out=sys.stdout) -> None:
-    print(f"motor test: {report['thruster']} at {report['thrust']:+.2f}: {report.get('outcome', '?')}", file=out)
+    print(f"motor test: {report['thruster']} at {report['thrust']:+.2f}: "
+          f"{report.get('outcome', '?')}", file=out)
     print(f"  bytes written: {report['bytes_written'] or '(none seen on gateway/thrusters)'}", file=out)
     if "gateway_force" in report:
         f = report["gateway_force"]
@@ -149,7 +151,8 @@ def print_report(report: dict, out=sys.stdout) -> None:
         n = sim["thrust_n"]
         print("  simulator force: " + "  ".join(f"{k} {v:+.2f} N" for k, v in n.items()), file=out)
         print(f"  simulator response: yaw rate {sim['yaw_rate_deg_s']:+.1f} deg/s, speed "
-              f"{sim['speed_m_s']:+.2f} m/s, heave {sim['heave_m_s']:+.2f} m/s, moved {sim['moved_m']:.2f} m: "
+              f"{sim['speed_m_s']:+.2f} m/s, heave {sim['heave_m_s']:+.2f} m/s, "
+              f"moved {sim['moved_m']:.2f} m: "
               f"{sim['observed_motion']} ({'as expected' if sim['agrees'] else 'NOT as expected'})", file=out)
 
 

@@ -30,7 +30,8 @@ class MotorTestRequest:
 
     def demand(self) -> tuple[float, float, float]:
         """(port, starboard, vertical) with only the tested thruster running."""
-        return tuple(self.thrust if name == self.thruster else 0.0 for name in THRUSTERS)  # type: ignore[return-value]
+        port, starboard, vertical = (self.thrust if name == self.thruster else 0.0 for name in THRUSTERS)
+        return port, starboard, vertical
 
 
 def request_from(request: Any) -> MotorTestRequest:
@@ -43,17 +44,21 @@ def request_from(request: Any) -> MotorTestRequest:
     thruster = request.get("thruster")
     if thruster not in THRUSTERS:
         raise RequestError(f"thruster must be one of {', '.join(THRUSTERS)}, got {thruster!r}")
-    thrust, seconds = request.get("thrust"), request.get("seconds")
-    for name, value in (("thrust", thrust), ("seconds", seconds)):
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
-            raise RequestError(f"{name} must be a finite number, got {value!r}")
+    thrust, seconds = _finite(request, "thrust"), _finite(request, "seconds")
     if not -THRUST_LIMIT <= thrust <= THRUST_LIMIT:
         raise RequestError(f"thrust must be in [-{THRUST_LIMIT:g}, {THRUST_LIMIT:g}], got {thrust!r}",
                            {"result": "out_of_range"})
     if not 0.0 < seconds <= MAX_SECONDS:
         raise RequestError(f"seconds must be in (0, {MAX_SECONDS:g}], got {seconds!r}",
                            {"result": "out_of_range"})
-    return MotorTestRequest(thruster, float(thrust), float(seconds))
+    return MotorTestRequest(thruster, thrust, seconds)
+
+
+def _finite(request: dict, name: str) -> float:
+    value = request.get(name)
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value):
+        raise RequestError(f"{name} must be a finite number, got {value!r}")
+    return float(value)
 
 
 class MotorTestRun:

@@ -239,6 +239,9 @@ class Pilot:
 
     def _motor_test_step(self, now_s: float, stale: bool, report: dict) -> tuple[float, float, float]:
         run = self.motor_test
+        if run is None:  # not reached: the mode is entered only with a test
+            self.mode = "idle"
+            return (0.0, 0.0, 0.0)
         r = run.request
         if stale or now_s >= run.end_s:
             self._end_motor_test(now_s, "aborted: state stale" if stale else "done")

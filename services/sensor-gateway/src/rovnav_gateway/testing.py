@@ -82,8 +82,9 @@ class FakeIcb(LoopbackDevice):
     """A TCP server (free loopback port, ``url`` for pyserial) answering every 8 command bytes
     with a 7-byte reply (heading 90 deg, depth_raw 1000) after about 5 ms.
 
-    ``commands``: ``(monotonic_s, rovcom.Command)`` as received (direction-bit terms). Set ``garbage`` to bytes sent
-    before the next reply; set ``hang_up`` to drop the connection (the next one is accepted)."""
+    ``commands``: ``(monotonic_s, rovcom.Command)`` as received (direction-bit terms). Set
+    ``garbage`` to bytes sent before the next reply; set ``hang_up`` to drop the connection (the
+    next one is accepted)."""
 
     def __init__(self):
         super().__init__()

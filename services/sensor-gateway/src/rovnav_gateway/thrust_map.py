@@ -50,7 +50,8 @@ class ThrustMap:
             sign = -1.0 if t.reversed else 1.0
             fields[_SLOT_FIELDS[t.slot]] = sign * f * t.max_magnitude / rovcom.THRUST_MAX
         lights_wire = max(0.0, min(1.0, lights)) * v.lights.max_magnitude / rovcom.LIGHTS_MAX
-        return rovcom.Command(**fields, lights=lights_wire)
+        return rovcom.Command(port=fields["port"], starboard=fields["starboard"],
+                              vertical=fields["vertical"], lights=lights_wire)
 
     def to_force(self, cmd: rovcom.Command) -> ForceCommand:
         """What a command asks of each thruster, in force terms (``to_wire``'s inverse up to
