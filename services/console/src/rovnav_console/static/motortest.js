@@ -34,10 +34,11 @@ export class MotorTestPanel {
     const thruster = this.root.querySelector("#mt-thruster").value;
     const thrust = Number(this.root.querySelector("#mt-thrust").value);
     const seconds = Number(this.root.querySelector("#mt-seconds").value);
+    const before = this.lastTruth; // the baseline: taken before the thruster can start
     try {
       const r = await rpc("pilot", "motor_test", { thruster, thrust, seconds },
         { vehicle: this.vehicle(), label: "motor test", quiet: true });
-      this.run = { id: r.motor_test.id, thruster, thrust, bytes: "", force: null, before: this.lastTruth, end: null };
+      this.run = { id: r.motor_test.id, thruster, thrust, bytes: "", force: null, before, end: null };
       this.show(`running: ${thruster} ${f(thrust)} for ${seconds} s`, "");
     } catch (err) {
       this.show(`refused: ${err.message}`, "error");
