@@ -8,7 +8,6 @@ import threading
 import time
 
 from rovnav.messages import ThrusterDemand
-from rovnav.protocol import rovcom
 
 from rovnav_gateway.icb_core import REPLY_TIMEOUT_S
 from rovnav_gateway.icb_exchange import NEUTRAL_BYTES
@@ -78,6 +77,6 @@ def test_each_resend_after_a_timeout_follows_a_flush_of_both_buffers_and_is_the_
         assert [c[0] for c in port.calls[prev + 1:i]] == ["reset_output_buffer", "reset_input_buffer"]
         assert port.calls[i][1] - port.calls[prev][1] >= REPLY_TIMEOUT_S * 0.99  # one in flight
     # every resend carries the demand current when it was written (none is older)
-    demands = [rovcom.decode_command(port.calls[i][2]).port for i in writes[1:-1]]
+    demands = [thrust.thrust_map.force_from_bytes(port.calls[i][2]).port for i in writes[1:-1]]
     assert demands == sorted(demands) and demands[-1] > demands[0]
     assert link.buffer_resets == len(writes) - 2 and link.opens == 1 and link.failures == 0

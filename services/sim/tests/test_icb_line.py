@@ -75,7 +75,7 @@ def test_a_command_cut_by_an_overrun_is_dropped_not_glued_to_the_next():
     line.advance(1.0)
     # the head of ``a`` + ``b`` is 8 bytes starting with the header: without the overrun
     # flag it would be applied as a wrong command
-    assert device.exchanges == 1 and device.command == rovcom.decode_command(b)
+    assert device.exchanges == 1 and device.raw_command == b
 
 
 def test_bytes_the_stalled_icb_never_took_are_overrun_by_newer_ones():

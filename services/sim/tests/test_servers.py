@@ -199,7 +199,8 @@ def test_icb_acts_on_the_latest_command_of_a_burst_and_holds_no_backlog(live):
         while time.monotonic() < end:
             got += port.read(64)
         assert len(got) == 7  # one reply: the ICB is never more than one command behind
-        assert live.world.icb.command.port == pytest.approx(32 / 40, abs=0.005)
+        # (D4 = 1 pushes the port thruster backward: the propellers' force is negative)
+        assert live.world.icb.command.port == pytest.approx(-32 / 40, abs=0.005)
         assert live.icb.counters()["bytes_overrun"] - overrun0 == 31 * 8
 
 
