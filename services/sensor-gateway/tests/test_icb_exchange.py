@@ -6,9 +6,11 @@ import pytest
 
 from rovnav.messages import ThrusterDemand
 from rovnav.protocol import rovcom
+from rovnav.vehicle import load_vehicle
 
 from rovnav_gateway.icb_exchange import NEUTRAL_BYTES, IcbExchange
 from rovnav_gateway.thrust_link import ThrustLink
+from rovnav_gateway.thrust_map import ThrustMap
 
 REPLY = rovcom.encode_reply(rovcom.Reply(orientation_raw=0, depth_raw=1000))
 
@@ -18,7 +20,8 @@ def demand(port: float) -> ThrusterDemand:
 
 
 def wire(port: float) -> bytes:
-    return rovcom.encode_command(rovcom.Command(port=port))
+    """The bytes for a port force demand, through the vehicle file (the port bit is reversed)."""
+    return ThrustMap(load_vehicle()).encode(port, 0.0, 0.0)
 
 
 def test_neutral_first_after_each_open_then_the_latest_demand():

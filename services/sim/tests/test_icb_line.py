@@ -17,7 +17,9 @@ def make():
 
 
 def cmd(port: float) -> bytes:
-    return rovcom.encode_command(rovcom.Command(port=port))
+    """A command for ``port`` of forward force on the port thruster: its direction bit is
+    reversed, so the direction-bit input is ``-port`` (``device.command`` is in force terms)."""
+    return rovcom.encode_command(rovcom.Command(port=-port))
 
 
 def test_a_reply_leaves_when_command_and_reply_have_crossed_the_line():
