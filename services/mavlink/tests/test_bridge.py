@@ -189,8 +189,13 @@ def test_motor_test_maps_onto_the_pilot_rpc():
 
 
 def test_motor_test_refused_or_missing_is_failed(pilot):
-    bridge = Bridge(CFG, pilot, 0.0)  # this pilot has no motor_test: the RPC times out
+    bridge = Bridge(CFG, pilot, 0.0)  # the pilot refuses: it has no estimator state yet
     out = bridge.on_message(command(mav.MAV_CMD_DO_MOTOR_TEST, 1, 0, 60, 1), LINK, 0.0)
+    assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_FAILED
+    assert "pilot: motor test needs a fresh estimator state" in of_type(out, "STATUSTEXT")[0].text
+    older = PilotBackend()
+    older.handlers.pop("motor_test")  # an older pilot: the RPC times out
+    out = Bridge(CFG, older, 0.0).on_message(command(mav.MAV_CMD_DO_MOTOR_TEST, 1, 0, 60, 1), LINK, 0.0)
     assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_FAILED
     assert "motor_test" in of_type(out, "STATUSTEXT")[0].text
     out = bridge.on_message(command(mav.MAV_CMD_DO_MOTOR_TEST, 9, 0, 60, 1), LINK, 0.0)
