@@ -86,7 +86,7 @@ class Rig:
             if self.t >= self._next_exchange:
                 raw = rovcom.encode_command(self.link.decide(self.t).command)
                 self.world.icb_exchange(raw)
-                written = rovcom.decode_command(raw)
+                written = self.link.thrust_map.force_from_bytes(raw)  # force, as the gateway reports
                 self.estimator.set_thrusters(written.port, written.starboard)
                 self._next_exchange += rovcom.EXCHANGE_S  # one RS-232 exchange
             if self.t >= next_log and self.state is not None:
