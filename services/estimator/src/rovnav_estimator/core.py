@@ -21,7 +21,8 @@ from collections import Counter
 import numpy as np
 from filterpy.kalman import KalmanFilter
 from rovnav.config import as_dict, updated
-from rovnav.messages import DvlVelocity, EstimatorState, NavModuleSample, UsblFix
+from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, TrackerPosition,
+                             UsblFix)
 from rovnav.protocol.frames import euler_rate_matrix, unwrap_to, wrap_pi
 from rovnav.protocol.pressure import depth_m
 
@@ -159,14 +160,30 @@ class Estimator:
     def on_usbl(self, fix: UsblFix) -> bool:
         """An acoustic fix (applied at its ``measured_t``); True if used. The thesis dead
         reckoning takes a fix at once, as the ``position`` RPC does."""
+        return self._external_fix(fix, "usbl")
+
+    def _external_fix(self, fix: UsblFix, source: str) -> bool:
         if self.params.position == "model":
             return self.nav.on_usbl(fix)
         values = (fix.x_m, fix.y_m, fix.sigma_m)
         if not fix.valid or not all(math.isfinite(float(v)) for v in values) or fix.sigma_m < 0:
-            self.dropped["usbl"] += 1
+            self.dropped[source] += 1
             return False
         self.position.fix(*values)
         return True
+
+    def on_tracker(self, pos: TrackerPosition) -> bool:
+        """An overhead-camera position, used as a position fix (at its capture time ``t``) when
+        ``tracker_fixes`` is set; True if used. Lost or low-confidence ones are counted."""
+        if not self.params.tracker_fixes:
+            return False
+        if not pos.valid or not (isinstance(pos.confidence, (int, float))
+                                 and pos.confidence >= self.params.tracker_min_confidence):
+            self.dropped["tracker"] += 1
+            return False
+        fix = UsblFix(t=pos.t, seq=pos.seq, x_m=pos.x_m, y_m=pos.y_m, z_m=self._depth_m,
+                      sigma_m=pos.sigma_m, measured_t=pos.t, valid=True)
+        return self._external_fix(fix, "tracker")
 
     def params_dict(self) -> dict:
         return as_dict(self.params)

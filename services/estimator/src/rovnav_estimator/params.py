@@ -132,6 +132,11 @@ class EstimatorParams(NavFilterParams):
         1.0, unit="m/s", min=0.0, max=5.0,
         help="surge speed per unit of normalized surge (port + starboard)/2 (dead reckoning "
              "scale; the VideoRay Pro 3 tops out at about 1.29 m/s)")
+    # The overhead-camera tracker is a tank's ground truth (thesis App. C); used as a fix it makes
+    # the estimate track the camera, so it is off unless asked for (e.g. to test guidance alone).
+    tracker_fixes: bool = param(False, help="take rov/<v>/tracker/position as position fixes")
+    tracker_min_confidence: float = param(
+        0.5, min=0.0, max=1.0, help="tracker positions with a lower confidence are not used")
     position_sigma_growth: list[float] = param(
         [0.2, 0.05], min=0.0,
         help="[k_dist (m per m travelled), k_time (m/s)]: position 1-sigma = sqrt(sigma_fix^2 + "

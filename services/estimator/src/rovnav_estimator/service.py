@@ -14,6 +14,7 @@ from typing import Callable
 
 from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, ThrusterDemand,
+                             TrackerPosition,
                              ThrustersWritten, UsblFix)
 from rovnav.service import ServiceShell
 
@@ -75,6 +76,10 @@ class EstimatorService:
         with self._lock:
             self.estimator.on_usbl(msg)
 
+    def on_tracker(self, msg: TrackerPosition, _key: str = "") -> None:
+        with self._lock:
+            self.estimator.on_tracker(msg)  # used only with tracker_fixes; refusals counted
+
     # --- RPCs ----------------------------------------------------------------------------
     def handle_params(self, request: dict | None) -> dict:
         with self._lock:
@@ -135,6 +140,7 @@ def wire(shell: ServiceShell, estimator: Estimator,
     shell.subscribe(keys.pilot_thrusters, ThrusterDemand, service.on_pilot_thrusters)
     shell.subscribe(keys.dvl_velocity, DvlVelocity, service.on_dvl)
     shell.subscribe(keys.usbl_fix, UsblFix, service.on_usbl)
+    shell.subscribe(keys.tracker_position, TrackerPosition, service.on_tracker)
     shell.rpc("params", service.handle_params)
     shell.rpc("run", service.handle_run)
     shell.rpc("position", service.handle_position)
