@@ -4,40 +4,14 @@ just the simulator and the sensor gateway as processes, for tests of the chain b
 from __future__ import annotations
 
 import os
-import socket
 import subprocess
 import sys
 import threading
 from pathlib import Path
 
 from rovnav_lab.procs import ServiceProcess, stop_process
-from rovnav_lab.procs import wait_until as wait  # noqa: F401  (re-exported for the tests)
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
-
-
-def free_ports(n: int) -> list[int]:
-    """``n`` different free loopback ports (all held open while they are chosen)."""
-    socks = [socket.socket() for _ in range(n)]
-    try:
-        for s in socks:
-            s.bind(("127.0.0.1", 0))
-        return [s.getsockname()[1] for s in socks]
-    finally:
-        for s in socks:
-            s.close()
-
-
-def listening(port: int) -> bool:
-    try:
-        with socket.create_connection(("127.0.0.1", port), timeout=0.2):
-            return True
-    except OSError:
-        return False
+from rovnav.testing import free_port, free_ports, listening, wait_for
+from rovnav.testing import wait_for as wait  # noqa: F401 - the name older system tests import
 
 
 def start_sim_and_gateway(router: str, log_dir: Path,
@@ -53,7 +27,7 @@ def start_sim_and_gateway(router: str, log_dir: Path,
                                         str(icb_port), "--camera-port", str(camera_port)],
                          str(log_dir / "sim.log")).start()
     try:
-        assert wait(lambda: listening(can_port) and (not wait_icb or listening(icb_port)), 20), \
+        assert wait_for(lambda: listening(can_port) and (not wait_icb or listening(icb_port)), 20), \
             (log_dir / "sim.log").read_text()
         gateway = ServiceProcess("rovnav_gateway", [
             *common, "--can-interface", "slcan", "--can-channel", f"socket://127.0.0.1:{can_port}",

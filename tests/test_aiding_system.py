@@ -10,7 +10,8 @@ import threading
 import pytest
 from rovnav.keys import VehicleKeys
 from rovnav.messages import DvlVelocity, UsblFix, decode
-from system import ServiceProcess, free_ports, listening, wait
+from rovnav.testing import free_ports, listening, wait_for
+from system import ServiceProcess
 
 pytestmark = pytest.mark.slow
 
@@ -38,14 +39,14 @@ def test_sim_devices_reach_zenoh_through_the_drivers(zenoh_router, session_facto
     subs = [session.declare_subscriber(keys.dvl_velocity, on("dvl", DvlVelocity)),
             session.declare_subscriber(keys.usbl_fix, on("usbl", UsblFix))]
     try:
-        assert wait(lambda: listening(dvl_port) and listening(ugps_port), 30), \
+        assert wait_for(lambda: listening(dvl_port) and listening(ugps_port), 30), \
             (tmp_path / "sim.log").read_text()
         procs.append(ServiceProcess("rovnav_dvl", [*common, "--host", "127.0.0.1", "--port",
                                                    str(dvl_port)], str(tmp_path / "dvl.log")).start())
         procs.append(ServiceProcess("rovnav_usbl", [*common, "--url", f"http://127.0.0.1:{ugps_port}",
                                                     "--latency-s", "0.65"],
                                     str(tmp_path / "usbl.log")).start())
-        assert wait(lambda: len(got["usbl"]) >= 4 and len(got["dvl"]) >= 20, 40), \
+        assert wait_for(lambda: len(got["usbl"]) >= 4 and len(got["dvl"]) >= 20, 40), \
             ({k: len(v) for k, v in got.items()}, (tmp_path / "dvl.log").read_text(),
              (tmp_path / "usbl.log").read_text())
         with lock:

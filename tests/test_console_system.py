@@ -17,7 +17,8 @@ from pathlib import Path
 import pytest
 
 from apiclient import ApiClient
-from system import System, wait
+from system import System
+from rovnav.testing import wait_for
 
 playwright_sync = pytest.importorskip("playwright.sync_api")
 
@@ -49,14 +50,14 @@ def system():
     sysm = System("--seed", "2", env={"ROVNAV_CONSOLE_PASSWORD": PASSWORD}).start()
     client = None
     try:
-        url = wait(lambda: next((m.group(1) for line in sysm.lines
+        url = wait_for(lambda: next((m.group(1) for line in sysm.lines
                                  if (m := re.search(r"console: (http://\S+)", line))), None), 60)
         assert url == f"http://127.0.0.1:{sysm.http_port}/", sysm.log()
-        client = wait(lambda: _try_client(sysm.endpoint), 30)
+        client = wait_for(lambda: _try_client(sysm.endpoint), 30)
         assert client is not None, sysm.log()
         client.watch("estimator/state", "pilot/status", "video/status", "sim/truth")
-        assert wait(lambda: SERVICES <= client.alive(), 60), (client.alive(), sysm.log())
-        assert wait(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
+        assert wait_for(lambda: SERVICES <= client.alive(), 60), (client.alive(), sysm.log())
+        assert wait_for(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
         yield sysm, url, client
     finally:
         if client is not None:
@@ -77,7 +78,7 @@ def browser():
 def page(system, browser):
     _, url, client = system
     # Before any browser: the console must not hold the camera's frames.
-    assert wait(lambda: (client.get("video/status") or {}).get("subscribers") is False, 5), \
+    assert wait_for(lambda: (client.get("video/status") or {}).get("subscribers") is False, 5), \
         client.get("video/status")
     context = browser.new_context(viewport={"width": 1400, "height": 1000})
     pg = context.new_page()
@@ -88,7 +89,7 @@ def page(system, browser):
     context.close()
     assert errors == [], errors
     # The last browser has left: the video service sees no subscriber again.
-    assert wait(lambda: (client.get("video/status") or {}).get("subscribers") is False, 5), \
+    assert wait_for(lambda: (client.get("video/status") or {}).get("subscribers") is False, 5), \
         client.get("video/status")
 
 
@@ -119,7 +120,7 @@ def test_page_shows_live_values_and_the_simulators_video(page, system):
                          return img.complete && img.naturalWidth === w && img.naturalHeight === h; }""",
         arg=[int(info.group(1)), int(info.group(2))], timeout=10000)
     assert page.eval_on_selector("#video", "img => Number(img.dataset.errors || 0)") == 0
-    status = wait(lambda: (s := client.get("video/status")) and s["subscribers"] and s, 5)
+    status = wait_for(lambda: (s := client.get("video/status")) and s["subscribers"] and s, 5)
     assert status and status["online"] and status["frames_published"] > 0, status
     health = _text(page, "#health")
     for service in ("sim", "sensor-gateway", "estimator", "pilot", "video"):
@@ -185,7 +186,7 @@ def test_mission_from_map_clicks_is_refused_then_flown(page, system):
     page.wait_for_selector("#operator:not([hidden])")
     page.click("#btn-send")
     _wait_text(page, "#notice", "sent: 3 waypoints")
-    assert wait(lambda: (s := client.get("pilot/status"))["waypoints_total"] == 3
+    assert wait_for(lambda: (s := client.get("pilot/status"))["waypoints_total"] == 3
                 and s["mission_name"] == "console-clicks", 5), client.get("pilot/status")
     sent = client.rpc("pilot", "mission")["waypoints"]
     for wp, (x, y) in zip(sent, targets):
@@ -202,7 +203,7 @@ def test_mission_from_map_clicks_is_refused_then_flown(page, system):
         seen.add(status["waypoint_index"])
         return status["mission_complete"]
 
-    assert wait(complete, 75, period_s=0.1), (client.get("pilot/status"), sorted(seen))
+    assert wait_for(complete, 75, period_s=0.1), (client.get("pilot/status"), sorted(seen))
     flight_s = time.monotonic() - t0
     assert {0, 1, 2} <= seen, sorted(seen)
     assert client.get("pilot/status")["waypoint_index"] == 3

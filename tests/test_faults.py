@@ -12,7 +12,8 @@ import pytest
 from rovnav import rpc
 from rovnav.keys import VehicleKeys
 from rovnav.messages import unpack
-from rovnav_lab.procs import ServiceProcess, wait_until
+from rovnav_lab.procs import ServiceProcess
+from rovnav.testing import wait_for
 from system import start_sim_and_gateway
 
 pytestmark = pytest.mark.slow
@@ -70,8 +71,8 @@ def test_garbage_on_both_links_is_counted_and_survived(chain, session_factory):
     client = session_factory()
     nav, icb, state = KEYS.navmodule, KEYS.icb, KEYS.estimator_state
     watch = Watch(client, [nav, icb, state])
-    assert wait_until(lambda: watch.rate_hz(state, 1.0) > 0, 30), logs(tmp_path)
-    assert wait_until(lambda: watch.get(icb, "bad_replies") is not None, 10), logs(tmp_path)
+    assert wait_for(lambda: watch.rate_hz(state, 1.0) > 0, 30), logs(tmp_path)
+    assert wait_for(lambda: watch.get(icb, "bad_replies") is not None, 10), logs(tmp_path)
     corrupt0 = watch.get(nav, "frames_corrupt")
     bad0, discarded0 = watch.get(icb, "bad_replies"), watch.get(icb, "bytes_discarded")
     fault = KEYS.rpc("sim", "fault")
@@ -85,14 +86,14 @@ def test_garbage_on_both_links_is_counted_and_survived(chain, session_factory):
     reply = rpc.call(client, fault, {"can_bad_frames": 60})
     assert reply["ok"] and reply["injected"]["can_bad_frames"] == 60, reply
     assert reply["receivers"]["can_adapters"] >= 1
-    assert wait_until(lambda: watch.get(nav, "frames_corrupt") > corrupt0, 5), logs(tmp_path)
+    assert wait_for(lambda: watch.get(nav, "frames_corrupt") > corrupt0, 5), logs(tmp_path)
 
     # then line noise on the SLCAN stream and the RS-232 reply stream
     reply = rpc.call(client, fault, {"can_garbage_lines": 50, "icb_garbage_bytes": 300})
     assert reply["ok"] and reply["injected"] == {
         "can_garbage_lines": 50, "can_bad_frames": 0, "icb_garbage_bytes": 300}, reply
     assert reply["receivers"]["icb"] is True
-    assert wait_until(lambda: watch.get(icb, "bad_replies") > bad0
+    assert wait_for(lambda: watch.get(icb, "bad_replies") > bad0
                       and watch.get(icb, "bytes_discarded") > discarded0, 5), logs(tmp_path)
 
     time.sleep(1.0)  # let a reconnecting link come back
@@ -105,7 +106,7 @@ def test_garbage_on_both_links_is_counted_and_survived(chain, session_factory):
         nav_hz = watch.rate_hz(nav, 2.0)
         return nav_hz > 0 and watch.rate_hz(state, 2.0) >= 0.9 * nav_hz
 
-    assert wait_until(recovered, 30), \
+    assert wait_for(recovered, 30), \
         f"state at {watch.rate_hz(state, 2.0):.0f} Hz, navmodule at {watch.rate_hz(nav, 2.0):.0f} Hz" \
         f"\n{logs(tmp_path)}"
     for name, proc in procs.items():

@@ -16,7 +16,7 @@ import pytest
 from rovnav import rpc
 from rovnav.keys import VehicleKeys
 from rovnav.messages import unpack
-from rovnav_lab.procs import wait_until
+from rovnav.testing import wait_for
 from system import start_sim_and_gateway
 
 KEYS = VehicleKeys()
@@ -104,27 +104,27 @@ def test_flash_over_the_simulated_bus_and_refuse_a_corrupt_image(hexfile, sim_an
     can_port, procs, logdir = sim_and_gateway
     client = session_factory()
     rec = Recorder(client)
-    assert wait_until(lambda: rec.triplets_since(time.monotonic() - 1.0) > 0, 20), logs(logdir)
+    assert wait_for(lambda: rec.triplets_since(time.monotonic() - 1.0) > 0, 20), logs(logdir)
 
     # the gateway's reset RPC replies (its MSG_ACK comes before the bootloader's 3 s)
     t_reset = time.monotonic()
     reply = rpc.call(client, KEYS.rpc("sensor-gateway", "navmodule"), {"command": "reset"})
     assert reply["ok"] and reply["result"] == "accepted", reply
     assert not rec.hellos_since(t_reset)  # the ACK came before the module rebooted
-    assert wait_until(lambda: rec.hellos_since(t_reset), 6), logs(logdir)
+    assert wait_for(lambda: rec.hellos_since(t_reset), 6), logs(logdir)
     assert rec.hellos_since(t_reset)[0]["reset_cause"] == 8  # watchdog reset
-    assert wait_until(lambda: rec.triplets_since(time.monotonic() - 0.5) > 0, 10)
+    assert wait_for(lambda: rec.triplets_since(time.monotonic() - 0.5) > 0, 10)
 
     # flash: a second adapter on the bus, the gateway stays connected on its own
     t_flash = time.monotonic()
     proc = flash(HEX, can_port)
     assert proc.returncode == 0, proc.stdout + proc.stderr + logs(logdir)
     assert "programmed and verified" in proc.stdout, proc.stdout
-    assert wait_until(lambda: rec.hellos_since(t_flash), 3), logs(logdir)
+    assert wait_for(lambda: rec.hellos_since(t_flash), 3), logs(logdir)
     hellos = rec.hellos_since(t_flash)
     assert hellos[-1]["reset_cause"] == 8 and hellos[-1]["value"] == 100  # 100 Hz by default
     t_after = time.monotonic()
-    assert wait_until(lambda: rec.triplets_since(t_after) > 50, 3), logs(logdir)  # triplets resume
+    assert wait_for(lambda: rec.triplets_since(t_after) > 50, 3), logs(logdir)  # triplets resume
 
     # a corrupt image (one data byte changed, record checksum now wrong): refused, nothing sent
     lines = hexfile.read_text().splitlines()

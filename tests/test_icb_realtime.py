@@ -29,7 +29,7 @@ from rovnav import rpc
 from rovnav.keys import VehicleKeys
 from rovnav.messages import unpack
 from rovnav.protocol import rovcom
-from rovnav_lab.procs import wait_until
+from rovnav.testing import wait_for
 from system import start_sim_and_gateway
 
 pytestmark = pytest.mark.slow
@@ -123,7 +123,7 @@ def rig(zenoh_router, session_factory, tmp_path):
         client = session_factory()
         applied = Applied(client)
         pilot = SawtoothPilot(client).start()
-        assert wait_until(lambda: len(applied.since(time.time() - 0.5)) > 3, 30), logs(tmp_path)
+        assert wait_for(lambda: len(applied.since(time.time() - 0.5)) > 3, 30), logs(tmp_path)
         yield {"sim": sim, "gateway": gateway, "client": client, "applied": applied,
                "pilot": pilot, "tmp": tmp_path}
     finally:
@@ -149,7 +149,7 @@ def test_a_stalled_simulator_resumes_on_the_current_demand(rig):
     time.sleep(2.0)  # the gateway times out and writes the latest demand every 50 ms meanwhile
     os.kill(sim.pid, signal.SIGCONT)
     resumed_t = time.time()
-    assert wait_until(lambda: applied.since(resumed_t), 5), logs(tmp)
+    assert wait_for(lambda: applied.since(resumed_t), 5), logs(tmp)
     time.sleep(1.5)
     after = applied.since(resumed_t)
     # the first command on the wire afterwards carries the demand current at the resume: it
@@ -161,7 +161,7 @@ def test_a_stalled_simulator_resumes_on_the_current_demand(rig):
     assert stale == [], f"{stale}\n{logs(tmp)}"
     # a slow peer is not a failed port: no reopen, and the gateway says the link is fresh again
     assert gateway_opens(rig["client"]) == 1, logs(tmp)
-    assert wait_until(lambda: (applied.icb.get("command_age_s") or 9.0) < MAX_AGE_S, 3), applied.icb
+    assert wait_for(lambda: (applied.icb.get("command_age_s") or 9.0) < MAX_AGE_S, 3), applied.icb
     assert applied.icb.get("timeouts", 0) > 0  # the stall was seen
 
 

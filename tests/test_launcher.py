@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import os
 import signal
-import socket
 import subprocess
 import sys
 import textwrap
@@ -25,6 +24,7 @@ from rovnav.session import SessionOptions, open_session
 from rovnav_launcher import cli
 from rovnav_launcher import services as table
 from rovnav_launcher.backoff import Backoff
+from rovnav.testing import free_port
 
 STANDIN = textwrap.dedent('''
     import argparse, os, socket, sys, time
@@ -66,12 +66,6 @@ STANDIN = textwrap.dedent('''
 MODULES = {"rovnav_sim": "sim", "rovnav_gateway": "sensor-gateway",
            "rovnav_estimator": "estimator", "rovnav_pilot": "pilot", "rovnav_video": "video",
            "rovnav_console": "console"}
-
-
-def free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 @pytest.fixture

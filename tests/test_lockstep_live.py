@@ -37,7 +37,8 @@ from apiclient import ApiClient
 from rovnav_lab.compare import track_difference
 from rovnav_lab.lockstep import RunOptions, run_mission
 from rovnav_pilot.mission import load_mission_file
-from system import System, wait
+from rovnav.testing import wait_for
+from system import System
 
 pytestmark = pytest.mark.slow
 
@@ -77,17 +78,17 @@ def _fly_live(mission) -> tuple[Flight, dict]:
     sysm = System("--without", "video,console", "--seed", str(SEED)).start()
     client = None
     try:
-        client = wait(lambda: _client(sysm.endpoint), 30)
+        client = wait_for(lambda: _client(sysm.endpoint), 30)
         assert client is not None, sysm.log()
         client.watch("sim/truth", "pilot/thrusters", "pilot/status", "estimator/state", keep=20000)
-        assert wait(lambda: SERVICES <= client.alive(), 60), sysm.log()
-        assert wait(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
+        assert wait_for(lambda: SERVICES <= client.alive(), 60), sysm.log()
+        assert wait_for(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
         assert client.rpc("pilot", "mission", mission.as_dict())["ok"]
         idle_s = client.get("sim/truth")["sim_t_s"]
         reply = client.rpc("estimator", "calibrate", {"duration_s": CALIBRATE_S}, timeout_s=15)
         assert reply["ok"], reply
         assert client.rpc("pilot", "mode", {"mode": "auto"})["mode"] == "auto"
-        assert wait(lambda: (client.get("pilot/status") or {}).get("mission_complete"), 120), \
+        assert wait_for(lambda: (client.get("pilot/status") or {}).get("mission_complete"), 120), \
             (client.get("pilot/status"), sysm.log())
         time.sleep(0.3)  # the completing step's truth is in
         history = {k: [v for _, v in h] for k, h in client.history.items()}

@@ -14,22 +14,15 @@ from mcap.reader import make_reader
 from rovnav.errors import ConfigError, MessageError
 from rovnav.messages import EstimatorState, encode, pack
 from rovnav_recorder.mcapfile import RecordingWriter, read_recording
-from rovnav_recorder.schemas import schema_class
+from rovnav.registry import schema_class
 from rovnav_recorder.shell import Recorder, replay
 from rovnav_recorder.timing import ReplayClock
+from rovnav.testing import wait_for
 
 STATE = "rov/videoray/estimator/state"
 THRUST = "rov/videoray/pilot/thrusters"
 OTHER = "rov/videoray/thirdparty/blob"
 SPACING_S = 0.02
-
-
-def wait_until(predicate, timeout_s: float = 5.0) -> None:
-    deadline = time.monotonic() + timeout_s
-    while not predicate():
-        if time.monotonic() > deadline:
-            raise AssertionError("timed out")
-        time.sleep(0.01)
 
 
 def make_samples(n: int = 30) -> list[tuple[str, bytes]]:
@@ -60,7 +53,7 @@ def record_some(session_factory, path, samples) -> list[int]:
             time.sleep(0.001)
         pubs[key].put(payload)
     pub_session.put("rov/videoray/@rpc/tester/thing", b"never recorded")
-    wait_until(lambda: recorder.messages >= len(samples))
+    assert wait_for(lambda: recorder.messages >= len(samples))
     time.sleep(0.1)
     recorder.close()
     token.undeclare()
@@ -77,7 +70,7 @@ def replay_into(session_factory, path, speed: float) -> tuple[list[tuple[str, by
     t0 = time.monotonic()
     count = replay(pub_session, path, speed=speed)
     replay_s = time.monotonic() - t0
-    wait_until(lambda: len(got) >= count)
+    assert wait_for(lambda: len(got) >= count)
     sub.undeclare()
     return got, replay_s
 
@@ -158,7 +151,7 @@ def test_recorder_service_and_cli(zenoh_router, session_factory, tmp_path):
             replies = session.liveliness().get("rov/videoray/@alive/recorder", timeout=1.0)
             return any(r.ok is not None for r in replies)
 
-        wait_until(alive, timeout_s=20)
+        assert wait_for(alive, timeout_s=20)
         time.sleep(0.3)
         pub = session.declare_publisher(STATE)
         for i in range(5):
@@ -179,7 +172,7 @@ def test_recorder_service_and_cli(zenoh_router, session_factory, tmp_path):
                              "--speed", "5", "--connect", zenoh_router],
                             capture_output=True, text=True, timeout=30)
     assert result.returncode == 0, result.stdout + result.stderr
-    wait_until(lambda: len(got) == 5)
+    assert wait_for(lambda: len(got) == 5)
     result = subprocess.run([sys.executable, "-m", "rovnav_launcher", "record", str(path),
                              "--duration", "0.3", "--connect", zenoh_router],
                             capture_output=True, text=True, timeout=30)

@@ -10,7 +10,8 @@ import time
 import pytest
 
 from apiclient import ApiClient
-from system import System, wait
+from system import System
+from rovnav.testing import wait_for
 
 pytestmark = pytest.mark.slow
 
@@ -22,12 +23,12 @@ def system():
     sysm = System("--without", "video,console", "--seed", "3").start()
     client = None
     try:
-        client = wait(lambda: _try_client(sysm.endpoint), 30)
+        client = wait_for(lambda: _try_client(sysm.endpoint), 30)
         assert client is not None, sysm.log()
         client.watch("estimator/state", "pilot/status", "sim/truth", "gateway/thrusters",
                      "gateway/navmodule")
-        assert wait(lambda: SERVICES <= client.alive(), 60), sysm.log()
-        assert wait(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
+        assert wait_for(lambda: SERVICES <= client.alive(), 60), sysm.log()
+        assert wait_for(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
         yield sysm, client
     finally:
         if client is not None:
@@ -109,7 +110,7 @@ def test_outside_client_flies_a_mission_to_completion(system):
         seen.add(status["waypoint_index"])
         return status["mission_complete"]
 
-    assert wait(progressed, 120), (client.get("pilot/status"), sorted(seen))
+    assert wait_for(progressed, 120), (client.get("pilot/status"), sorted(seen))
     assert {0, 1, 2} <= seen
     status = client.get("pilot/status")
     assert status["mode"] == "hold" and status["waypoint_index"] == 3
@@ -127,7 +128,7 @@ def test_killing_the_estimator_stops_the_thrusters_and_a_restart_resumes(system)
         th = client.get("sim/truth")["thrusters"]
         return abs(th["port"]) + abs(th["starboard"]) > 0.2
 
-    assert wait(moving, 20), client.get("sim/truth")
+    assert wait_for(moving, 20), client.get("sim/truth")
     pids = sysm.service_pids()
     killed = pids["rovnav_estimator"]
     os.kill(killed, signal.SIGKILL)
@@ -138,16 +139,16 @@ def test_killing_the_estimator_stops_the_thrusters_and_a_restart_resumes(system)
 
     # neutral follows (how soon after the 0.5 s staleness is clock-driven logic tested in the
     # pilot's and the gateway's unit tests; on a shared machine wall time is not)
-    assert wait(neutral_on_the_wire, 10.0, period_s=0.01)
+    assert wait_for(neutral_on_the_wire, 10.0, period_s=0.01)
     status = client.get("pilot/status")
-    assert wait(lambda: client.get("pilot/status")["state_stale"], 2)
+    assert wait_for(lambda: client.get("pilot/status")["state_stale"], 2)
     # the launcher restarts the estimator; nothing else restarts
-    assert wait(lambda: client.age_s("estimator/state") < 0.3, 30), sysm.log()
+    assert wait_for(lambda: client.age_s("estimator/state") < 0.3, 30), sysm.log()
     after = sysm.service_pids()
     assert after["rovnav_estimator"] != killed
     for module in ("rovnav_sim", "rovnav_gateway", "rovnav_pilot"):
         assert after[module] == pids[module], module
-    assert wait(moving, 10), "AUTO did not resume with fresh states"
+    assert wait_for(moving, 10), "AUTO did not resume with fresh states"
     assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]
     del status
 
@@ -165,16 +166,16 @@ def test_every_service_can_be_killed_and_the_system_recovers(system, module):
             th = client.get("sim/truth")["thrusters"]
             return all(abs(v) < 1e-6 for v in th.values()) and client.age_s("sim/truth") < 0.2
 
-        assert wait(neutral, 10.0, period_s=0.01)
-    assert wait(lambda: sysm.service_pids().get(module, pids[module]) != pids[module], 20), sysm.log()
+        assert wait_for(neutral, 10.0, period_s=0.01)
+    assert wait_for(lambda: sysm.service_pids().get(module, pids[module]) != pids[module], 20), sysm.log()
     # the restarted service rejoins and the data flows again end to end
-    assert wait(lambda: client.age_s("estimator/state") < 0.3 and client.age_s("sim/truth") < 0.3,
+    assert wait_for(lambda: client.age_s("estimator/state") < 0.3 and client.age_s("sim/truth") < 0.3,
                 40), sysm.log()
     others = {m: p for m, p in pids.items() if m != module}
     after = sysm.service_pids()
     for m, pid in others.items():
         assert after.get(m) == pid, f"{m} restarted too"
     if module == "rovnav_pilot":
-        mode = wait(lambda: _mode_or_none(client), 10)
+        mode = wait_for(lambda: _mode_or_none(client), 10)
         assert mode == "idle"  # a restarted pilot starts safe, not in AUTO
     assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]

@@ -34,18 +34,12 @@ from rovnav.messages import IcbStatus, decode
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
 from rovnav.session import SessionOptions, open_session
+from rovnav.testing import free_port, wait_for
 from rovnav_lab import console_bench, cpu_bench, video_bench
-from rovnav_lab.procs import ServiceProcess, wait_until
+from rovnav_lab.procs import ServiceProcess
 from rovnav_sim.icb_device import IcbDevice
 from rovnav_sim.icb_server import IcbServer
 from rovnav_sim.slcan_server import SlcanServer
-
-
-def free_port() -> int:
-    import socket
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _triplet(i: int) -> list[tuple[int, bytes]]:
@@ -116,7 +110,7 @@ class Pipeline:
 
     def start(self) -> None:
         self.up.start()
-        if not wait_until(lambda: self.slcan.connected, 60):
+        if not wait_for(lambda: self.slcan.connected, 60):
             raise RuntimeError(f"the gateway did not open the SLCAN device (see {self.logdir})")
         session = open_session(SessionOptions(mode="client", connect=[self.endpoint]), wait=True)
         self.session = session
@@ -128,7 +122,7 @@ class Pipeline:
     def drain(self, quiet_s: float = 1.0, timeout_s: float = 60.0) -> None:
         """Wait until no state has arrived for ``quiet_s``: a run that overloaded the pipeline
         leaves a backlog that must not be counted in the next one."""
-        wait_until(lambda: time.monotonic() - self._last_state_at > quiet_s, timeout_s)
+        wait_for(lambda: time.monotonic() - self._last_state_at > quiet_s, timeout_s)
 
     def run_can(self, rate_hz: float, seconds: float) -> dict:
         self.drain()
@@ -214,7 +208,7 @@ def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
         rmax = pipe.run_can(max_rate, seconds)
         print(f"CAN max {max_rate:.0f}/s, {seconds:.0f} s: {fmt_can(rmax)}", flush=True)
         out["can_max"] = rmax
-        wait_until(lambda: pipe.icb_status is not None, 5)
+        wait_for(lambda: pipe.icb_status is not None, 5)
         icb = pipe.icb_status
         rate = icb.exchange_rate_hz if icb else math.nan
         print(f"RS-232: {rate:.1f} exchanges/s against the {rovcom.MAX_EXCHANGE_RATE_HZ:.1f}/s "

@@ -151,7 +151,7 @@ def run_estimator(data: dict, params: EstimatorParams | None = None,
         return NavModuleSample(t=i * dt, seq=i, accel_body_m_s2=acc[i].tolist(),
                                gyro_body_rad_s=gyr[i].tolist(), heading_deg=heading,
                                temperature_c=20.0, pressure_adc=SURFACE_ADC,
-                               pressure_pa=0.0, depth_m=0.0, compass_valid=True, compass_fresh=True,
+                               pressure_pa=0.0, compass_valid=True, compass_fresh=True,
                                extra=extra)
 
     n_cal = int(calibrate_s * data["rate_hz"])

@@ -26,16 +26,11 @@ from rovnav.errors import LinkError
 from rovnav.keys import VehicleKeys
 from rovnav.messages import pack
 from rovnav.session import SessionOptions, open_session
+from rovnav.testing import free_port
 
 from rovnav_console.auth import generate_password
 
 VEHICLE = "bench"
-
-
-def _free_port() -> int:
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _percentile(values: list[float], q: float) -> float:
@@ -84,7 +79,7 @@ def _start_console(endpoint: str, port: int) -> subprocess.Popen:
 def measure(endpoint: str, browsers: int = 5, seconds: float = 5.0, publish_hz: float = 500.0) -> dict:
     """Run the benchmark; returns rates (Hz) and latencies (ms). See the module docstring."""
     keys = VehicleKeys(VEHICLE)
-    port = _free_port()
+    port = free_port()
     console = _start_console(endpoint, port)
     pub_session = open_session(SessionOptions(mode="client", connect=[endpoint], vehicle=VEHICLE))
     stop = threading.Event()
@@ -156,7 +151,7 @@ def main(argv: list[str] | None = None) -> int:
     router = None
     endpoint = args.connect
     if endpoint is None:
-        endpoint = f"tcp/127.0.0.1:{_free_port()}"
+        endpoint = f"tcp/127.0.0.1:{free_port()}"
         router = open_session(SessionOptions(mode="router", connect=[], listen=[endpoint]))
     try:
         print(json.dumps(measure(endpoint, args.browsers, args.seconds, args.publish_hz), indent=2))

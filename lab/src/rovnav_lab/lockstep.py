@@ -103,7 +103,7 @@ class _Log:
             status.yaw_setpoint_rad, status.waypoint_index, cmd.port, cmd.starboard, cmd.vertical,
             *state.position_cov_m2, state.current_north_m_s, state.current_east_m_s,
             truth["current_north_m_s"], truth["current_east_m_s"],
-            float(status.extra.get("position_lost", False))))
+            float(status.position_lost)))
 
     def arrays(self) -> dict:
         cols: list = list(zip(*self.rows)) if self.rows else [[] for _ in self.NAMES]
@@ -243,7 +243,6 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
             for f in shadow_feeds.values():
                 f.finish_calibration()
             feed.finish_calibration()
-            decoder.set_surface_pa(estimator.params.surface_pa)
             pilot_rpcs.mode({"mode": "auto"})
             auto_t = t
         if ticker.due(t):

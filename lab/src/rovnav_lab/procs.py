@@ -6,8 +6,9 @@ import os
 import signal
 import subprocess
 import sys
-import time
 from typing import IO, Sequence
+
+from rovnav.testing import wait_for as wait_until  # noqa: F401 - the name older tests import
 
 
 class ServiceProcess:
@@ -65,15 +66,3 @@ def stop_process(proc: subprocess.Popen, timeout_s: float, kill_group: bool = Fa
                 proc.kill()
             proc.wait(5)
     return proc.returncode
-
-
-def wait_until(predicate, timeout_s: float, period_s: float = 0.05):
-    """Poll ``predicate`` until it returns something truthy (returned) or time runs out (its
-    last value is returned)."""
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        value = predicate()
-        if value:
-            return value
-        time.sleep(period_s)
-    return predicate()

@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 import json
 import math
-import socket
 import threading
 import time
 from typing import Any
@@ -20,16 +19,11 @@ from typing import Any
 from rovnav.messages import VideoFrame, decode
 from rovnav.service import ServiceShell
 from rovnav.session import SessionOptions, open_session
+from rovnav.testing import free_port
 
 from rovnav_sim.camera import CameraServer
 from rovnav_video.config import VideoConfig
 from rovnav_video.service import VideoService
-
-
-def _free_port() -> int:
-    with socket.socket(socket.AF_INET, socket.SOCK_STREAM) as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
 
 
 def _sim_camera() -> Any:
@@ -39,7 +33,7 @@ def _sim_camera() -> Any:
         t = time.monotonic() - t0
         return {"x_m": 0.5 * t, "y_m": 0.0, "z_m": 1.5, "yaw_rad": 0.4 * math.sin(0.5 * t)}
 
-    return CameraServer(pose, host="127.0.0.1", port=_free_port(), fps=25.0).start()
+    return CameraServer(pose, host="127.0.0.1", port=free_port(), fps=25.0).start()
 
 
 def measure_fps(source: str, seconds: float = 5.0, *, rate_hz: float = 25.0,
@@ -52,7 +46,7 @@ def measure_fps(source: str, seconds: float = 5.0, *, rate_hz: float = 25.0,
     """
     camera = _sim_camera() if source == "sim" else None
     src = camera.url if camera is not None else source
-    endpoint = f"tcp/127.0.0.1:{_free_port()}"
+    endpoint = f"tcp/127.0.0.1:{free_port()}"
     router = open_session(SessionOptions(mode="router", connect=[], listen=[endpoint]))
     client = SessionOptions(mode="client", connect=[endpoint])
     frames: list[tuple[float, VideoFrame]] = []

@@ -100,13 +100,14 @@ def test_triplet_round_trip_and_scaling():
     got = out[-1]
     assert got.seq == 7 and got.accel_counts == tr.accel_counts and got.gyro_counts == tr.gyro_counts
     assert got.heading_tenths == 1063 and got.temperature_tenths == -55
-    si = navmodule.scale_triplet(got, navmodule.Scaling(surface_pa=101325.0))
+    si = navmodule.scale_triplet(got, navmodule.Scaling())
     # S z axis points up: +1 g in counts becomes -9.81 m/s^2 along BODY z (specific force)
     assert si["accel_body_m_s2"][2] == pytest.approx(-2162 * adis16354.ACCEL_M_S2_PER_LSB)
     assert si["accel_body_m_s2"][0] == pytest.approx(-10 * adis16354.ACCEL_M_S2_PER_LSB)
     assert si["gyro_body_rad_s"][1] == pytest.approx(-2 * math.radians(0.03663))
     assert si["gyro_range_deg_s"] == 150 and si["heading_deg"] == pytest.approx(106.3)
-    assert si["depth_m"] == pytest.approx(pressure.depth_m(147, 101325.0))
+    assert si["pressure_adc"] == 147 and si["pressure_pa"] == pytest.approx(pressure.adc_to_pa(147))
+    assert "depth_m" not in si  # depth needs the surface pressure: the estimator's
 
 
 def test_assembler_counts_loss_orphans_and_corruption():

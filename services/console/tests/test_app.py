@@ -13,6 +13,7 @@ from rovnav_console.auth import OperatorAuth
 from rovnav_console.bridge import Bridge
 from rovnav_console.fanout import Hub, Message
 from rovnav_console.wire import decode_video
+from rovnav.testing import wait_for
 
 
 class FakeSubscriber:
@@ -175,19 +176,9 @@ def test_video_is_subscribed_only_while_a_browser_watches(client):
             ws2.send_text(json.dumps({"type": "select", "vehicle": "a/**"}))  # garbage: nothing
             ws2.send_text(json.dumps({"type": "select", "vehicle": "rov2"}))
             client.get("/api/info")  # a round trip so the selects are handled
-            assert _wait(lambda: sorted(subscribed) == ["rov/rov2/video/*/jpeg", "rov/videoray/video/*/jpeg"])
+            assert wait_for(lambda: sorted(subscribed) == ["rov/rov2/video/*/jpeg",
+                                                           "rov/videoray/video/*/jpeg"])
             assert client.get("/api/info").json()["video_subscriptions"] == {"videoray": 1, "rov2": 1}
-        assert _wait(lambda: subscribed == ["rov/videoray/video/*/jpeg"])  # rov2's last one left
-    assert _wait(lambda: subscribed == [])
+        assert wait_for(lambda: subscribed == ["rov/videoray/video/*/jpeg"])  # rov2's last one left
+    assert wait_for(lambda: subscribed == [])
     assert bridge.video_subscriptions() == {}
-
-
-def _wait(pred, timeout_s: float = 3.0) -> bool:
-    import time
-
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()

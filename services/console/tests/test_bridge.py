@@ -13,6 +13,7 @@ from rovnav.errors import LinkError, RequestError
 from rovnav_console.bridge import Bridge, to_message
 from rovnav_console.fanout import Hub
 from rovnav_console.wire import decode_video, encode_text, encode_video, jsonable
+from rovnav.testing import wait_for
 
 
 def pack(obj) -> bytes:
@@ -65,15 +66,6 @@ def test_bad_rpc_names_are_refused():
         bridge.call("pilot", "mission/../x", None)
     with pytest.raises(RequestError):
         bridge.call("pilot", "mission", None, vehicle="a b")
-
-
-def wait_for(pred, timeout_s: float = 5.0) -> bool:
-    deadline = time.monotonic() + timeout_s
-    while time.monotonic() < deadline:
-        if pred():
-            return True
-        time.sleep(0.02)
-    return False
 
 
 def test_bridge_over_router_sees_samples_tokens_and_proxies_rpc(session_factory):

@@ -18,9 +18,9 @@ def test_the_specs_velocity_report_becomes_a_body_frame_message(spec):
     # receipt time less the report's own age (transmission - validity: 189.319 ms)
     assert msg.measured_t == pytest.approx(1638191471.8 - 0.189319, abs=1e-6)
     assert msg.t == 1638191471.8
-    assert msg.extra["device_time_of_validity_s"] == pytest.approx(1638191471.563017)
-    assert msg.extra["time_of_transmission_s"] == pytest.approx(1638191471.752336)
-    assert msg.extra["beams_valid"] == [True] * 4
+    assert msg.device_time_of_validity_s == pytest.approx(1638191471.563017)
+    assert msg.time_of_transmission_s == pytest.approx(1638191471.752336)
+    assert msg.beams_valid == [True] * 4
     again = decode(DvlVelocity, encode(msg))  # the published payload is the schema
     assert again.vx_m_s == msg.vx_m_s and again.measured_t == msg.measured_t
 
@@ -42,7 +42,7 @@ def test_bad_lines_are_counted_and_dropped_and_good_ones_still_pass(spec):
     got = d.feed(b"".join(spec.bad) + spec.velocity, now_s=0.0)
     assert len(got) == 1 and got[0].valid
     assert d.counts["bad_lines"] == len(spec.bad)
-    assert got[0].extra["bad_lines"] == len(spec.bad)
+    assert got[0].bad_lines == len(spec.bad)
 
 
 def test_an_overlong_line_is_dropped_without_growing_the_buffer(spec):

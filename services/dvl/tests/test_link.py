@@ -54,7 +54,7 @@ def test_device_lines_reach_zenoh_and_the_driver_reconnects(zenoh_router, sessio
         assert all(m.vx_m_s == got[0].vx_m_s and m.valid for m in got)
         assert [m.seq for m in got] == [0, 1, 2]
         assert driver.counts["bad_lines"] == len(spec.bad) + 1  # + the orphaned second half
-        assert got[-1].extra["bad_lines"] == len(spec.bad) + 1
+        assert got[-1].bad_lines == len(spec.bad) + 1
     finally:
         stop.set()
         link.join(5.0)

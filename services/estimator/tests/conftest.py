@@ -30,7 +30,7 @@ def make_sample(t: float, *, roll_rad: float = 0.0, pitch_rad: float = 0.0,
     heading = (heading_deg + rng.normal(0.0, heading_noise_deg)) % 360.0
     return NavModuleSample(t=t, seq=seq, accel_body_m_s2=accel.tolist(), gyro_body_rad_s=gyro.tolist(),
                            heading_deg=heading, temperature_c=20.0, pressure_adc=pressure_adc,
-                           pressure_pa=adc_to_pa(pressure_adc), depth_m=0.0,
+                           pressure_pa=adc_to_pa(pressure_adc),
                            compass_valid=compass_valid, compass_fresh=compass_valid)
 
 

@@ -69,7 +69,7 @@ def test_calibration_seeds_bias_and_attitude(rest_samples):
     np.testing.assert_allclose(reply["gyro_bias_rad_s"], BIAS, atol=0.003)
     assert reply["surface_pa"] == pytest.approx(adc_to_pa(pa_to_adc(STANDARD_ATMOSPHERE_PA)))
     state = est.update(rest_samples(1, t0=10.0, roll_rad=ROLL, pitch_rad=PITCH)[0])
-    assert state.calibrated and state.extra["aligned"]
+    assert state.calibrated and state.aligned
 
 
 @pytest.mark.parametrize("kind", ["turning", "shaking", "tumbling"])
@@ -126,7 +126,7 @@ def test_stale_compass_predicts_yaw_from_gyro(sample_maker):
         state = est.update(sample_maker(i / 100, heading_deg=0.0, compass_valid=False,
                                         gyro_body_rad_s=(0, 0, rate)))
     assert math.degrees(state.yaw_rad) == pytest.approx(100.0, abs=0.2)
-    assert state.extra["compass_used"] is False
+    assert state.compass_used is False
 
 
 @pytest.mark.parametrize("true_depth_m", [0.20, 0.50, 0.70, 0.90])

@@ -44,11 +44,11 @@ def test_the_feed_gives_the_core_the_selected_thrusters(rest_samples):
     samples = rest_samples(3)
     feed.on_written(0.5, 0.5, 0.0)
     state = feed.on_navmodule(samples[0], 0.0)
-    assert state.speed_m_s == pytest.approx(0.5) and state.extra["thrusters_source"] == "written"
+    assert state.speed_m_s == pytest.approx(0.5) and state.thrusters_source == "written"
     feed.on_demand(0.1, 0.1, 0.5)  # ignored: the gateway spoke 0.5 s ago
     assert feed.on_navmodule(samples[1], 0.5).speed_m_s == pytest.approx(0.5)
     # at 1.2 s the gateway is 1.2 s silent, the demand 0.7 s old: the fallback
-    assert feed.on_navmodule(samples[2], 1.2).extra["thrusters_source"] == "demand"
+    assert feed.on_navmodule(samples[2], 1.2).thrusters_source == "demand"
     assert feed.estimator.speed_m_s == pytest.approx(0.1)
 
 

@@ -20,6 +20,7 @@ from rovnav.session import SessionOptions
 
 from rovnav_estimator import Estimator, EstimatorParams
 from rovnav_estimator.service import EstimatorService, wire
+from rovnav.testing import wait_for
 
 KEYS = VehicleKeys("videoray")
 
@@ -37,15 +38,6 @@ def running(session_factory, zenoh_router):
     yield client, states, service
     sub.undeclare()
     shell.close()
-
-
-def wait_for(predicate, timeout_s=3.0):
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.02)
-    return predicate()
 
 
 def publish(client, samples, period_s=0.0):
@@ -145,6 +137,32 @@ def test_aiding_keys_reach_the_navigation_filter(running, rest_samples):
     reply = rpc.call(client, KEYS.rpc("estimator", "position"))
     assert reply["x_m"] == pytest.approx(3.0, abs=0.5) and reply["sigma_m"] < 5.0
     assert counters()["rpc_fix_used"] == 1
+
+
+def test_calibrate_blocks_neither_samples_nor_other_rpcs(running, rest_samples):
+    """A calibration collects for seconds in the shell's RPC pool: meanwhile states keep coming
+    out for every sample, ``params`` answers and a second ``calibrate`` is refused at once
+    (on Zenoh's callback thread it would wait behind the first)."""
+    client, states, service = running
+    result = {}
+    calib = threading.Thread(target=lambda: result.update(
+        rpc.call(client, KEYS.rpc("estimator", "calibrate"), {"duration_s": 2.0}, timeout_s=6.0)))
+    calib.start()
+    assert wait_for(lambda: service.feed.window is not None)  # collecting
+    n = len(states)
+    publish(client, rest_samples(30, t0=5.0), period_s=0.01)
+    assert wait_for(lambda: len(states) >= n + 30, timeout_s=1.5)
+    asked = time.monotonic()
+    assert rpc.call(client, KEYS.rpc("estimator", "params"), timeout_s=1.0)["ok"]
+    second = rpc.call(client, KEYS.rpc("estimator", "calibrate"), {"duration_s": 0.1}, timeout_s=1.0)
+    answered_s = time.monotonic() - asked
+    assert second["ok"] is False and "already running" in second["error"]
+    assert calib.is_alive(), "the calibration should still be collecting"
+    calib.join()
+    assert result["ok"], result
+    assert result["samples"] == 30
+    print(f"params and a refused calibrate answered in {answered_s * 1000:.0f} ms during a 2 s "
+          "calibration")
 
 
 def test_gateway_thrusters_preferred_over_pilot():

@@ -50,7 +50,7 @@ def test_deeper_setpoint_gives_downward_thrust_and_shallower_upward(auto_pilot):
 
 def test_surge_adds_equally_once_gate_is_open(auto_pilot):
     demand, status = auto_pilot(yaw_rad=0.0).step(0.0)
-    assert status.extra["surge"] == pytest.approx(0.4)
+    assert status.surge == pytest.approx(0.4)
     assert demand.port == pytest.approx(0.4) and demand.starboard == pytest.approx(0.4)
 
 
@@ -95,7 +95,7 @@ def test_pilot_yaw_integrator_stays_bounded_in_a_long_tether_pull(auto_pilot, ma
     for k in range(1, 20 * 600):  # ten minutes stuck 90 deg off
         p.on_state(make_state(yaw_rad=math.radians(-90), z_m=1.0), k * 0.05)
         demand, status = p.step(k * 0.05)
-    assert abs(status.extra["yaw_integral"]) <= Gains().integral_limit + 1e-12
+    assert abs(status.yaw_integral) <= Gains().integral_limit + 1e-12
     assert -1.0 <= demand.starboard <= demand.port <= 1.0
 
 

@@ -120,7 +120,7 @@ def test_pilot_flies_the_chosen_law_and_reports_cross_track(make_mission, make_s
     assert status.cross_track_error_m == pytest.approx(1.0)
     # LOS aims 2 m ahead on the line: atan(1/2) to port of north; the thesis would aim at the point
     assert status.yaw_setpoint_rad == pytest.approx(-math.atan(1.0 / 2.0))
-    assert status.extra["guidance"] == "los"
+    assert status.guidance == "los"
     p.on_state(make_state(x_m=19.8, y_m=0.1), 0.1)
     p.step(0.15)
     assert status.waypoint_index == 0 and p.step(0.2)[1].waypoint_index == 1

@@ -22,14 +22,14 @@ def test_runs_one_thruster_alone_then_returns_to_idle(make_state):
         demand, status = p.step(t)
         assert (demand.port, demand.starboard, demand.vertical) == (0.0, -0.3, 0.0)
         assert demand.mode == status.mode == "motor_test" and "starboard" in status.reason
-        assert status.extra["motor_test"]["running"]
+        assert status.motor_test["running"]
         t += 0.05
     p.on_state(make_state(), 1.0)
     demand, status = p.step(1.0)
     assert (demand.port, demand.starboard, demand.vertical) == (0.0, 0.0, 0.0)
     assert p.mode == status.mode == "idle"
-    assert status.extra["motor_test"]["outcome"] == "done"
-    assert status.extra["motor_test"]["ran_s"] == pytest.approx(1.0)
+    assert status.motor_test["outcome"] == "done"
+    assert status.motor_test["ran_s"] == pytest.approx(1.0)
 
 
 @pytest.mark.parametrize("thruster, index", [("port", 0), ("starboard", 1), ("vertical", 2)])
@@ -89,7 +89,7 @@ def test_a_mode_change_aborts_it(make_state):
     p.set_mode("idle", 0.6)
     demand, status = p.step(0.65)
     assert demand.vertical == 0.0 and status.mode == "idle"
-    assert status.extra["motor_test"]["outcome"] == "aborted: mode changed to idle"
+    assert status.motor_test["outcome"] == "aborted: mode changed to idle"
 
 
 def test_a_stale_state_aborts_it(make_state):
@@ -99,7 +99,7 @@ def test_a_stale_state_aborts_it(make_state):
     assert p.step(0.4)[0].port == 0.4
     demand, status = p.step(0.55)  # no state for 0.55 s
     assert demand.port == 0.0 and p.mode == "idle"
-    assert status.extra["motor_test"]["outcome"] == "aborted: state stale"
+    assert status.motor_test["outcome"] == "aborted: state stale"
 
 
 def test_rpc_replies_and_refusals(make_state):

@@ -35,7 +35,7 @@ def test_trusted_position_flies_the_mission():
     p = flying()
     demand, status = p.step(0.0)
     assert surge(demand) > 0.1 and "waypoint 0" in status.reason
-    assert status.extra["position_lost"] is False and status.extra["position_sigma_m"] == 1.0
+    assert status.position_lost is False and status.position_sigma_m == 1.0
 
 
 def test_sigma_beyond_the_limit_holds_and_says_why_then_resumes_with_hysteresis():
@@ -46,16 +46,16 @@ def test_sigma_beyond_the_limit_holds_and_says_why_then_resumes_with_hysteresis(
     assert surge(demand) == pytest.approx(0.0, abs=1e-9)
     assert status.mode == "auto" and not status.mission_complete
     assert "position sigma 5.5 m exceeds the mission's 5 m" in status.reason
-    assert "holding depth and heading" in status.reason and status.extra["position_lost"]
+    assert "holding depth and heading" in status.reason and status.position_lost
     assert status.depth_setpoint_m == 2.0 and status.yaw_setpoint_rad == pytest.approx(0.3)
     # Back under the limit but above 80 % of it: still holding (no toggling at the limit).
     p.on_state(state(4.5, yaw_rad=0.3), 2 * DT)
     demand, status = p.step(2 * DT)
-    assert surge(demand) == pytest.approx(0.0, abs=1e-9) and status.extra["position_lost"]
+    assert surge(demand) == pytest.approx(0.0, abs=1e-9) and status.position_lost
     # A fix brings the sigma down: the mission resumes.
     p.on_state(state(1.5, yaw_rad=0.3), 3 * DT)
     demand, status = p.step(3 * DT)
-    assert not status.extra["position_lost"] and "waypoint 0" in status.reason
+    assert not status.position_lost and "waypoint 0" in status.reason
 
 
 def test_surface_action_goes_up_without_surge():
@@ -73,7 +73,7 @@ def test_nan_sigma_is_not_trusted():
     p.step(0.0)
     p.on_state(state(float("nan")), DT)
     demand, status = p.step(DT)
-    assert status.extra["position_lost"] and surge(demand) == pytest.approx(0.0, abs=1e-9)
+    assert status.position_lost and surge(demand) == pytest.approx(0.0, abs=1e-9)
 
 
 def test_no_limit_flies_whatever_the_sigma():
@@ -82,4 +82,4 @@ def test_no_limit_flies_whatever_the_sigma():
     p.on_state(state(500.0), DT)
     p.set_mode("auto", DT)
     demand, status = p.step(DT)
-    assert surge(demand) > 0.1 and not status.extra["position_lost"]
+    assert surge(demand) > 0.1 and not status.position_lost

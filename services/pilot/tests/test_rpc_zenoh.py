@@ -137,7 +137,7 @@ def subscribe(session, key, cls):
     return sub, q
 
 
-def wait_for(q, predicate, timeout_s=3.0):
+def next_matching(q, predicate, timeout_s=3.0):
     deadline = time.monotonic() + timeout_s
     while time.monotonic() < deadline:
         try:
@@ -153,10 +153,10 @@ def test_manual_over_the_wire_then_joystick_timeout(client):
     sub, q = subscribe(client, KEYS.pilot_thrusters, ThrusterDemand)
     call(client, "mode", {"mode": "manual"})
     assert call(client, "manual", {"surge": 0.5, "yaw": 0.1, "heave": 0.2, "lights": 0.3}) == {"ok": True}
-    d = wait_for(q, lambda d: d.port > 0)
+    d = next_matching(q, lambda d: d.port > 0)
     assert d.port == pytest.approx(0.6) and d.starboard == pytest.approx(0.4)
     assert d.vertical == pytest.approx(0.2) and d.mode == "manual"
-    wait_for(q, lambda d: d.port == 0.0 and d.lights == pytest.approx(0.3))  # after 0.5 s
+    next_matching(q, lambda d: d.port == 0.0 and d.lights == pytest.approx(0.3))  # after 0.5 s
     bad = call(client, "manual", {"surge": 2.0, "yaw": 0.0, "heave": 0.0})
     assert bad["ok"] is False and "surge" in bad["error"]
     assert call(client, "manual", {"surge": 0.1})["ok"] is False
@@ -182,21 +182,21 @@ def test_auto_with_live_states_then_stale_stop(client, pilot_node):
     feeder = threading.Thread(target=feed, daemon=True)
     feeder.start()
     try:
-        wait_for(sq, lambda s: not s.state_stale)
+        next_matching(sq, lambda s: not s.state_stale)
         assert call(client, "mode", {"mode": "auto"}) == {"ok": True, "mode": "auto"}
-        d = wait_for(tq, lambda d: d.mode == "auto" and d.vertical > 0)
+        d = next_matching(tq, lambda d: d.mode == "auto" and d.vertical > 0)
         assert d.port == pytest.approx(0.4) and d.starboard == pytest.approx(0.4)
-        s = wait_for(sq, lambda s: s.mode == "auto")
+        s = next_matching(sq, lambda s: s.mode == "auto")
         assert s.mission_name == "live" and s.waypoints_total == 1 and s.depth_setpoint_m == 1.0
         pub.put(b"\x93garbage")  # malformed sample: counted, not fatal
     finally:
         stop.set()
         feeder.join()
-    d = wait_for(tq, lambda d: d.port == 0.0 and d.vertical == 0.0)
+    d = next_matching(tq, lambda d: d.port == 0.0 and d.vertical == 0.0)
     # neutral because the state went stale: not before 0.5 s without one (how soon after is the
     # pilot's clock-driven logic, tested in test_pilot; wall time on a shared machine is not)
     assert d.t - last_put_wall[0] >= 0.5 - 0.05
-    s = wait_for(sq, lambda s: s.state_stale)
+    s = next_matching(sq, lambda s: s.state_stale)
     assert s.mode == "auto" and "stale" in s.reason
     assert pilot_node.shell.dropped[KEYS.estimator_state] >= 1
     thrusters.undeclare()

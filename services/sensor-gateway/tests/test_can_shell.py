@@ -10,6 +10,7 @@ import can
 import pytest
 
 from rovnav import rpc
+from rovnav.errors import LinkError
 from rovnav.keys import VehicleKeys
 from rovnav.messages import NavModuleAck, NavModuleSample, decode
 from rovnav.protocol import navmodule as nm
@@ -76,24 +77,23 @@ def test_triplets_become_samples_with_drop_counters(rig):
     assert [s.seq for s in got] == list(range(39))  # publisher seq
     assert last.module_seq == 40 % 16 and last.t == pytest.approx(t0 + 40 / 200)
     assert last.accel_body_m_s2[2] == pytest.approx(-9.806, abs=1e-3)
-    assert last.depth_m == pytest.approx(3.6507, abs=1e-4)
+    # pressure in counts and pascals; depth is the estimator's, the gateway publishes none
+    assert last.pressure_adc == 200 and last.pressure_pa == pytest.approx(200 * 690.0739, rel=1e-6)
+    assert "depth_m" not in last.extra
     assert last.triplets_dropped == 2 and last.frames_orphaned == 2 and last.frames_corrupt == 1
     status = rpc.call(client, KEYS.rpc(SERVICE, "status"))
     assert status["ok"] and status["can"]["completed"] == 39 and status["can"]["connected"]
     assert status["icb"] == {"enabled": False}
 
 
-def test_surface_rpc_changes_depth(rig):
+def test_gateway_has_no_surface_rpc(rig):
+    """Surface pressure belongs to the estimator (its calibrate); the gateway serves no
+    ``surface`` and its counters carry no surface pressure."""
     gw, bus, client = rig
-    got, _sub = collect(client, KEYS.navmodule, NavModuleSample)
-    reply = rpc.call(client, KEYS.rpc(SERVICE, "surface"), {"surface_pa": 138014.78})
-    assert reply["ok"]
-    send_frames(bus, triplet(0, pressure_adc=200))
-    assert wait_for(lambda: len(got) == 1)
-    assert got[0].depth_m == pytest.approx(0.0, abs=1e-4)
-    bad = rpc.call(client, KEYS.rpc(SERVICE, "surface"), {"surface_pa": float("nan")})
-    assert not bad["ok"] and "surface_pa" in bad["error"]
-    assert rpc.call(client, KEYS.rpc(SERVICE, "surface"))["surface_pa"] == pytest.approx(138014.78)
+    assert rpc.call(client, KEYS.rpc(SERVICE, "status"))["ok"]
+    with pytest.raises(LinkError):
+        rpc.call(client, KEYS.rpc(SERVICE, "surface"), {"surface_pa": 101000.0}, timeout_s=0.5)
+    assert "surface_pa" not in rpc.call(client, KEYS.rpc(SERVICE, "status"))["can"]
 
 
 def test_navmodule_rpc_waits_for_the_matching_ack(rig):

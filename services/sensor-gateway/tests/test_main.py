@@ -92,14 +92,12 @@ def test_cli_commands_through_the_rpc(can_gateway, zenoh_router, capsys):
     assert code == 0
     code, reply = run_cli(capsys, zenoh_router, "status")
     assert code == 0 and reply["can"]["acks"] == 5
-    code, reply = run_cli(capsys, zenoh_router, "surface", "101000")
-    assert code == 0 and reply["surface_pa"] == 101000.0
 
 
-def test_cli_without_gateway_exits_2(zenoh_router, capsys):
+def test_cli_without_gateway_exits_1(zenoh_router, capsys):
     navmodule_cli.RPC_TIMEOUT_S = 0.3
     try:
-        assert navmodule_cli.main(["--connect", zenoh_router, "status"]) == 2
+        assert navmodule_cli.main(["--connect", zenoh_router, "status"]) == 1
     finally:
         navmodule_cli.RPC_TIMEOUT_S = 3.0
     assert "no reply" in capsys.readouterr().err

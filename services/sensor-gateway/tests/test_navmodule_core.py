@@ -40,11 +40,10 @@ def test_one_triplet_scaled_like_the_thesis():
     # 0.07326 deg/s/LSB at +-300 deg/s
     assert s.gyro_body_rad_s == pytest.approx([math.radians(-7.326), math.radians(-3.663),
                                                math.radians(-1.8315)], rel=1e-9)
-    # equation 5.3: z = ADC*2.56*100*6894/(1023*50*0.05*gamma) - p_atm/gamma
-    z = 200 * 2.56 * 100 * 6894 / (1023 * 50 * 0.05 * 10050) - 101325 / 10050
-    assert s.depth_m == pytest.approx(z, rel=1e-12)
-    assert s.depth_m == pytest.approx(3.6507, abs=1e-4)
-    assert s.pressure_pa == pytest.approx(200 * 690.0739, rel=1e-6)  # 0.1 psi/count
+    # the pressure chain of thesis 5.1.6: ADC*2.56*100*6894/(1023*50*0.05) Pa, 0.1 psi/count
+    assert s.pressure_pa == pytest.approx(200 * 2.56 * 100 * 6894 / (1023 * 50 * 0.05), rel=1e-12)
+    assert s.pressure_pa == pytest.approx(200 * 690.0739, rel=1e-6)
+    assert "depth_m" not in s.extra  # depth is the estimator's (eq. 5.3 with its surface_pa)
     assert s.heading_deg == pytest.approx(123.4)
     assert s.temperature_c == pytest.approx(-5.2)
     assert (s.module_seq, s.gyro_range_deg_s, s.pressure_adc) == (3, 300, 200)
@@ -53,13 +52,12 @@ def test_one_triplet_scaled_like_the_thesis():
     assert (s.triplets_dropped, s.frames_corrupt, s.frames_orphaned) == (0, 0, 0)
 
 
-def test_gyro_range_75_and_surface_pressure():
+def test_gyro_range_75():
     dec = NavModuleDecoder()
-    dec.set_surface_pa(100_000.0)
     (s,) = feed_all(dec, nm.encode_triplet(raw(0, gyro_range_code=2, pressure_adc=146)))
     assert s.gyro_range_deg_s == 75
     assert s.gyro_body_rad_s[0] == pytest.approx(-math.radians(100 * 0.01832), rel=1e-9)
-    assert s.depth_m == pytest.approx((146 * 690.0739 - 100_000.0) / 10050, rel=1e-6)
+    assert s.pressure_adc == 146 and s.pressure_pa == pytest.approx(146 * 690.0739, rel=1e-6)
 
 
 def test_reordered_frames_within_a_triplet_still_assemble():
@@ -127,5 +125,5 @@ def test_ack_and_hello_frames():
     assert not ack.accepted and ack.result == "out_of_range" and ack.command == "config_imu"
     hello = dec.feed(nm.MSG_HELLO, nm.encode(nm.MSG_HELLO, {"FW_MAJOR": 1, "FW_MINOR": 2, "RESET_CAUSE": 8,
                                                             "RATE_HZ_DIV4": 50}), 3.0)
-    assert (hello.command, hello.value, hello.extra["reset_cause"]) == ("hello", 200, 8)
+    assert (hello.command, hello.value, hello.reset_cause) == ("hello", 200, 8)
     assert dec.counters()["acks"] == 2 and dec.counters()["hellos"] == 1

@@ -12,14 +12,7 @@ import pytest
 from rovnav import rpc
 from rovnav.keys import VehicleKeys
 from rovnav.messages import SimTruth, decode
-
-
-def free_port() -> int:
-    import socket
-
-    with socket.socket() as s:
-        s.bind(("127.0.0.1", 0))
-        return s.getsockname()[1]
+from rovnav.testing import free_port
 
 
 @pytest.fixture
@@ -62,9 +55,9 @@ def test_truth_rpcs_liveliness_and_clean_shutdown(sim_process, session_factory):
         # truth keeps coming in simulated-time order, never faster than its 20 Hz (a loaded
         # machine may make it slower: no lower bound on the rate)
         assert 1 <= len(newer) <= 20 * window_s + 2
-        sim_t = [s.extra["sim_t_s"] for s in newer]
+        sim_t = [s.sim_t_s for s in newer]
         assert sim_t == sorted(sim_t) and len(set(sim_t)) == len(sim_t)
-        assert first.z_m >= 0.0 and "sim_t_s" in first.extra
+        assert first.z_m >= 0.0 and first.sim_t_s > 0.0 and first.extra == {}
 
         alive = list(session.liveliness().get(keys.alive("sim"), timeout=2.0))
         assert any(r.ok is not None for r in alive)

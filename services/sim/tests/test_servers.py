@@ -10,6 +10,7 @@ import serial
 
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
+from rovnav.testing import wait_for
 
 
 def open_bus(sim) -> can.BusABC:
@@ -102,7 +103,7 @@ def test_the_can_bus_is_multi_drop(live):
         assert live.world.navmodule.rate_hz == 50
         b.shutdown()
         b = None
-        assert wait(lambda: live.can.counters()["clients"] == 1)
+        assert wait_for(lambda: live.can.counters()["clients"] == 1)
         _, seen = recv_until(a, lambda m: m.arbitration_id == nm.NAV_AUX)
         asm = nm.TripletAssembler()
         end = time.monotonic() + 10.0
@@ -128,7 +129,7 @@ def test_each_adapter_has_its_own_state(live):
             time.sleep(0.1)
             with pytest.raises(socket.timeout):  # closed: hears no bus traffic
                 raw.recv(100)
-            assert wait(lambda: len(live.can.adapters()) == 2)
+            assert wait_for(lambda: len(live.can.adapters()) == 2)
             states = sorted((s["open"], s["bitrate_code"]) for s in live.can.adapters().values())
             assert states == [(False, "8"), (True, "5")]
             raw.sendall(b"Z1\rO\r")
@@ -141,15 +142,6 @@ def test_each_adapter_has_its_own_state(live):
         recv_until(bus, lambda m: m.arbitration_id == nm.NAV_AUX)  # unaffected by it leaving
     finally:
         bus.shutdown()
-
-
-def wait(pred, timeout_s=2.0):
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(0.01)
-    return pred()
 
 
 def exchange(port: serial.Serial, command: bytes) -> bytes:

@@ -26,7 +26,7 @@ def test_a_reply_becomes_a_t_frame_fix_with_its_estimated_time_of_validity():
     fix = d.on_reply(200, body(), now_s=100.0)
     assert (fix.x_m, fix.y_m, fix.z_m, fix.sigma_m, fix.valid) == (12.25, -3.5, 8.0, 1.3, True)
     assert fix.t == 100.0 and fix.measured_t == pytest.approx(100.0 - 0.5 - 0.125)
-    assert fix.extra["temperature_c"] == 11.5
+    assert fix.temperature_c == 11.5
     again = decode(UsblFix, encode(fix))
     assert again.x_m == fix.x_m and again.measured_t == fix.measured_t
 
@@ -68,7 +68,7 @@ def test_errors_and_bad_replies_are_counted_and_dropped(status, raw):
     assert d.on_reply(status, raw, 1.0) is None
     assert d.counts["http_errors"] + d.counts["bad_replies"] == 1
     fix = d.on_reply(200, body(), 2.0)  # and the next good one still passes
-    assert fix is not None and fix.extra["http_errors"] + fix.extra["bad_replies"] == 1
+    assert fix is not None and fix.http_errors + fix.bad_replies == 1
 
 
 @pytest.mark.parametrize("kw", [{"latency_s": -1.0}, {"poll_hz": 0.0}, {"heading_deg": math.inf}])

@@ -18,6 +18,7 @@ from rovnav.session import SessionOptions
 from rovnav_video.capture import OpenCvSource
 from rovnav_video.config import VideoConfig
 from rovnav_video.service import VideoService
+from rovnav.testing import wait_for
 
 KEYS = VehicleKeys()
 
@@ -98,20 +99,12 @@ def start_service(session_factory):
         shell.close()
 
 
-def wait_until(pred, timeout_s=5.0):
-    deadline = time.monotonic() + timeout_s
-    while not pred():
-        if time.monotonic() > deadline:
-            raise AssertionError("condition not met in time")
-        time.sleep(0.02)
-
-
 def test_frames_only_while_subscribed(start_service, session_factory, video_file):
     src = CountingSource(OpenCvSource(video_file))
     service = start_service(src, source=video_file)
     viewer = session_factory()
     status = Collector(viewer, KEYS.video_status, VideoStatus)
-    idle = status.wait_for(lambda s: s.extra.get("state") == "idle")[0]
+    idle = status.wait_for(lambda s: s.state == "idle")[0]
     assert idle.subscribers is False and idle.online is False and idle.camera == "front"
     time.sleep(0.5)
     assert (src.opens, src.reads, service.frames_encoded) == (0, 0, 0)
@@ -127,11 +120,11 @@ def test_frames_only_while_subscribed(start_service, session_factory, video_file
     assert live.source == video_file and live.error == ""
 
     frames.close()
-    wait_until(lambda: src.closes >= 1 and not service.policy.is_open)
+    assert wait_for(lambda: src.closes >= 1 and not service.policy.is_open)
     reads, encoded = src.reads, service.frames_encoded
     time.sleep(0.5)
     assert (src.reads, service.frames_encoded) == (reads, encoded)
-    status.wait_for(lambda s: s.extra.get("state") == "idle" and s.t > live.t)
+    status.wait_for(lambda s: s.state == "idle" and s.t > live.t)
 
     again = Collector(viewer, KEYS.video_jpeg("front"), VideoFrame)  # a new viewer: resumes
     later = again.wait_count(3)
@@ -161,7 +154,7 @@ def test_settings_rpc_round_trip_and_validation(start_service, session_factory, 
     window_s = time.monotonic() - t0
     # paced at the new 4 Hz: never more than 4/s plus the pacer's burst (slower under load)
     assert 1 <= len(got) - n0 <= 4 * window_s + 3, len(got) - n0
-    assert got[-1].extra["quality"] == 30
+    assert got[-1].quality == 30
     status = Collector(client, KEYS.video_status, VideoStatus).wait_for(lambda s: True)[0]
     assert (status.quality, status.rate_hz) == (30, 4.0)
 
@@ -173,8 +166,8 @@ def test_missing_source_is_reported_and_retried(start_service, session_factory, 
     Collector(viewer, KEYS.video_jpeg("front"), VideoFrame)
     status = Collector(viewer, KEYS.video_status, VideoStatus)
     bad = status.wait_for(lambda s: s.subscribers and not s.online and s.error)[-1]
-    assert "no such video file" in bad.error and bad.extra["state"] == "retrying"
-    wait_until(lambda: service.policy.open_attempts >= 4)
+    assert "no such video file" in bad.error and bad.state == "retrying"
+    assert wait_for(lambda: service.policy.open_attempts >= 4)
 
 
 def test_camera_server_lost_and_back(start_service, session_factory, small_renderer, port):

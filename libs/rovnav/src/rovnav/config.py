@@ -35,17 +35,6 @@ def param(default: Any, *, unit: str = "", min: float | None = None, max: float 
     return dataclasses.field(default=default, metadata=meta)
 
 
-def describe(cls: type) -> list[dict]:
-    """Name, type, default, unit, range and help of every field (for docs and RPC replies)."""
-    hints = typing.get_type_hints(cls)
-    out = []
-    for f in dataclasses.fields(cls):
-        default = f.default_factory() if f.default_factory is not dataclasses.MISSING else f.default
-        out.append({"name": f.name, "type": getattr(hints[f.name], "__name__", str(hints[f.name])),
-                    "default": default, **{k: v for k, v in f.metadata.items() if v not in (None, "")}})
-    return out
-
-
 def _parse_text(name: str, text: str, hint: Any) -> Any:
     """Turn an env/CLI string into the field's type."""
     try:

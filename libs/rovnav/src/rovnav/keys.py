@@ -2,7 +2,8 @@
 
 Every key lives under ``rov/<vehicle>/``. RPCs and liveliness tokens sit under ``@``-chunks
 (``@rpc``, ``@alive``), which Zenoh's ``*`` and ``**`` never match, so a recorder on
-``rov/**`` sees samples only. ``docs/api.md`` documents each key; keep the two in step.
+``rov/**`` sees samples only. Which schema each key carries, and who publishes it, is
+:mod:`rovnav.registry`'s; a test holds ``docs/api.md`` to the registry.
 """
 
 from __future__ import annotations
@@ -92,11 +93,6 @@ class VehicleKeys:
     def video_status(self) -> str:
         return f"{self.prefix}/video/status"
 
-    @property
-    def all_samples(self) -> str:
-        """Every sample of this vehicle (never RPCs or tokens)."""
-        return f"{self.prefix}/**"
-
     # --- RPC and liveliness --------------------------------------------------------------
     def rpc(self, service: str, name: str) -> str:
         return f"{self.prefix}/@rpc/{check_chunk(service, 'service')}/{check_chunk(name, 'rpc name')}"
@@ -119,11 +115,3 @@ def parse_alive(key: str) -> tuple[str, str]:
     if len(parts) != 4 or parts[0] != ROOT or parts[2] != "@alive":
         raise ValueError(f"not a liveliness key: {key!r}")
     return parts[1], parts[3]
-
-
-def vehicle_of(key: str) -> str:
-    """The vehicle id of any ``rov/<vehicle>/...`` key."""
-    parts = str(key).split("/")
-    if len(parts) < 2 or parts[0] != ROOT:
-        raise ValueError(f"not a rovnav key: {key!r}")
-    return parts[1]

@@ -3,8 +3,10 @@
 Every sample is a msgpack map with ``t`` (seconds, clock of the source) and ``seq`` (counter of
 the publisher, from 0). Field names carry their unit (``depth_m``, ``yaw_rad``); vectors name their
 frame (``accel_body_m_s2`` is [x, y, z] in BODY). Positions are in the T frame: x north, y east,
-z down, metres from the mission origin. Extra fields are allowed on the wire and are kept in
-``extra`` when decoding, so a newer publisher never breaks an older subscriber.
+z down, metres from the mission origin. Every field a rovnav service publishes is declared here
+(and listed in :mod:`rovnav.registry` and docs/api.md). Undeclared fields are still allowed on
+the wire and are kept in ``extra`` when decoding, so a newer publisher never breaks an older
+subscriber.
 
 ``encode(msg)`` gives bytes; ``decode(cls, data)`` checks the schema and raises
 :class:`rovnav.errors.MessageError` for anything malformed (never a bare KeyError/TypeError).
@@ -56,8 +58,7 @@ class NavModuleSample:
     heading_deg: float
     temperature_c: float
     pressure_adc: int
-    pressure_pa: float
-    depth_m: float
+    pressure_pa: float  # absolute; depth is the estimator's (estimator/state z_m)
     module_seq: int = 0  # the 4-bit sequence counter carried in the CAN frames
     accel_counts: list[int] = field(default_factory=lambda: [0, 0, 0])  # S frame, raw 14-bit
     gyro_counts: list[int] = field(default_factory=lambda: [0, 0, 0])  # S frame, raw 14-bit
@@ -69,6 +70,7 @@ class NavModuleSample:
     triplets_dropped: int = 0  # whole samples lost, from sequence gaps
     frames_corrupt: int = 0  # wrong id/length or undecodable
     frames_orphaned: int = 0  # frames of incomplete triplets
+    publish_t: float = 0.0  # wall s when the gateway published it (t is the CAN receipt)
     extra: dict = field(default_factory=dict)
 
 
@@ -83,6 +85,9 @@ class NavModuleAck:
     accepted: bool
     result: str  # accepted | out_of_range | bad_length | unknown_action | busy
     value: int = 0
+    fw_major: int = 0  # these three: only in a "hello" (the module (re)booted)
+    fw_minor: int = 0
+    reset_cause: int = 0
     extra: dict = field(default_factory=dict)
 
 
@@ -181,6 +186,11 @@ class EstimatorState:
     current_east_m_s: float = 0.0
     current_north_sigma_m_s: float = 0.0
     current_east_sigma_m_s: float = 0.0
+    aligned: bool = False  # the filter runs (coarse alignment or calibration done)
+    compass_used: bool = False  # this step's compass heading went into the filter
+    samples_dropped: int = 0  # inputs refused so far (non-finite, time not increasing, ...)
+    thrusters_source: str = ""  # the surge thrusters came from: written | demand | held | none
+    publish_t: float = 0.0  # wall s when the estimator published it
     extra: dict = field(default_factory=dict)
 
 
@@ -202,6 +212,16 @@ class PilotStatus:
     reason: str = ""
     # signed distance (m) from the current leg's line (+ = starboard of it); 0 outside AUTO
     cross_track_error_m: float = 0.0
+    surge: float = 0.0  # normalized forward thrust asked for
+    distance_to_waypoint_m: float = 0.0
+    yaw_integral: float = 0.0  # the PI integrators' contributions (normalized)
+    depth_integral: float = 0.0
+    states_rejected: int = 0  # estimator states refused (non-finite, old)
+    guidance: str = ""  # the heading law in use: thesis | los | ilos
+    los_integral_m: float = 0.0  # the integral LOS state
+    position_sigma_m: float = 0.0  # the state's position sigma the mission's limit is checked on
+    position_lost: bool = False  # AUTO paused: position sigma beyond max_position_sigma_m
+    motor_test: dict = field(default_factory=dict)  # the running or last motor test; {} if none
     extra: dict = field(default_factory=dict)
 
 
@@ -226,6 +246,13 @@ class SimTruth:
     current_east_m_s: float = 0.0
     tether_length_m: float = 0.0
     tether_force_n: list[float] = field(default_factory=lambda: [0.0, 0.0])  # T frame, N and E
+    sim_t_s: float = 0.0  # simulation time (t is wall time in the live simulator)
+    yaw_wrapped_rad: float = 0.0  # yaw_rad in (-pi, pi]
+    icb_mode: str = ""  # panel | computer
+    gyro_bias_body_rad_s: list[float] = field(default_factory=lambda: [0.0, 0.0, 0.0])  # true
+    pressure_pa: float = 0.0  # true absolute pressure at the vehicle
+    icb_command_hex: str = ""  # the 8 command bytes the ICB applies (live simulator)
+    icb_command_t: float = 0.0  # wall s they completed on the simulated line; 0: none yet
     extra: dict = field(default_factory=dict)
 
 
@@ -248,6 +275,12 @@ class DvlVelocity:
     fom_m_s: float
     altitude_m: float
     measured_t: float
+    device_time_of_validity_s: float = 0.0  # the DVL's own clock
+    time_of_transmission_s: float = 0.0  # the DVL's own clock
+    status: int = 0  # the device's status mask
+    beams_valid: list[bool] = field(default_factory=lambda: [False] * 4)
+    bad_lines: int = 0  # malformed device lines dropped so far
+    format: str = ""  # the device's report format tag
     extra: dict = field(default_factory=dict)
 
 
@@ -268,6 +301,11 @@ class UsblFix:
     sigma_m: float
     measured_t: float
     valid: bool
+    acoustic_x_m: float = 0.0  # the position in the device's own frame
+    acoustic_y_m: float = 0.0
+    temperature_c: float | None = None  # None when the device reports none
+    http_errors: int = 0  # polls that failed so far
+    bad_replies: int = 0  # replies that could not be parsed so far
     extra: dict = field(default_factory=dict)
 
 
@@ -301,6 +339,7 @@ class VideoFrame:
     width: int
     height: int
     jpeg: bytes
+    quality: int = 0  # JPEG quality 1..100
     extra: dict = field(default_factory=dict)
 
 
@@ -316,6 +355,12 @@ class VideoStatus:
     rate_hz: float
     subscribers: bool
     error: str = ""
+    state: str = ""  # idle | opening | streaming | stalled | retrying
+    frames_grabbed: int = 0
+    frames_published: int = 0
+    open_attempts: int = 0
+    failures: int = 0
+    retry_in_s: float = 0.0
     extra: dict = field(default_factory=dict)
 
 

@@ -3,14 +3,22 @@
 A request is a msgpack map (or a UTF-8 JSON object, for hand-written clients), or no payload at
 all (a read of the current value). The reply is always a map with ``ok``: ``{"ok": true, ...}``
 or ``{"ok": false, "error": "why"}``; it is encoded like the request (JSON for JSON). A handler
-raises :class:`rovnav.errors.RequestError` to refuse; any other exception becomes an
-``internal error`` reply and is logged, so a caller never waits on silence.
+raises :class:`rovnav.errors.RequestError` to refuse (its ``fields`` go into the error reply);
+any other exception becomes an ``internal error`` reply and is logged, so a caller never waits on
+silence.
+
+Handlers may block (wait for a MSG_ACK, collect seconds of samples): :func:`serve` with a
+``pool`` runs them there, and Zenoh's callback thread only hands the query over. Zenoh calls one
+queryable's callback one query at a time, so a handler blocking on that thread would hold every
+later query of the same RPC behind it (a second ``calibrate`` could not even be refused).
+:class:`rovnav.service.ServiceShell` always serves with its pool.
 """
 
 from __future__ import annotations
 
 import json
 import logging
+from concurrent.futures import Executor
 from typing import Any, Callable
 
 import zenoh
@@ -71,16 +79,37 @@ def handle(handler: Handler, raw: bytes | None) -> tuple[dict, bool]:
     return reply, is_json
 
 
-def serve(session: zenoh.Session, key: str, handler: Handler) -> Any:
-    """Declare a queryable on ``key`` that answers with ``handler``; returns the queryable."""
+STOPPING_REPLY = {"ok": False, "error": "service is stopping"}
+
+
+def serve(session: zenoh.Session, key: str, handler: Handler, pool: Executor | None = None) -> Any:
+    """Declare a queryable on ``key`` that answers with ``handler``; returns the queryable.
+
+    With ``pool`` the handler runs in it; a query that arrives after the pool was shut down is
+    answered :data:`STOPPING_REPLY` without running the handler. Without ``pool`` the handler
+    runs on Zenoh's callback thread and must not block."""
+
+    def answer(query: zenoh.Query, raw: bytes | None, body: dict | None = None) -> None:
+        if body is None:
+            body, is_json = handle(handler, raw)
+        else:
+            is_json = raw is not None and raw[:1] == b"{"
+        try:
+            query.reply(key, encode_reply(body, is_json))
+        except zenoh.ZError as err:
+            log.warning("could not reply on %s: %s", key, err)
+        finally:
+            query.drop()  # ends the reply stream now, not when the object is collected
 
     def on_query(query: zenoh.Query) -> None:
         raw = query.payload.to_bytes() if query.payload is not None else None
-        reply, is_json = handle(handler, raw)
+        if pool is None:
+            answer(query, raw)
+            return
         try:
-            query.reply(key, encode_reply(reply, is_json))
-        except zenoh.ZError as err:
-            log.warning("could not reply on %s: %s", key, err)
+            pool.submit(answer, query, raw)
+        except RuntimeError:  # the pool is shut down: the service is stopping
+            answer(query, raw, STOPPING_REPLY)
 
     return session.declare_queryable(key, on_query)
 

@@ -9,8 +9,11 @@ A service's ``main()`` builds its pure core, then lets a :class:`ServiceShell` o
         shell.run_until_stopped()    # declares the liveliness token, then blocks
 
 The token goes out after the RPCs are declared: a client that sees it can call them at once.
+RPC handlers run in the shell's worker pool, so a handler may block (a calibration collects
+seconds of samples) without holding up Zenoh's callback thread and the queries behind it.
 Malformed samples are counted per key in ``shell.dropped`` and logged (rate-limited), never
-raised into Zenoh's callback thread.
+raised into Zenoh's callback thread. A rovnav service may publish and serve only what
+:mod:`rovnav.registry` declares for it (ValueError otherwise).
 """
 
 from __future__ import annotations
@@ -19,11 +22,12 @@ import logging
 import threading
 import time
 from collections import Counter
+from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable, TypeVar
 
 import zenoh
 
-from rovnav import rpc
+from rovnav import registry, rpc
 from rovnav.errors import MessageError
 from rovnav.keys import VehicleKeys
 from rovnav.messages import decode, encode
@@ -31,6 +35,8 @@ from rovnav.session import SessionOptions, open_session
 from rovnav.signals import set_on_stop_signals
 
 T = TypeVar("T")
+
+RPC_WORKERS = 4  # concurrent RPC handlers per service; a fifth request queues
 
 
 class Publisher:
@@ -55,7 +61,7 @@ class Publisher:
         else:
             msg.seq = self.seq
             if self._stamp:
-                msg.extra["publish_t"] = time.time()
+                msg.publish_t = time.time()
         self.seq += 1
         self._pub.put(encode(msg))
 
@@ -78,6 +84,7 @@ class ServiceShell:
         self._last_drop_log = 0.0
         self._declared: list[Any] = []
         self._token: Any = None
+        self._rpc_pool: ThreadPoolExecutor | None = None
         self.install_signal_handlers()
         self._owns_session = session is None
         self.session = session if session is not None else \
@@ -94,6 +101,7 @@ class ServiceShell:
     def publisher(self, key: str, stamp_publish_time: bool = False, **options: Any) -> Publisher:
         """A publisher on ``key``; ``options`` as zenoh's ``declare_publisher`` (for a stream
         that must not wait for batching: ``express=True``)."""
+        registry.check_publisher(self.name, key)
         pub = Publisher(self.session, key, stamp_publish_time, **options)
         self._declared.append(pub)
         return pub
@@ -121,7 +129,13 @@ class ServiceShell:
         return sub
 
     def rpc(self, name: str, handler: rpc.Handler) -> Any:
-        q = rpc.serve(self.session, self.keys.rpc(self.name, name), handler)
+        """Serve ``rov/<v>/@rpc/<service>/<name>``: ``handler`` runs in the shell's worker pool
+        and may block; the queryable is returned."""
+        registry.check_rpc(self.name, name)
+        if self._rpc_pool is None:
+            self._rpc_pool = ThreadPoolExecutor(max_workers=RPC_WORKERS,
+                                                thread_name_prefix=f"{self.name}-rpc")
+        q = rpc.serve(self.session, self.keys.rpc(self.name, name), handler, self._rpc_pool)
         self._declared.append(q)
         return q
 
@@ -149,12 +163,18 @@ class ServiceShell:
             self.stop_event.wait(period_s)
 
     def close(self) -> None:
+        """Undeclare everything, let running RPC handlers finish (the stop event is set first,
+        so a handler waiting on it returns at once), then close the session if it is ours."""
+        self.stop_event.set()
         for item in reversed(self._declared):
             try:
                 item.undeclare()
             except Exception:  # noqa: BLE001 - closing must finish
                 pass
         self._declared.clear()
+        if self._rpc_pool is not None:
+            self._rpc_pool.shutdown(wait=True, cancel_futures=True)
+            self._rpc_pool = None
         if self._token is not None:
             try:
                 self._token.undeclare()

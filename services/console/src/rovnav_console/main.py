@@ -3,15 +3,14 @@
 from __future__ import annotations
 
 import argparse
-import logging
-import sys
 import threading
+from dataclasses import dataclass
 
 import uvicorn
 
-from rovnav.errors import ConfigError, RovnavError
+from rovnav.errors import ConfigError, LinkError
+from rovnav.runner import Service, run_service
 from rovnav.service import ServiceShell
-from rovnav.session import add_session_args, options_from
 
 from rovnav_console.app import create_app
 from rovnav_console.auth import PASSWORD_ENV, OperatorAuth, resolve_password
@@ -19,9 +18,7 @@ from rovnav_console.bridge import Bridge
 from rovnav_console.server import ShellServer
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rovnav-console", description=__doc__)
-    add_session_args(parser)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--http-host", default="127.0.0.1",
                         help="address to serve the console on (default 127.0.0.1; 0.0.0.0 for all)")
     parser.add_argument("--http-port", type=int, default=8080, help="http port (default 8080)")
@@ -30,62 +27,65 @@ def build_parser() -> argparse.ArgumentParser:
                              "if neither is set a new one is generated and printed)")
     parser.add_argument("--rpc-timeout", type=float, default=3.0, metavar="S",
                         help="seconds to wait for an RPC reply (default 3)")
-    parser.add_argument("--log-level", default="INFO")
-    return parser
+
+
+@dataclass
+class Settings:
+    http_host: str
+    http_port: int
+    rpc_timeout_s: float
+    password: str
+    generated: bool
+
+
+def configure(args: argparse.Namespace) -> Settings:
+    if not 0 < args.http_port < 65536:
+        raise ConfigError(f"--http-port must be 1..65535, got {args.http_port}")
+    if not 0.1 <= args.rpc_timeout <= 60:
+        raise ConfigError(f"--rpc-timeout must be 0.1..60 s, got {args.rpc_timeout}")
+    password, generated = resolve_password(args.operator_password)
+    return Settings(args.http_host, args.http_port, args.rpc_timeout, password, generated)
+
+
+def run(shell: ServiceShell, s: Settings) -> None:
+    opts = shell.opts
+    shell.announce()
+    bridge = Bridge(shell.session, opts.vehicle, rpc_timeout_s=s.rpc_timeout_s).start()
+    where = f"{s.http_host}:{s.http_port}"
+    try:
+        app = create_app(bridge, OperatorAuth(s.password))
+        config = uvicorn.Config(app, host=s.http_host, port=s.http_port,
+                                log_level="warning", ws_ping_interval=20.0)
+        server = ShellServer(config)
+        print(f"rovnav console: http://{where}/ "
+              f"(zenoh {opts.mode}, connect={','.join(opts.connect)}, vehicle {opts.vehicle})",
+              flush=True)
+        if s.generated:
+            print(f"rovnav console: operator password {s.password} "
+                  f"(set --operator-password or ${PASSWORD_ENV} to choose one)", flush=True)
+        # SIGINT/SIGTERM set the shell's stop event; the watcher turns that into a graceful
+        # uvicorn shutdown, then the bridge and the session are closed below.
+        shell.install_signal_handlers()
+
+        def stop_server_on_signal() -> None:
+            shell.stop_event.wait()
+            server.should_exit = True
+
+        threading.Thread(target=stop_server_on_signal, name="console-stop", daemon=True).start()
+        try:
+            server.run()
+        except SystemExit as exc:  # uvicorn exits when it cannot bind the port
+            raise LinkError(f"could not serve on {where}") from exc
+        finally:
+            shell.stop_event.set()
+        if not server.started:
+            raise LinkError(f"could not serve on {where}")
+    finally:
+        bridge.close()
+
+
+SERVICE = Service("console", __doc__, add_arguments, configure, run)
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(message)s")
-    try:
-        if not 0 < args.http_port < 65536:
-            raise ConfigError(f"--http-port must be 1..65535, got {args.http_port}")
-        if not 0.1 <= args.rpc_timeout <= 60:
-            raise ConfigError(f"--rpc-timeout must be 0.1..60 s, got {args.rpc_timeout}")
-        opts = options_from(args)
-        password, generated = resolve_password(args.operator_password)
-    except ConfigError as err:
-        print(f"rovnav-console: {err}", file=sys.stderr)
-        return 2
-    try:
-        shell = ServiceShell("console", opts)
-    except RovnavError as err:
-        print(f"rovnav-console: {err}", file=sys.stderr)
-        return 1
-    with shell:
-        bridge = Bridge(shell.session, opts.vehicle, rpc_timeout_s=args.rpc_timeout).start()
-        try:
-            app = create_app(bridge, OperatorAuth(password))
-            config = uvicorn.Config(app, host=args.http_host, port=args.http_port,
-                                    log_level="warning", ws_ping_interval=20.0)
-            server = ShellServer(config)
-            print(f"rovnav console: http://{args.http_host}:{args.http_port}/ "
-                  f"(zenoh {opts.mode}, connect={','.join(opts.connect)}, vehicle {opts.vehicle})",
-                  flush=True)
-            if generated:
-                print(f"rovnav console: operator password {password} "
-                      f"(set --operator-password or ${PASSWORD_ENV} to choose one)", flush=True)
-            # SIGINT/SIGTERM set the shell's stop event; the watcher turns that into a graceful
-            # uvicorn shutdown, then the bridge and the session are closed below.
-            shell.install_signal_handlers()
-
-            def stop_server_on_signal() -> None:
-                shell.stop_event.wait()
-                server.should_exit = True
-
-            threading.Thread(target=stop_server_on_signal, name="console-stop", daemon=True).start()
-            try:
-                server.run()
-            except SystemExit:  # uvicorn exits when it cannot bind the port
-                print(f"rovnav-console: could not serve on {args.http_host}:{args.http_port}",
-                      file=sys.stderr)
-                return 1
-            finally:
-                shell.stop_event.set()
-            if not server.started:
-                print(f"rovnav-console: could not serve on {args.http_host}:{args.http_port}",
-                      file=sys.stderr)
-                return 1
-        finally:
-            bridge.close()
-    return 0
+    return run_service(SERVICE, argv)

@@ -107,7 +107,7 @@ class DvlDriver:
             t=now_s, seq=0, vx_m_s=r.vx_m_s, vy_m_s=r.vy_m_s, vz_m_s=r.vz_m_s,
             valid=r.velocity_valid, fom_m_s=r.fom_m_s, altitude_m=r.altitude_m,
             measured_t=self._measured_t(r, now_s),
-            extra={"device_time_of_validity_s": r.time_of_validity_s,
-                   "time_of_transmission_s": r.time_of_transmission_s, "status": r.status,
-                   "beams_valid": [bool(t.get("beam_valid")) for t in r.transducers],
-                   "bad_lines": self.counts["bad_lines"], "format": r.format})
+            device_time_of_validity_s=r.time_of_validity_s,
+            time_of_transmission_s=r.time_of_transmission_s, status=r.status,
+            beams_valid=[bool(t.get("beam_valid")) for t in r.transducers],
+            bad_lines=self.counts["bad_lines"], format=r.format)

@@ -9,15 +9,14 @@ from __future__ import annotations
 import argparse
 import logging
 import socket
-import sys
 import threading
 import time
 from collections.abc import Callable
 
-from rovnav.errors import ConfigError, LinkError
+from rovnav.errors import ConfigError
 from rovnav.protocol.waterlinked import DVL_TCP_PORT
+from rovnav.runner import Service, run_service
 from rovnav.service import ServiceShell
-from rovnav.session import add_session_args, options_from
 
 from rovnav_dvl.driver import TIME_SOURCES, DvlDriver
 
@@ -25,18 +24,13 @@ log = logging.getLogger("rovnav.dvl")
 RETRY_MIN_S, RETRY_MAX_S = 0.5, 5.0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rovnav-dvl", description="Water Linked DVL A50/A125 TCP "
-                                "JSON API to rov/<v>/dvl/velocity")
-    add_session_args(p)
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--host", default="192.168.194.95",
                    help="DVL address (the A50's factory address; 127.0.0.1 for the simulator)")
     p.add_argument("--port", type=int, default=DVL_TCP_PORT, help="TCP JSON API port")
     p.add_argument("--time-source", choices=TIME_SOURCES, default="receipt",
                    help="measured_t from the receipt time less the report's own age (receipt, "
                    "right for any DVL clock) or the DVL's time_of_validity (device: NTP-synced)")
-    p.add_argument("--log-level", default="INFO")
-    return p
 
 
 def run_link(host: str, port: int, driver: DvlDriver, publish: Callable, stop: threading.Event,
@@ -71,24 +65,25 @@ def run_link(host: str, port: int, driver: DvlDriver, publish: Callable, stop: t
                     publish(msg)
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(),
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    try:
-        if not 0 < args.port <= 65535:
-            raise ConfigError(f"--port must be in [1, 65535], got {args.port}")
-        opts = options_from(args)
-        shell = ServiceShell("dvl", opts, announce=False)
-    except (ConfigError, LinkError) as err:
-        print(f"rovnav-dvl: {err}", file=sys.stderr)
-        return 2
+def configure(args: argparse.Namespace) -> argparse.Namespace:
+    if not 0 < args.port <= 65535:
+        raise ConfigError(f"--port must be in [1, 65535], got {args.port}")
+    return args
+
+
+def run(shell: ServiceShell, args: argparse.Namespace) -> None:
     driver = DvlDriver(args.time_source)
     try:
         pub = shell.publisher(shell.keys.dvl_velocity)
         shell.announce()
         run_link(args.host, args.port, driver, pub.put, shell.stop_event)
     finally:
-        shell.close()
         log.info("DVL driver stopped: %s", dict(driver.counts))
-    return 0
+
+
+SERVICE = Service("dvl", "Water Linked DVL A50/A125 TCP JSON API to rov/<v>/dvl/velocity",
+                  add_arguments, configure, run)
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_service(SERVICE, argv)

@@ -367,8 +367,8 @@ class Estimator:
             calibrated=self.calibrated, source_t=t, **position,
             accel_innovation_m_s2=list(innovations[0]), accel_innovation_var=list(innovations[1]),
             heading_innovation_rad=innovations[2], heading_innovation_var_rad2=innovations[3],
-            extra={"aligned": self.filter_ready, "compass_used": self._compass_used,
-                   "samples_dropped": self.samples_dropped},
+            aligned=self.filter_ready, compass_used=self._compass_used,
+            samples_dropped=self.samples_dropped,
         )
 
 

@@ -158,7 +158,7 @@ class EstimatorFeed:
         state = self.estimator.update(sample)
         if self.estimator.samples_dropped != before:
             return None
-        state.extra["thrusters_source"] = selected.source
+        state.thrusters_source = selected.source
         return state
 
     def on_written(self, port: object, starboard: object, now_s: float) -> None:

@@ -17,8 +17,6 @@ from rovnav.protocol.pressure import SEAWATER_GAMMA_N_M3, STANDARD_ATMOSPHERE_PA
 
 from rovnav_estimator.navfilter.params import NavFilterParams
 
-STATE_NAMES = ("roll", "b_roll", "pitch", "b_pitch", "yaw", "b_yaw")
-
 
 @dataclass
 class EstimatorParams(NavFilterParams):

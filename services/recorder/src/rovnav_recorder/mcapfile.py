@@ -17,7 +17,9 @@ from mcap.reader import make_reader
 from mcap.writer import CompressionType, Writer
 
 from rovnav.errors import MessageError
-from rovnav_recorder.schemas import json_schema, schema_class, schema_name
+from rovnav.registry import schema_class
+
+from rovnav_recorder.schemas import json_schema, schema_name
 
 MESSAGE_ENCODING = "msgpack"
 PROFILE = "rovnav"

@@ -1,42 +1,11 @@
-"""Which rovnav payload type a key carries, and a JSON Schema describing it for MCAP readers."""
+"""A JSON Schema of each rovnav payload type, for MCAP readers (which key carries which type is
+:mod:`rovnav.registry`'s)."""
 
 from __future__ import annotations
 
 import dataclasses
 import json
-import re
 import typing
-
-from rovnav import messages
-
-# Key suffix after ``rov/<vehicle>/`` -> schema class (see docs/api.md).
-_BY_SUFFIX: tuple[tuple[re.Pattern[str], type], ...] = (
-    (re.compile(r"^gateway/navmodule$"), messages.NavModuleSample),
-    (re.compile(r"^gateway/navmodule_ack$"), messages.NavModuleAck),
-    (re.compile(r"^gateway/icb$"), messages.IcbStatus),
-    (re.compile(r"^gateway/thrusters$"), messages.ThrustersWritten),
-    (re.compile(r"^estimator/state$"), messages.EstimatorState),
-    (re.compile(r"^pilot/status$"), messages.PilotStatus),
-    (re.compile(r"^pilot/thrusters$"), messages.ThrusterDemand),
-    (re.compile(r"^sim/truth$"), messages.SimTruth),
-    (re.compile(r"^dvl/velocity$"), messages.DvlVelocity),
-    (re.compile(r"^usbl/fix$"), messages.UsblFix),
-    (re.compile(r"^tracker/position$"), messages.TrackerPosition),
-    (re.compile(r"^video/[^/]+/jpeg$"), messages.VideoFrame),
-    (re.compile(r"^video/status$"), messages.VideoStatus),
-)
-
-
-def schema_class(key: str) -> type | None:
-    """The payload dataclass of ``key`` (``rov/<v>/...``), or None for a key rovnav does not
-    define (third-party samples are recorded too, without a schema)."""
-    parts = key.split("/", 2)
-    if len(parts) < 3 or parts[0] != "rov":
-        return None
-    for pattern, cls in _BY_SUFFIX:
-        if pattern.match(parts[2]):
-            return cls
-    return None
 
 
 def schema_name(cls: type) -> str:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import threading
 import time
-from concurrent.futures import ThreadPoolExecutor
 from typing import Callable
 
 import can
@@ -21,7 +20,7 @@ from rovnav.vehicle import Vehicle
 
 from rovnav_gateway import urlhandler
 from rovnav_gateway.can_link import AckWaiter, CanLink
-from rovnav_gateway.gateway_rpc import ACK_TIMEOUT_S, GatewayRpc, serve_in_workers
+from rovnav_gateway.gateway_rpc import ACK_TIMEOUT_S, GatewayRpc
 from rovnav_gateway.icb_link import IcbLink
 from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import STALE_AFTER_S, ThrustLink
@@ -56,13 +55,10 @@ class Gateway:
         self.icb = None if serial_url is None else IcbLink(
             serial_url, self.thrust, self._thrust_lock, self._pub_icb.put, self._pub_written.put,
             retry_s=serial_retry_s, log=shell.log.getChild("icb"))
-        self.rpc = GatewayRpc(self.decoder, self.waiter, self._send, self.counters, ack_timeout_s)
+        self.rpc = GatewayRpc(self.waiter, self._send, self.counters, ack_timeout_s)
         shell.subscribe(keys.pilot_thrusters, ThrusterDemand, self._on_demand)
         shell.rpc("status", self.rpc.status)
-        shell.rpc("surface", self.rpc.surface)
-        self._pool = ThreadPoolExecutor(max_workers=4, thread_name_prefix="gateway-rpc")
-        self._navmodule_q = serve_in_workers(shell.session, keys.rpc(SERVICE, "navmodule"),
-                                             self.rpc.navmodule, self._pool)
+        shell.rpc("navmodule", self.rpc.navmodule)  # waits for the MSG_ACK in the shell's pool
 
     def start(self) -> Gateway:
         if self.can is not None:
@@ -76,8 +72,6 @@ class Gateway:
             self.icb.stop()
         if self.can is not None:
             self.can.stop()
-        self._navmodule_q.undeclare()
-        self._pool.shutdown(wait=True, cancel_futures=True)
 
     def counters(self) -> dict:
         can_c = self.can.counters() if self.can is not None else {"enabled": False, **self.decoder.counters()}

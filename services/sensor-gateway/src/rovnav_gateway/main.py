@@ -5,23 +5,23 @@ from __future__ import annotations
 import argparse
 import logging
 import os
-import sys
+from dataclasses import dataclass
 
-from rovnav.errors import ConfigError, LinkError
+from rovnav.errors import ConfigError
+from rovnav.runner import Service, run_service
 from rovnav.service import ServiceShell
-from rovnav.session import add_session_args, options_from
-from rovnav.vehicle import ENV_FILE, load_vehicle
+from rovnav.vehicle import ENV_FILE, Vehicle, load_vehicle
 
 from rovnav_gateway.can_link import bus_overrides
-from rovnav_gateway.gateway import SERVICE, Gateway
+from rovnav_gateway.gateway import SERVICE as NAME
+from rovnav_gateway.gateway import Gateway
 from rovnav_gateway.thrust_link import STALE_AFTER_S
 
 DEFAULT_SERIAL_URL = "socket://127.0.0.1:7601"  # the simulator's ICB device in `rovnav up`
+log = logging.getLogger(f"rovnav.{NAME}")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rovnav-gateway", description=__doc__)
-    add_session_args(p)
+def add_arguments(p: argparse.ArgumentParser) -> None:
     can_g = p.add_argument_group("CAN (python-can; unset flags come from its config/env)")
     can_g.add_argument("--can-interface", help="python-can interface, e.g. socketcan, slcan, pcan, kvaser")
     can_g.add_argument("--can-channel", help="channel, e.g. can0 or socket://127.0.0.1:7600 for slcan")
@@ -40,37 +40,41 @@ def build_parser() -> argparse.ArgumentParser:
                         f"default ${ENV_FILE} or videoray-pro3")
     p.add_argument("--stale-after", type=float, default=STALE_AFTER_S, metavar="S",
                    help="neutral thrust when no demand arrived for this long (s, default 0.5)")
-    p.add_argument("--log-level", default="INFO", help="logging level (default INFO)")
-    return p
+
+
+@dataclass
+class Settings:
+    bus_kwargs: dict | None
+    serial_url: str | None
+    stale_after_s: float
+    vehicle: Vehicle
+
+
+def configure(args: argparse.Namespace) -> Settings:
+    if args.can_bitrate is not None and args.can_bitrate <= 0:
+        raise ConfigError("--can-bitrate must be a positive number of bit/s")
+    if not (0.05 <= args.stale_after <= 10.0):
+        raise ConfigError("--stale-after must be in [0.05, 10] s")
+    bus_kwargs = None if args.no_can else \
+        bus_overrides(args.can_interface, args.can_channel, args.can_bitrate, args.can_option)
+    return Settings(bus_kwargs, None if args.no_serial else args.serial, args.stale_after,
+                    load_vehicle(args.vehicle_file))
+
+
+def run(shell: ServiceShell, s: Settings) -> None:
+    gateway = Gateway(shell, s.bus_kwargs, s.serial_url, stale_after_s=s.stale_after_s,
+                      vehicle=s.vehicle).start()
+    log.info("sensor-gateway up: vehicle %s (%s), CAN %s, ICB %s", shell.opts.vehicle, s.vehicle.path,
+             "off" if s.bus_kwargs is None else (s.bus_kwargs or "python-can config"),
+             s.serial_url or "off")
+    try:
+        shell.run_until_stopped()
+    finally:
+        gateway.stop()
+
+
+SERVICE = Service(NAME, __doc__, add_arguments, configure, run, prog="rovnav-gateway")
 
 
 def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(), format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    log = logging.getLogger(f"rovnav.{SERVICE}")
-    if args.can_bitrate is not None and args.can_bitrate <= 0:
-        print("--can-bitrate must be a positive number of bit/s", file=sys.stderr)
-        return 2
-    if not (0.05 <= args.stale_after <= 10.0):
-        print("--stale-after must be in [0.05, 10] s", file=sys.stderr)
-        return 2
-    try:
-        bus_kwargs = None if args.no_can else \
-            bus_overrides(args.can_interface, args.can_channel, args.can_bitrate, args.can_option)
-        vehicle = load_vehicle(args.vehicle_file)
-        opts = options_from(args)
-        shell = ServiceShell(SERVICE, opts, announce=False)
-    except (ConfigError, LinkError) as err:
-        print(f"sensor-gateway: {err}", file=sys.stderr)
-        return 2
-    serial_url = None if args.no_serial else args.serial
-    with shell:
-        gateway = Gateway(shell, bus_kwargs, serial_url, stale_after_s=args.stale_after,
-                          vehicle=vehicle).start()
-        log.info("sensor-gateway up: vehicle %s (%s), CAN %s, ICB %s", opts.vehicle, vehicle.path,
-                 "off" if bus_kwargs is None else (bus_kwargs or "python-can config"), serial_url or "off")
-        try:
-            shell.run_until_stopped()
-        finally:
-            gateway.stop()
-    return 0
+    return run_service(SERVICE, argv)

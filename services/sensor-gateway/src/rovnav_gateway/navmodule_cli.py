@@ -5,22 +5,21 @@
     rovnav navmodule imu --range 150 [--taps 2] [--bias-null] [--smpl-prd 1]
     rovnav navmodule compass cal_start|cal_stop|set_rate|set_declination [ARG]
     rovnav navmodule status
-    rovnav navmodule surface [PA]
 
-Prints the reply as JSON; exit code 0 when the reply is ok, 1 when refused, 2 when nobody
-answered.
+Prints the reply as JSON. Exit codes as every rovnav program (:mod:`rovnav.runner`): 0 when the
+reply is ok, 1 when it was refused or nobody answered, 2 for bad usage.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
-import sys
 
 from rovnav import rpc
-from rovnav.errors import ConfigError, LinkError
+from rovnav.errors import LinkError
 from rovnav.keys import VehicleKeys
-from rovnav.session import add_session_args, open_session, options_from
+from rovnav.runner import EXIT_FAILURE, EXIT_OK, build_parser as runner_parser, run_program
+from rovnav.session import open_session, options_from
 
 from rovnav_gateway.gateway import SERVICE
 
@@ -28,8 +27,10 @@ RPC_TIMEOUT_S = 3.0
 
 
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rovnav navmodule", description="Command the navigation module.")
-    add_session_args(p)
+    return runner_parser("rovnav navmodule", "Command the navigation module.", _add_arguments)
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> None:
     sub = p.add_subparsers(dest="action", required=True)
     sub.add_parser("reset", help="reset the module (it answers, then reboots)")
     rate = sub.add_parser("rate", help="set the sampling rate")
@@ -44,9 +45,6 @@ def build_parser() -> argparse.ArgumentParser:
     compass.add_argument("arg", type=int, nargs="?", default=0,
                          help="Hz for set_rate (1..40), 0.1 deg for set_declination (-1800..1800)")
     sub.add_parser("status", help="the gateway's counters")
-    surface = sub.add_parser("surface", help="read or set the surface pressure used for depth")
-    surface.add_argument("surface_pa", type=float, nargs="?", help="Pa, absolute")
-    return p
 
 
 def request_for(args: argparse.Namespace) -> tuple[str, dict | None]:
@@ -61,26 +59,22 @@ def request_for(args: argparse.Namespace) -> tuple[str, dict | None]:
                              "smpl_prd": args.smpl_prd}
     if args.action == "compass":
         return "navmodule", {"command": "config_compass", "action": args.compass_action, "arg": args.arg}
-    if args.action == "surface":
-        return "surface", None if args.surface_pa is None else {"surface_pa": args.surface_pa}
     return "status", None
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+def _command(args: argparse.Namespace) -> int:
     name, request = request_for(args)
-    try:
-        opts = options_from(args)
-        session = open_session(opts)
-    except (ConfigError, LinkError) as err:
-        print(f"rovnav navmodule: {err}", file=sys.stderr)
-        return 2
+    opts = options_from(args)
+    session = open_session(opts)
     try:
         reply = rpc.call(session, VehicleKeys(opts.vehicle).rpc(SERVICE, name), request, RPC_TIMEOUT_S)
     except LinkError as err:
-        print(f"rovnav navmodule: {err} (is the sensor-gateway running?)", file=sys.stderr)
-        return 2
+        raise LinkError(f"{err} (is the sensor-gateway running?)") from err
     finally:
         session.close()
     print(json.dumps(reply, indent=2, default=lambda v: v.hex() if isinstance(v, bytes) else str(v)))
-    return 0 if reply.get("ok") else 1
+    return EXIT_OK if reply.get("ok") else EXIT_FAILURE
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_program("rovnav navmodule", build_parser(), _command, argv)

@@ -18,8 +18,8 @@ _HELLO_LEN = 4
 class NavModuleDecoder:
     """Feeds CAN frames to a :class:`TripletAssembler` and scales each completed triplet.
 
-    ``scaling`` may be replaced at any time (e.g. a new surface pressure); the swap of one
-    reference is atomic, so another thread may do it while frames are being fed.
+    Pressure goes out as counts and pascals; depth is not computed here (the estimator owns
+    the surface pressure and depth).
     """
 
     def __init__(self, scaling: nm.Scaling | None = None):
@@ -30,12 +30,6 @@ class NavModuleDecoder:
         self.frames_bad_ack = 0  # MSG_ACK / MSG_HELLO frames with a wrong length or content
         self.frames_unknown = 0  # ids that are neither triplet, ack nor hello
         self.frames_garbled = 0  # lines the CAN adapter's driver could not parse at all
-
-    def set_surface_pa(self, surface_pa: float) -> None:
-        """Use ``surface_pa`` (Pa, absolute) for ``depth_m`` from now on."""
-        s = self.scaling
-        self.scaling = nm.Scaling(r_body_from_sensor=s.r_body_from_sensor, surface_pa=float(surface_pa),
-                                  gamma_n_m3=s.gamma_n_m3)
 
     def feed(self, frame_id: int, data: bytes | bytearray, t: float) -> NavModuleSample | NavModuleAck | None:
         """One CAN frame; returns a sample when it completes a triplet, an ack for MSG_ACK or
@@ -93,13 +87,12 @@ class NavModuleDecoder:
         self.hellos += 1
         return NavModuleAck(t=t, seq=0, command="hello", token=0, accepted=True, result="accepted",
                             value=int(sig["RATE_HZ_DIV4"]) * 4,
-                            extra={"fw_major": sig["FW_MAJOR"], "fw_minor": sig["FW_MINOR"],
-                                   "reset_cause": sig["RESET_CAUSE"]})
+                            fw_major=int(sig["FW_MAJOR"]), fw_minor=int(sig["FW_MINOR"]),
+                            reset_cause=int(sig["RESET_CAUSE"]))
 
     def counters(self) -> dict:
         """Cumulative counters for the ``status`` RPC."""
         c = self.assembler.counters()
         c["frames_corrupt"] += self.frames_bad_ack + self.frames_garbled
-        c.update(acks=self.acks, hellos=self.hellos, frames_unknown=self.frames_unknown,
-                 surface_pa=self.scaling.surface_pa)
+        c.update(acks=self.acks, hellos=self.hellos, frames_unknown=self.frames_unknown)
         return c

@@ -85,7 +85,8 @@ class RefusedError(RequestError):
     """The module refused a command; the reply carries its ``result`` code."""
 
     def __init__(self, result: str, value: int = 0):
-        super().__init__(f"navigation module refused the command: {result}")
+        super().__init__(f"navigation module refused the command: {result}",
+                         fields={"result": result, "value": value})
         self.result = result
         self.value = value
 

@@ -16,18 +16,9 @@ import can
 
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
+from rovnav.testing import wait_for  # noqa: F401 - the fakes' tests poll with it
 
 REPLY = rovcom.encode_reply(rovcom.Reply(orientation_raw=rovcom.heading_to_orientation(90), depth_raw=1000))
-
-
-def wait_for(pred, timeout_s: float = 3.0, step_s: float = 0.01) -> bool:
-    """Poll ``pred()`` until true or ``timeout_s``; returns its last value."""
-    end = time.monotonic() + timeout_s
-    while time.monotonic() < end:
-        if pred():
-            return True
-        time.sleep(step_s)
-    return pred()
 
 
 class LoopbackDevice:

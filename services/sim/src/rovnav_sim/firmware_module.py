@@ -113,14 +113,6 @@ def _build_if_stale(fw: Path, lib: Path) -> None:
             raise LinkError(f"building {lib} failed:\n{proc.stdout}\n{proc.stderr}")
 
 
-def ensure_library() -> Path:
-    """Build ``libnavmodule.so`` if it is missing or stale; its path. LinkError on failure."""
-    fw, lib = firmware_dir(), library_path()
-    with _build_lock(lib):
-        _build_if_stale(fw, lib)
-    return lib
-
-
 def _load() -> ctypes.CDLL:
     global _LIB
     with _LOCK:

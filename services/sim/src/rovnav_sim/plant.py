@@ -15,8 +15,6 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
-from rovnav.protocol.frames import wrap_pi
-
 from rovnav_sim.tether import TetherParams, tether_force_t_n
 
 # --- where the numbers come from -----------------------------------------------------------
@@ -246,6 +244,3 @@ class Plant:
         # gravity (0, 0, g) in T, expressed in BODY: R^T g
         gx, gy, gz = -sp * gravity_m_s2, cp * sr * gravity_m_s2, cp * cr * gravity_m_s2
         return ax - gx, ay - gy, az - gz
-
-    def yaw_wrapped_rad(self) -> float:
-        return wrap_pi(self.s.yaw_rad)

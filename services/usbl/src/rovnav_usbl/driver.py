@@ -87,7 +87,7 @@ class UsblDriver:
         return UsblFix(t=now_s, seq=0, x_m=x, y_m=y, z_m=p.z_m, sigma_m=p.std_m,
                        measured_t=now_s - self.c.latency_s - 0.5 / self.c.poll_hz,
                        valid=p.position_valid,
-                       extra={"acoustic_x_m": p.x_m, "acoustic_y_m": p.y_m,
-                              "temperature_c": p.temp_c if math.isfinite(p.temp_c) else None,
-                              "http_errors": self.counts["http_errors"],
-                              "bad_replies": self.counts["bad_replies"]})
+                       acoustic_x_m=p.x_m, acoustic_y_m=p.y_m,
+                       temperature_c=p.temp_c if math.isfinite(p.temp_c) else None,
+                       http_errors=self.counts["http_errors"],
+                       bad_replies=self.counts["bad_replies"])

@@ -8,17 +8,15 @@ from __future__ import annotations
 
 import argparse
 import logging
-import sys
 import threading
 import time
 import urllib.error
 import urllib.request
 from collections.abc import Callable
 
-from rovnav.errors import ConfigError, LinkError
 from rovnav.protocol import waterlinked as wl
+from rovnav.runner import Service, run_service
 from rovnav.service import ServiceShell
-from rovnav.session import add_session_args, options_from
 
 from rovnav_usbl.driver import UsblDriver, UsblDriverConfig
 
@@ -26,10 +24,7 @@ log = logging.getLogger("rovnav.usbl")
 PATHS = {"raw": wl.UGPS_RAW_PATH, "filtered": wl.UGPS_FILTERED_PATH}
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="rovnav-usbl", description="Water Linked Underwater GPS "
-                                "HTTP API to rov/<v>/usbl/fix")
-    add_session_args(p)
+def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--url", default="http://192.168.2.94",
                    help="topside base URL (the UGPS default; http://127.0.0.1:7604 for the sim)")
     p.add_argument("--endpoint", choices=sorted(PATHS), default="raw",
@@ -42,8 +37,6 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--origin-y-m", type=float, default=0.0, help="topside position, T east (m)")
     p.add_argument("--heading-deg", type=float, default=0.0,
                    help="topside forward mark (acoustic x axis), degrees from north")
-    p.add_argument("--log-level", default="INFO")
-    return p
 
 
 def fetch(url: str, timeout_s: float) -> tuple[int, bytes]:
@@ -71,29 +64,28 @@ def run_poller(url: str, driver: UsblDriver, publish: Callable, stop: threading.
         stop.wait(max(0.0, next_t - time.monotonic()))
 
 
-def main(argv: list[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(),
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    try:
-        try:
-            driver = UsblDriver(UsblDriverConfig(
-                origin_x_m=args.origin_x_m, origin_y_m=args.origin_y_m,
-                heading_deg=args.heading_deg, latency_s=args.latency_s, poll_hz=args.poll_hz))
-        except ValueError as err:
-            raise ConfigError(str(err)) from err
-        opts = options_from(args)
-        shell = ServiceShell("usbl", opts, announce=False)
-    except (ConfigError, LinkError) as err:
-        print(f"rovnav-usbl: {err}", file=sys.stderr)
-        return 2
-    url = args.url.rstrip("/") + PATHS[args.endpoint]
+def configure(args: argparse.Namespace) -> tuple[UsblDriver, str, float]:
+    """The driver (ValueError for a bad setting: exit code 2), the poll URL and rate."""
+    driver = UsblDriver(UsblDriverConfig(
+        origin_x_m=args.origin_x_m, origin_y_m=args.origin_y_m,
+        heading_deg=args.heading_deg, latency_s=args.latency_s, poll_hz=args.poll_hz))
+    return driver, args.url.rstrip("/") + PATHS[args.endpoint], args.poll_hz
+
+
+def run(shell: ServiceShell, setup: tuple[UsblDriver, str, float]) -> None:
+    driver, url, poll_hz = setup
     try:
         pub = shell.publisher(shell.keys.usbl_fix)
         shell.announce()
-        log.info("polling %s at %.1f Hz", url, args.poll_hz)
+        log.info("polling %s at %.1f Hz", url, poll_hz)
         run_poller(url, driver, pub.put, shell.stop_event)
     finally:
-        shell.close()
         log.info("USBL driver stopped: %s", dict(driver.counts))
-    return 0
+
+
+SERVICE = Service("usbl", "Water Linked Underwater GPS HTTP API to rov/<v>/usbl/fix",
+                  add_arguments, configure, run)
+
+
+def main(argv: list[str] | None = None) -> int:
+    return run_service(SERVICE, argv)

@@ -179,7 +179,7 @@ class VideoService:
         self.frames_encoded += 1
         height, width = image.shape[:2]
         frame = VideoFrame(t=t, seq=self._seq, camera=self.cfg.camera, width=int(width),
-                           height=int(height), jpeg=buf.tobytes(), extra={"quality": quality})
+                           height=int(height), jpeg=buf.tobytes(), quality=quality)
         self._seq += 1
         try:
             self._frame_pub.put(encode(frame))
@@ -202,14 +202,14 @@ class VideoService:
                 t=self._wall(), seq=0, camera=cfg.camera, source=self.source.description,
                 online=p.online(now), fps=round(p.fps(now), 2), quality=cfg.quality,
                 rate_hz=cfg.rate_hz, subscribers=self._matching, error=p.problem(now),
-                extra={"state": p.state(now), "frames_grabbed": p.frames_grabbed,
-                       "frames_published": p.frames_published, "open_attempts": p.open_attempts,
-                       "failures": p.failures, "retry_in_s": round(p.retry_in_s(now), 3)})
+                state=p.state(now), frames_grabbed=p.frames_grabbed,
+                frames_published=p.frames_published, open_attempts=p.open_attempts,
+                failures=p.failures, retry_in_s=round(p.retry_in_s(now), 3))
 
     def publish_status(self) -> None:
         msg = self.status()
         with self._status_lock:
-            self._last_state = msg.extra["state"]
+            self._last_state = msg.state
             try:
                 self._status_pub.put(msg)
             except zenoh.ZError as err:

@@ -30,7 +30,6 @@ NAV_ACCEL, NAV_GYRO, NAV_AUX = 0x101, 0x102, 0x103
 TRIPLET_IDS = (NAV_ACCEL, NAV_GYRO, NAV_AUX)
 COMMAND_IDS = {MSG_RESET: "reset", MSG_CONFIG_COMPASS: "config_compass",
                MSG_CONFIG_IMU: "config_imu", MSG_CONFIG_SAMPLING: "config_sampling"}
-COMMAND_BY_NAME = {v: k for k, v in COMMAND_IDS.items()}
 
 RESET_MAGIC = 0xA5
 SEQ_MODULO = 16
@@ -183,11 +182,10 @@ class TripletAssembler:
 
 @dataclass(frozen=True)
 class Scaling:
-    """How counts become SI: IMU mounting (S in BODY) and the surface pressure."""
+    """How counts become SI: the IMU mounting (S in BODY). Depth is not scaled here: it needs
+    the surface pressure, which the estimator owns (its calibration measures it)."""
 
     r_body_from_sensor: np.ndarray = field(default_factory=r_body_from_sensor)
-    surface_pa: float = pressure.STANDARD_ATMOSPHERE_PA
-    gamma_n_m3: float = pressure.SEAWATER_GAMMA_N_M3
 
 
 def scale_triplet(tr: RawTriplet, scaling: Scaling) -> dict:
@@ -204,7 +202,6 @@ def scale_triplet(tr: RawTriplet, scaling: Scaling) -> dict:
         "temperature_c": tr.temperature_tenths / 10.0,
         "pressure_adc": tr.pressure_adc,
         "pressure_pa": p_pa,
-        "depth_m": (p_pa - scaling.surface_pa) / scaling.gamma_n_m3,
         "module_seq": tr.seq,
         "accel_counts": list(tr.accel_counts),
         "gyro_counts": list(tr.gyro_counts),

@@ -88,10 +88,6 @@ class CameraServer:
         return f"http://{self.host}:{self.port}{self.stream_path}"
 
     @property
-    def snapshot_url(self) -> str:
-        return f"http://{self.host}:{self.port}{self.snapshot_path}"
-
-    @property
     def clients(self) -> int:
         return self._hub.clients
 
