@@ -144,7 +144,7 @@ def test_motor_test_from_the_console_moves_the_simulated_vehicle(page, system):
     result = _text(page, "#mt-result")
     assert "bytes written: 23 31 00 42 00 00 00 20" in result, result  # D5 = 1: forward
     assert "anticlockwise and forward (as expected)" in result, result
-    assert wait(lambda: client.get("pilot/status")["mode"] == "idle", 5)
+    assert wait_for(lambda: client.get("pilot/status")["mode"] == "idle", 5)
     page.click("#logout")  # the next test starts logged out
     page.wait_for_selector("#login-form:not([hidden])")
 

@@ -100,7 +100,6 @@ class Rig:
         calib: list = []
         self.run(seconds, calib=calib)
         self.estimator.calibrate(calib)
-        self.decoder.set_surface_pa(self.estimator.params.surface_pa)
         self.rows.clear()
 
     def log(self) -> dict[str, np.ndarray]:

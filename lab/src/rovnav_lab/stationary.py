@@ -57,7 +57,6 @@ def run_stationary(duration_s: float, seed: int = 0, calibrate_s: float = 3.0,
         if not calibrated and world.t >= calibrate_s:
             for est in estimators.values():
                 est.calibrate(calib)
-            decoder.set_surface_pa(next(iter(estimators.values())).params.surface_pa)
             calibrated = True
         if world.t >= next_exchange:
             world.icb_exchange(rovcom.encode_command(rovcom.NEUTRAL))

@@ -17,7 +17,7 @@ from rovnav.keys import ROOT, SERVICES
 
 SIM, GATEWAY, ESTIMATOR, PILOT = "sim", "sensor-gateway", "estimator", "pilot"
 VIDEO, CONSOLE, RECORDER, DVL, USBL = "video", "console", "recorder", "dvl", "usbl"
-MAVLINK = "mavlink"
+MAVLINK, TRACKER = "mavlink", "tracker"
 
 _CHUNK = "<camera>"  # the one variable chunk a key suffix may have
 
@@ -68,8 +68,11 @@ TOPICS: tuple[Topic, ...] = (
     Topic("pilot/thrusters", m.ThrusterDemand, PILOT, (GATEWAY, ESTIMATOR, *_ALL_READERS)),
     Topic("pilot/status", m.PilotStatus, PILOT, (MAVLINK, *_ALL_READERS)),
     Topic("sim/truth", m.SimTruth, SIM, _ALL_READERS),
-    Topic("dvl/velocity", m.DvlVelocity, DVL, _ALL_READERS),
-    Topic("usbl/fix", m.UsblFix, USBL, _ALL_READERS),
+    Topic("dvl/velocity", m.DvlVelocity, DVL, (ESTIMATOR, *_ALL_READERS)),
+    Topic("usbl/fix", m.UsblFix, USBL, (ESTIMATOR, *_ALL_READERS)),
+    Topic("tracker/position", m.TrackerPosition, TRACKER, (ESTIMATOR, *_ALL_READERS)),
+    # the tracker's annotated overhead view; listed before the video service's cameras
+    Topic("video/overhead/jpeg", m.VideoFrame, TRACKER, (CONSOLE,)),
     Topic("video/<camera>/jpeg", m.VideoFrame, VIDEO, _ALL_READERS),
     Topic("video/status", m.VideoStatus, VIDEO, _ALL_READERS),
 )
@@ -87,6 +90,9 @@ RPCS: tuple[Rpc, ...] = (
                          "integral_limit", "guidance", "los_lookahead_m", "ilos_kappa"),
         ("gains",)),
     Rpc(PILOT, "manual", ("surge", "yaw", "heave", "lights"), ()),
+    Rpc(PILOT, "motor_test", ("thruster", "thrust", "seconds"),
+        ("mode", "motor_test", "id", "thruster", "thrust", "seconds", "remaining_s", "ran_s", "running",
+         "outcome")),
     Rpc(ESTIMATOR, "params", (), ("params",)),  # request: any EstimatorParams field
     Rpc(ESTIMATOR, "calibrate", ("duration_s", "reset_position"),
         ("surface_pa", "gyro_bias_rad_s", "roll_rad", "pitch_rad", "yaw_rad", "yaw_from_compass",
@@ -103,6 +109,10 @@ RPCS: tuple[Rpc, ...] = (
     Rpc(SIM, "fault", ("can_garbage_lines", "can_bad_frames", "icb_garbage_bytes"),
         ("injected", "receivers", "can_adapters", "icb")),
     Rpc(VIDEO, "settings", ("quality", "rate_hz"), ("quality", "rate_hz")),
+    Rpc(TRACKER, "calibration", (), ("points", "rms_error_m", "rms_error_px", "max_error_m",
+                                     "pixel_from_world", "image_width", "image_height", "source",
+                                     "camera", "pairs", "u_px", "v_px", "x_m", "y_m", "error_m",
+                                     "frames", "frames_lost", "online")),
     Rpc(MAVLINK, "status", (), ("links", "url", "open", "bad_data", "send_errors",
                                 "uploads_accepted", "uploads_refused", "manual_forwarded",
                                 "manual_ignored", "failsafes", "owned_mode", "ignored",
