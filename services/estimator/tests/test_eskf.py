@@ -188,7 +188,7 @@ def test_innovations_and_their_variance_are_published():
 def _sample(t: float, seq: int, **kw) -> NavModuleSample:
     base = dict(t=t, seq=seq, accel_body_m_s2=[0.0, 0.0, -G], gyro_body_rad_s=[0.0, 0.0, 0.0],
                 heading_deg=90.0, temperature_c=20.0, pressure_adc=150, pressure_pa=101325.0,
-                depth_m=0.0, compass_valid=True, compass_fresh=True)
+                compass_valid=True, compass_fresh=True)
     base.update(kw)
     return NavModuleSample(**base)
 
