@@ -49,7 +49,9 @@ class Vehicle:
         links = open_links(tuple(endpoints.split(",")), 1, 1, key, self.cfg.allow_unsigned)
         self.shell = ServiceShell("mavlink", opts, announce=False)
         self.service = MavlinkService(self.shell, self.cfg, links)
-        self.state_pub = self.shell.publisher(self.shell.keys.estimator_state)
+        # the estimator's states come from an estimator, as in the system (the registry says so)
+        self.estimator_shell = ServiceShell("estimator", opts)
+        self.state_pub = self.estimator_shell.publisher(self.estimator_shell.keys.estimator_state)
         self.threads = [threading.Thread(target=self.node.run, daemon=True),
                         threading.Thread(target=self.service.run, daemon=True)]
         for t in self.threads:
@@ -65,6 +67,7 @@ class Vehicle:
         for t in self.threads:
             t.join(5)
         self.shell.close()
+        self.estimator_shell.close()
         self.pilot_shell.close()
 
 

@@ -253,6 +253,11 @@ class SimTruth:
     pressure_pa: float = 0.0  # true absolute pressure at the vehicle
     icb_command_hex: str = ""  # the 8 command bytes the ICB applies (live simulator)
     icb_command_t: float = 0.0  # wall s they completed on the simulated line; 0: none yet
+    # what the simulated propellers make of the command: force per thruster (N, + = the
+    # vehicle's forward/down), and the wire's currents (0-220) and direction bits as received
+    thrust_n: dict = field(default_factory=dict)
+    icb_currents: list[int] = field(default_factory=list)
+    icb_direction_bits: list[bool] = field(default_factory=list)
     extra: dict = field(default_factory=dict)
 
 
