@@ -27,7 +27,7 @@ RUN make -C firmware host-lib
 RUN pip install \
       ./libs/rovnav \
       ./services/sim \
-      ./services/sensor-gateway \
+      ./services/gateway \
       ./services/estimator \
       ./services/pilot \
       ./services/video \

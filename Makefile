@@ -3,7 +3,7 @@
 PYTHON ?= python3
 VENV   ?= .venv
 BIN    := $(VENV)/bin
-PACKAGES := libs/rovnav services/sim services/sensor-gateway services/estimator services/pilot \
+PACKAGES := libs/rovnav services/sim services/gateway services/estimator services/pilot \
             services/video services/console services/recorder services/launcher services/dvl \
             services/usbl services/mavlink services/tracker lab
 STAMP  := $(VENV)/.bootstrapped

@@ -11,7 +11,7 @@ services:
     ports:
     - 7447:7447
     restart: unless-stopped
-  sensor-gateway:
+  gateway:
     image: rovnav:latest
     build: .
     command:
@@ -45,7 +45,7 @@ services:
       ROVNAV_CONNECT: tcp/zenoh:7447
     depends_on:
     - zenoh
-    - sensor-gateway
+    - gateway
     restart: unless-stopped
   pilot:
     image: rovnav:latest

@@ -37,7 +37,7 @@ services:
     depends_on:
     - zenoh
     restart: unless-stopped
-  sensor-gateway:
+  gateway:
     image: rovnav:latest
     build: .
     command:
@@ -68,7 +68,7 @@ services:
       ROVNAV_CONNECT: tcp/zenoh:7447
     depends_on:
     - zenoh
-    - sensor-gateway
+    - gateway
     restart: unless-stopped
   pilot:
     image: rovnav:latest

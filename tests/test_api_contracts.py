@@ -94,7 +94,7 @@ def test_services_may_publish_and_serve_only_what_they_declare():
     with pytest.raises(ValueError, match="registry"):
         registry.check_publisher("pilot", "rov/videoray/estimator/state")
     with pytest.raises(ValueError, match="surface"):
-        registry.check_rpc("sensor-gateway", "surface")
+        registry.check_rpc("gateway", "surface")
     registry.check_rpc("a-third-party-tool", "anything")  # not a rovnav service: not checked
 
 

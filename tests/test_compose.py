@@ -60,15 +60,15 @@ def test_router_is_pinned_and_listens_without_multicast(hardware):
 def test_published_ports_and_sim_endpoints():
     services = load(False)["services"]
     assert services["console"]["ports"] == [f"{table.HTTP_PORT}:{table.HTTP_PORT}"]
-    assert services["sensor-gateway"]["environment"]["CAN_CHANNEL"] == "socket://sim:7600"
-    gateway = services["sensor-gateway"]["command"]
+    assert services["gateway"]["environment"]["CAN_CHANNEL"] == "socket://sim:7600"
+    gateway = services["gateway"]["command"]
     assert gateway[gateway.index("--serial") + 1] == "socket://sim:7601"
     assert services["video"]["command"][-1] == "http://sim:7602/front.mjpg"
     assert services["recorder"]["profiles"] == ["recorder"]  # optional, like in `rovnav up`
 
 
 def test_hardware_variant_passes_the_devices_through():
-    gw = load(True)["services"]["sensor-gateway"]
+    gw = load(True)["services"]["gateway"]
     assert "${ROVNAV_SERIAL_DEVICE:-/dev/ttyUSB0}:/dev/ttyUSB0" in gw["devices"]
     assert gw["command"][-2:] == ["--serial", "/dev/ttyUSB0"]
     assert gw["environment"]["CAN_INTERFACE"] == "${CAN_INTERFACE:-slcan}"
@@ -81,12 +81,12 @@ def test_checker_reports_a_drifted_copy():
     doc["services"]["pilot"]["command"].append("--verbose")
     doc["services"]["zenoh"]["image"] = "eclipse/zenoh:1.0.0"
     doc["services"]["console"]["ports"] = ["9090:8080"]
-    doc["services"]["sensor-gateway"]["environment"]["CAN_BITRATE"] = "500000"
+    doc["services"]["gateway"]["environment"]["CAN_BITRATE"] = "500000"
     del doc["services"]["video"]
     doc["services"]["extra"] = {"image": "x"}
     problems = "\n".join(compose.check(doc))
     for text in ("estimator: command", "pilot: command", "zenoh: image", "console: ports",
-                 "sensor-gateway: environment", "'video' is missing", "'extra' is not in"):
+                 "gateway: environment", "'video' is missing", "'extra' is not in"):
         assert text in problems, text
     assert compose.check({"version": "3"}) == ["no 'services' map"]
 

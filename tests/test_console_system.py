@@ -30,7 +30,7 @@ PASSWORD = "system-test-operator"
 SCREENSHOT = (Path(__file__).resolve().parents[1] / "docs" / "console.png"
               if os.environ.get("ROVNAV_UPDATE_DOCS") == "1"
               else Path(__file__).resolve().parent / "artifacts" / "console-system.png")
-SERVICES = {"sim", "sensor-gateway", "estimator", "pilot", "video", "console"}
+SERVICES = {"sim", "gateway", "estimator", "pilot", "video", "console"}
 MAP_SCALE_PX_M = 20.0  # the map's initial zoom (map.js), centred on the origin
 
 pytestmark = [pytest.mark.slow, pytest.mark.browser,
@@ -123,7 +123,7 @@ def test_page_shows_live_values_and_the_simulators_video(page, system):
     status = wait_for(lambda: (s := client.get("video/status")) and s["subscribers"] and s, 5)
     assert status and status["online"] and status["frames_published"] > 0, status
     health = _text(page, "#health")
-    for service in ("sim", "sensor-gateway", "estimator", "pilot", "video"):
+    for service in ("sim", "gateway", "estimator", "pilot", "video"):
         assert re.search(rf"{service}\s*alive", health), health
     assert "IDLE" in _text(page, "#mode-pill")
 

@@ -108,7 +108,7 @@ def test_flash_over_the_simulated_bus_and_refuse_a_corrupt_image(hexfile, sim_an
 
     # the gateway's reset RPC replies (its MSG_ACK comes before the bootloader's 3 s)
     t_reset = time.monotonic()
-    reply = rpc.call(client, KEYS.rpc("sensor-gateway", "navmodule"), {"command": "reset"})
+    reply = rpc.call(client, KEYS.rpc("gateway", "navmodule"), {"command": "reset"})
     assert reply["ok"] and reply["result"] == "accepted", reply
     assert not rec.hellos_since(t_reset)  # the ACK came before the module rebooted
     assert wait_for(lambda: rec.hellos_since(t_reset), 6), logs(logdir)

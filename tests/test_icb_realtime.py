@@ -136,7 +136,7 @@ def rig(zenoh_router, session_factory, tmp_path):
 
 
 def gateway_opens(client) -> int:
-    return rpc.call(client, KEYS.rpc("sensor-gateway", "status"))["icb"]["opens"]
+    return rpc.call(client, KEYS.rpc("gateway", "status"))["icb"]["opens"]
 
 
 def test_a_stalled_simulator_resumes_on_the_current_demand(rig):

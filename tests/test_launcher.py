@@ -63,7 +63,7 @@ STANDIN = textwrap.dedent('''
     raise SystemExit(main())
 ''')
 
-MODULES = {"rovnav_sim": "sim", "rovnav_gateway": "sensor-gateway",
+MODULES = {"rovnav_sim": "sim", "rovnav_gateway": "gateway",
            "rovnav_estimator": "estimator", "rovnav_pilot": "pilot", "rovnav_video": "video",
            "rovnav_console": "console"}
 
@@ -167,7 +167,7 @@ def test_up_starts_all_restarts_a_crash_and_stops_on_sigint(standins):
         assert sum("[estimator] standin estimator up" in line for line in out.lines) == 1
         out.wait_for("[rovnav] console: http://127.0.0.1:")
         # Logs are prefixed and the children got the router endpoint and the table's args.
-        gw = out.wait_for("[sensor-gateway] standin sensor-gateway argv=")
+        gw = out.wait_for("[gateway] standin gateway argv=")
         assert f"'--connect', '{endpoint}'" in gw and "can=socket://127.0.0.1:" in gw
         proc.send_signal(signal.SIGINT)
         assert proc.wait(timeout=30) == 0
@@ -221,7 +221,7 @@ def test_up_check_prints_the_plan(capsys):
                      "--without", "video", "--record", "out.mcap"]) == 0
     plan = capsys.readouterr().out.splitlines()
     by_name = {line.split(":", 1)[0]: line for line in plan}
-    assert set(by_name) == {"router", "sim", "sensor-gateway", "estimator", "pilot",
+    assert set(by_name) == {"router", "sim", "gateway", "estimator", "pilot",
                             "console", "mavlink", "recorder"}
     assert "tcp/127.0.0.1:7447" in by_name["router"]
     assert (
@@ -231,7 +231,7 @@ def test_up_check_prints_the_plan(capsys):
         "--connect tcp/127.0.0.1:7447") in by_name["sim"]
     assert ("CAN_INTERFACE=slcan CAN_CHANNEL=socket://127.0.0.1:7600 CAN_BITRATE=250000 "
             "python -m rovnav_gateway --serial socket://127.0.0.1:7601 "
-            "--can-option sleep_after_open=0") in by_name["sensor-gateway"]
+            "--can-option sleep_after_open=0") in by_name["gateway"]
     assert "python -m rovnav_pilot --mission m.json" in by_name["pilot"]
     assert "--http-host 127.0.0.1 --http-port 8080" in by_name["console"]
     assert "python -m rovnav_mavlink --endpoints udpout:127.0.0.1:14550" in by_name["mavlink"]
@@ -269,8 +269,8 @@ def test_run_one_service_against_a_router(standins, zenoh_router, session_factor
     proc = launch(["run", "gateway", "--connect", zenoh_router], standins)
     out = Output(proc)
     try:
-        wait_alive(session_factory(), zenoh_router, {"sensor-gateway"})
-        line = out.wait_for("standin sensor-gateway argv=")
+        wait_alive(session_factory(), zenoh_router, {"gateway"})
+        line = out.wait_for("standin gateway argv=")
         assert (f"['--serial', 'socket://127.0.0.1:7601', '--can-option', 'sleep_after_open=0', "
                 f"'--connect', '{zenoh_router}']") in line
         assert "can=socket://127.0.0.1:7600" in line
@@ -319,7 +319,7 @@ def test_backoff_doubles_caps_and_forgives_a_stable_run():
 
 def test_table_order_dependencies_and_selection():
     names = [s.name for s in table.table()]
-    assert names[:2] == ["sim", "sensor-gateway"]  # sim before the gateway it serves
+    assert names[:2] == ["sim", "gateway"]  # sim before the gateway it serves
     for spec in table.table():
         for dep in spec.depends_on:
             assert names.index(dep) < names.index(spec.name)

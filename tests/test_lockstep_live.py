@@ -46,7 +46,7 @@ REPO = Path(__file__).resolve().parents[1]
 MISSION = REPO / "examples" / "missions" / "thesis-square.toml"
 SEED = 0
 CALIBRATE_S = 3.0
-SERVICES = {"sim", "sensor-gateway", "estimator", "pilot"}
+SERVICES = {"sim", "gateway", "estimator", "pilot"}
 TOLERANCES = {"time_rms_m": 0.07, "path_rms_m": 0.05, "final_m": 0.15, "duration_diff_s": 0.35,
               "yaw_rms_rad": 0.05}
 # A live flight counts only if no service stalled for long (the state goes stale at 0.5 s).

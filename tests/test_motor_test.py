@@ -27,7 +27,7 @@ def system():
         client = wait(lambda: _try_client(sysm.endpoint), 30)
         assert client is not None, sysm.log()
         client.watch("estimator/state", "pilot/status")
-        assert wait(lambda: {"sim", "sensor-gateway", "estimator", "pilot"} <= client.alive(), 60), sysm.log()
+        assert wait(lambda: {"sim", "gateway", "estimator", "pilot"} <= client.alive(), 60), sysm.log()
         assert wait(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
         yield sysm, client
     finally:

@@ -15,7 +15,7 @@ from rovnav.testing import wait_for
 
 pytestmark = pytest.mark.slow
 
-SERVICES = {"sim", "sensor-gateway", "estimator", "pilot"}
+SERVICES = {"sim", "gateway", "estimator", "pilot"}
 
 
 @pytest.fixture(scope="module")

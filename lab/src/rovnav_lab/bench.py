@@ -75,7 +75,7 @@ class Feeder(threading.Thread):
 
 
 class Pipeline:
-    """The deployed topology: ``rovnav up --only sensor-gateway,estimator`` (router in the
+    """The deployed topology: ``rovnav up --only gateway,estimator`` (router in the
     launcher's process, each service its own process) against this process's SLCAN and ICB
     devices; latency is measured by a probe in yet another process."""
 
@@ -89,7 +89,7 @@ class Pipeline:
         self.icb = IcbServer("127.0.0.1", free_port(), self._icb_receive,
                              on_connect=lambda: self._icb_device.power_on(self._now())).start()
         self.up = ServiceProcess("rovnav_launcher", [
-            "up", "--only", "sensor-gateway,estimator", "--listen", self.endpoint,
+            "up", "--only", "gateway,estimator", "--listen", self.endpoint,
             "--can-port", str(self.slcan.port), "--icb-port", str(self.icb.port),
             "--camera-port", str(free_port()), "--http-port", str(free_port())],
             str(logdir / "rovnav-up.log"))

@@ -15,7 +15,7 @@ def test_keys_follow_the_documented_layout():
     k = VehicleKeys()
     assert k.estimator_state == "rov/videoray/estimator/state"
     assert k.rpc("pilot", "mission") == "rov/videoray/@rpc/pilot/mission"
-    assert k.alive("sensor-gateway") == "rov/videoray/@alive/sensor-gateway"
+    assert k.alive("gateway") == "rov/videoray/@alive/gateway"
     assert k.video_jpeg("front") == "rov/videoray/video/front/jpeg"
     assert parse_alive("rov/br2/@alive/pilot") == ("br2", "pilot")
     with pytest.raises(ValueError):

@@ -160,7 +160,7 @@ class FakeVehicle:
                          ("motor_test", self.on_motor_test)):
             self._declared.append(rpc.serve(s, k.rpc("pilot", name), fn))
         self._declared.append(rpc.serve(s, k.rpc("estimator", "params"), self.on_params))
-        for svc in ("estimator", "pilot", "video", "sim", "sensor-gateway"):
+        for svc in ("estimator", "pilot", "video", "sim", "gateway"):
             self._declared.append(s.liveliness().declare_token(k.alive(svc)))
         self._thread.start()
         return self

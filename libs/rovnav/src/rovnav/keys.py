@@ -15,7 +15,7 @@ DEFAULT_VEHICLE = "videoray"
 ROOT = "rov"
 
 # Service names used in liveliness tokens and RPC keys.
-SERVICES = ("sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
+SERVICES = ("sim", "gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
             "usbl", "mavlink", "tracker")
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")

@@ -15,7 +15,7 @@ from dataclasses import dataclass
 from rovnav import messages as m
 from rovnav.keys import ROOT, SERVICES
 
-SIM, GATEWAY, ESTIMATOR, PILOT = "sim", "sensor-gateway", "estimator", "pilot"
+SIM, GATEWAY, ESTIMATOR, PILOT = "sim", "gateway", "estimator", "pilot"
 VIDEO, CONSOLE, RECORDER, DVL, USBL = "video", "console", "recorder", "dvl", "usbl"
 MAVLINK, TRACKER = "mavlink", "tracker"
 

@@ -47,7 +47,7 @@ LOG_FORMAT = "%(asctime)s %(name)s %(levelname)s %(message)s"
 
 @dataclass(frozen=True)
 class Service:
-    """``name`` is the service's name in keys and liveliness (``estimator``, ``sensor-gateway``);
+    """``name`` is the service's name in keys and liveliness (``estimator``, ``gateway``);
     ``configure`` raises ConfigError (or ValueError, or OSError for a file it cannot read) for
     bad flags and must not open devices or ports; ``run`` blocks until stopped and raises for a
     failure."""

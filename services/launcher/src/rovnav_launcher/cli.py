@@ -32,7 +32,7 @@ DELEGATED = {
     "replay": ("rovnav_recorder.main", "replay_main", "rovnav-recorder"),
     "mission": ("rovnav_lab.mission", "main", "rovnav-lab"),
     "lab": ("rovnav_lab.lab_cli", "main", "rovnav-lab"),
-    "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-sensor-gateway"),
+    "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-gateway"),
     "tracker": ("rovnav_tracker.cli", "main", "rovnav-tracker"),
     "thrusters": ("rovnav_launcher.thrusters", "main", "rovnav-launcher"),
 }
@@ -113,7 +113,7 @@ def flash_main(argv: list[str]) -> int:
 
 
 def _folder(package: str) -> str:
-    return {"rovnav-lab": "lab", "rovnav-sensor-gateway": "services/sensor-gateway"}.get(
+    return {"rovnav-lab": "lab", "rovnav-gateway": "services/gateway"}.get(
         package, "services/" + package.removeprefix("rovnav-"))
 
 

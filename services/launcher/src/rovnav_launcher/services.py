@@ -97,7 +97,7 @@ _CAN_ENV_SIM = (("CAN_INTERFACE", "slcan"),
                 ("CAN_BITRATE", "250000"))
 
 _GATEWAY_SIM = ServiceSpec(
-    name="sensor-gateway",
+    name="gateway",
     module="rovnav_gateway",
     # python-can's slcan waits 2 s after opening for a USB adapter to reset; a TCP device
     # needs no such wait, and the gateway reopens the bus after every simulator restart.
@@ -109,7 +109,7 @@ _GATEWAY_SIM = ServiceSpec(
 # On the vehicle the CAN adapter is chosen by python-can's own variables (pcan, kvaser,
 # slcan on a USB serial adapter, socketcan); the ICB is a real RS-232 port.
 _GATEWAY_HW = ServiceSpec(
-    name="sensor-gateway",
+    name="gateway",
     module="rovnav_gateway",
     args=("--serial", "{serial_device}"),
     env=(("CAN_INTERFACE", "{can_interface}"),
@@ -119,7 +119,7 @@ _GATEWAY_HW = ServiceSpec(
 )
 
 _ESTIMATOR = ServiceSpec(name="estimator", module="rovnav_estimator",
-                         depends_on=("sensor-gateway",))
+                         depends_on=("gateway",))
 _PILOT = ServiceSpec(name="pilot", module="rovnav_pilot", depends_on=("estimator",))
 _VIDEO_SIM = ServiceSpec(name="video", module="rovnav_video",
                          args=("--source", "http://{sim_host}:{camera_port}/front.mjpg"),
@@ -159,7 +159,8 @@ HARDWARE: tuple[ServiceSpec, ...] = (_GATEWAY_HW, _ESTIMATOR, _PILOT, _VIDEO_HW,
                                      _MAVLINK, _RECORDER)
 
 # `rovnav run gateway` is friendlier than the liveliness name.
-ALIASES = {"gateway": "sensor-gateway", "sensor_gateway": "sensor-gateway"}
+# the gateway's earlier service name, still accepted on the command line
+ALIASES = {"sensor-gateway": "gateway", "sensor_gateway": "gateway"}
 
 
 def table(hardware: bool = False) -> tuple[ServiceSpec, ...]:

@@ -11,7 +11,7 @@ import { MotorTestPanel } from "./motortest.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
-const SERVICES = ["sim", "sensor-gateway", "estimator", "pilot", "video", "console", "recorder", "tracker"];
+const SERVICES = ["sim", "gateway", "estimator", "pilot", "video", "console", "recorder", "tracker"];
 
 const state = {
   vehicle: null, vehicles: [], alive: {}, latest: {}, rxAt: {}, authenticated: false,
@@ -207,7 +207,7 @@ function frame() {
 // --- controls ----------------------------------------------------------------------------
 const act = (id, fn) => $(id).addEventListener("click", () => fn().catch(() => {}));
 act("btn-check", async () => {
-  const r = await rpc("sensor-gateway", "status", null, { vehicle: vehicle(), quiet: true });
+  const r = await rpc("gateway", "status", null, { vehicle: vehicle(), quiet: true });
   notice(`gateway: CAN ${JSON.stringify(r.can)} ICB ${JSON.stringify(r.icb)}`, "ok");
 });
 act("btn-calibrate", async () => {
@@ -221,7 +221,7 @@ act("btn-est-start", () => rpc("estimator", "run", { running: true }, { vehicle:
 act("btn-est-stop", () => rpc("estimator", "run", { running: false }, { vehicle: vehicle(), label: "stop estimator" }));
 act("btn-reset-nav", async () => {
   if (!window.confirm("Reset the navigation module?")) return;
-  const r = await rpc("sensor-gateway", "navmodule", { command: "reset" }, { vehicle: vehicle(), quiet: true });
+  const r = await rpc("gateway", "navmodule", { command: "reset" }, { vehicle: vehicle(), quiet: true });
   notice(`nav module reset: ${r.result}`, "ok");
 });
 for (const b of document.querySelectorAll("button[data-mode]")) {

@@ -26,7 +26,7 @@ from rovnav_gateway.navmodule_core import NavModuleDecoder
 from rovnav_gateway.thrust_link import STALE_AFTER_S, ThrustLink
 from rovnav_gateway.thrust_map import ThrustMap
 
-SERVICE = "sensor-gateway"
+SERVICE = "gateway"
 
 
 class Gateway:

@@ -73,7 +73,7 @@ class IcbLink:
         self.core = self.exchange.core
         self.publish_period_s, self.retry_s = publish_period_s, retry_s
         self.serial_factory, self.monotonic, self.wall = serial_factory, monotonic, wall
-        self.log = log or logging.getLogger("rovnav.sensor-gateway.icb")
+        self.log = log or logging.getLogger("rovnav.gateway.icb")
         self.opens = 0
         self.failures = 0
         self.last_error = ""

@@ -64,7 +64,7 @@ def configure(args: argparse.Namespace) -> Settings:
 def run(shell: ServiceShell, s: Settings) -> None:
     gateway = Gateway(shell, s.bus_kwargs, s.serial_url, stale_after_s=s.stale_after_s,
                       vehicle=s.vehicle).start()
-    log.info("sensor-gateway up: vehicle %s (%s), CAN %s, ICB %s", shell.opts.vehicle, s.vehicle.path,
+    log.info("gateway up: vehicle %s (%s), CAN %s, ICB %s", shell.opts.vehicle, s.vehicle.path,
              "off" if s.bus_kwargs is None else (s.bus_kwargs or "python-can config"),
              s.serial_url or "off")
     try:

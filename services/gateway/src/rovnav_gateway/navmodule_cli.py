@@ -69,7 +69,7 @@ def _command(args: argparse.Namespace) -> int:
     try:
         reply = rpc.call(session, VehicleKeys(opts.vehicle).rpc(SERVICE, name), request, RPC_TIMEOUT_S)
     except LinkError as err:
-        raise LinkError(f"{err} (is the sensor-gateway running?)") from err
+        raise LinkError(f"{err} (is the gateway running?)") from err
     finally:
         session.close()
     print(json.dumps(reply, indent=2, default=lambda v: v.hex() if isinstance(v, bytes) else str(v)))

@@ -118,7 +118,7 @@ class CanLink:
         self.decoder = decoder
         self.on_sample, self.on_ack = on_sample, on_ack
         self.clock, self.retry_s, self.bus_factory = clock, retry_s, bus_factory
-        self.log = log or logging.getLogger("rovnav.sensor-gateway.can")
+        self.log = log or logging.getLogger("rovnav.gateway.can")
         self.frames_received = 0
         self.frames_sent = 0
         self.frames_ignored = 0  # error, remote and extended-id frames
