@@ -37,6 +37,7 @@ import argparse
 import glob
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -50,7 +51,10 @@ from rovnav_estimator.core import Estimator
 from rovnav_estimator.model import tilt_compensated_heading, tilt_from_specific_force
 from rovnav_estimator.params import EstimatorParams
 
-DEFAULT_DATA = "/work/shared/data/broad"
+# BROAD (Laidig et al., 2021) as laid out beside the checkout: <repo>/../shared/data/broad;
+# ROVNAV_BROAD_DIR points elsewhere.
+DEFAULT_DATA = os.environ.get("ROVNAV_BROAD_DIR") or str(
+    Path(__file__).resolve().parents[3].parent / "shared" / "data" / "broad")
 BODY_FROM_IMU = np.array([1.0, -1.0, -1.0])  # Rx(pi), applied component-wise
 Q_ENU_FROM_NED = np.array([0.0, math.sqrt(0.5), math.sqrt(0.5), 0.0])  # pi about (x+y)/sqrt 2
 Q_BODY_FROM_IMU = np.array([0.0, 1.0, 0.0, 0.0])  # pi about x
