@@ -9,7 +9,7 @@ from typing import Any
 
 from rovnav.config import param
 from rovnav.errors import ConfigError
-from rovnav.keys import check_chunk
+from rovnav_video.config import check_capture
 
 from rovnav_tracker.tracking import DetectorConfig
 
@@ -33,16 +33,9 @@ class TrackerConfig:
     backoff_max_s: float = param(4.0, unit="s", min=0.01, max=300.0, help="longest retry delay")
 
     def check(self) -> None:
-        try:
-            check_chunk(self.camera, "camera")
-        except ValueError as err:
-            raise ConfigError(str(err)) from err
-        if not self.source.strip():
-            raise ConfigError("source must not be empty")
+        check_capture(self.camera, self.source, self.backoff_initial_s, self.backoff_max_s)
         if not self.calibration.strip():
             raise ConfigError("calibration is required: a TOML file with four or more point pairs")
-        if self.backoff_max_s < self.backoff_initial_s:
-            raise ConfigError("backoff_max_s must be at least backoff_initial_s")
 
 
 def split_overrides(overrides: dict[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:

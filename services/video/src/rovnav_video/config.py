@@ -16,6 +16,19 @@ from rovnav.keys import check_chunk
 RUNTIME_SETTINGS = ("quality", "rate_hz")
 
 
+def check_capture(camera: str, source: str, backoff_initial_s: float, backoff_max_s: float) -> None:
+    """The cross-field rules of a capture source's settings (shared by the services that read a
+    camera); ConfigError naming the setting."""
+    try:
+        check_chunk(camera, "camera")
+    except ValueError as err:
+        raise ConfigError(str(err)) from err
+    if not source.strip():
+        raise ConfigError("source must not be empty")
+    if backoff_max_s < backoff_initial_s:
+        raise ConfigError("backoff_max_s must be at least backoff_initial_s")
+
+
 @dataclass(frozen=True)
 class VideoConfig:
     camera: str = param("front", help="camera name, the <camera> chunk of rov/<v>/video/<camera>/jpeg")
@@ -38,14 +51,7 @@ class VideoConfig:
                                    help="period of rov/<v>/video/status")
 
     def check(self) -> None:
-        try:
-            check_chunk(self.camera, "camera")
-        except ValueError as err:
-            raise ConfigError(str(err)) from err
-        if not self.source.strip():
-            raise ConfigError("source must not be empty")
-        if self.backoff_max_s < self.backoff_initial_s:
-            raise ConfigError("backoff_max_s must be at least backoff_initial_s")
+        check_capture(self.camera, self.source, self.backoff_initial_s, self.backoff_max_s)
 
 
 def apply_settings(cfg: VideoConfig, request: Mapping[str, Any] | None) -> VideoConfig:
