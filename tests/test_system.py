@@ -157,7 +157,9 @@ def test_killing_the_estimator_stops_the_thrusters_and_a_restart_resumes(system)
 def test_every_service_can_be_killed_and_the_system_recovers(system, module):
     sysm, client = system
     assert client.rpc("pilot", "mission", _mission("long", (30.0, 0.0, 0.5)))["ok"]
-    assert client.rpc("pilot", "mode", {"mode": "auto"})["ok"]
+    # the previous case's restart may still leave the pilot a state older than 0.5 s for a
+    # moment: AUTO must be accepted as soon as the states are fresh again
+    assert wait_for(lambda: client.rpc("pilot", "mode", {"mode": "auto"})["ok"], 10), sysm.log()
     pids = sysm.service_pids()
     os.kill(pids[module], signal.SIGKILL)
     if module == "rovnav_pilot":
