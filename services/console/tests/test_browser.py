@@ -140,8 +140,12 @@ def test_gains_round_trip_and_error_shown_verbatim(page, fake_vehicle):
     page.click("#gains-form button[type=submit]")
     page.wait_for_function("document.getElementById('notice').textContent.includes('gains applied')")
     assert fake_vehicle.gains["yaw_kp"] == 1.25
+    # empty the field first so only the read-back can fill it, and wait for the read to finish:
+    # a reply that lands after the next fill would overwrite what the next step types
+    page.fill("#g-yaw_kp", "")
     page.click("#btn-gains-read")
     page.wait_for_function("document.getElementById('g-yaw_kp').value === '1.25'")
+    page.wait_for_function("document.getElementById('notice').textContent.includes('gains read')")
     page.fill("#g-surge", "7")
     page.click("#gains-form button[type=submit]")
     page.wait_for_function(
