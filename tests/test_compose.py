@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import json
 from importlib import metadata
 from pathlib import Path
 
@@ -42,24 +43,51 @@ def test_every_launcher_service_runs_the_same_module_and_args(hardware):
             assert h == w or any(w.replace(k, v) == h for k, vs in hosts.items() for v in vs) \
                 or (hardware and h.startswith("/dev/")) or spec.name == "recorder", (h, w)
         env = svc["environment"]
-        assert env["ROVNAV_CONNECT"] == "tcp/zenoh:7447"  # explicit endpoint, no multicast
-        assert set(env) == {"ROVNAV_CONNECT", *(k for k, _ in spec.env)}
+        assert env["ROVNAV_CONNECT"] == "tls/zenoh:7447"  # explicit endpoint, no multicast, TLS
+        # each container its own identity: the certificate named in its zenoh config
+        assert env["ROVNAV_ZENOH_CONFIG"] == f"/pki/zenoh/{spec.name}.json5"
+        assert "./pki:/pki:ro" in svc["volumes"]
+        assert set(env) == {"ROVNAV_CONNECT", "ROVNAV_ZENOH_CONFIG", *(k for k, _ in spec.env)}
         assert "zenoh" in svc["depends_on"]
         assert svc["image"] == compose.IMAGE
     assert ("sim" in services) is not hardware
 
 
 @pytest.mark.parametrize("hardware", [False, True])
-def test_router_is_pinned_and_listens_without_multicast(hardware):
+def test_router_is_pinned_and_listens_on_tls_with_its_generated_config(hardware):
     zenoh = load(hardware)["services"]["zenoh"]
     assert zenoh["image"] == f"eclipse/zenoh:{metadata.version('eclipse-zenoh')}"
-    assert zenoh["command"] == ["-l", "tcp/[::]:7447", "--no-multicast-scouting"]
-    assert zenoh["ports"] == ["7447:7447"]
+    assert zenoh["command"] == ["-c", "/pki/zenoh/router.json5"]
+    assert zenoh["ports"] == ["7447:7447"]  # TLS with client certificates only
+    assert zenoh["volumes"] == ["./pki:/pki:ro"]
+
+
+def test_compose_configs_make_a_tls_router_with_acl(tmp_path):
+    from rovnav_launcher import pki_cli
+
+    assert pki_cli.main(["init", str(tmp_path)]) == 0
+    assert pki_cli.main(["compose", "--dir", str(tmp_path)]) == 0
+    router = json.loads((tmp_path / "zenoh" / "router.json5").read_text())
+    assert router["listen"]["endpoints"] == ["tls/[::]:7447"]
+    tls = router["transport"]["link"]["tls"]
+    assert tls["enable_mtls"] is True
+    assert tls["listen_certificate"] == "/pki/router.crt"
+    assert router["access_control"]["enabled"] is True
+    assert router["access_control"]["default_permission"] == "deny"
+    services = load(False)["services"]
+    for name in services:
+        if name == "zenoh":
+            continue
+        client = json.loads((tmp_path / "zenoh" / f"{name}.json5").read_text())
+        assert client["connect"]["endpoints"] == ["tls/zenoh:7447"]
+        assert client["transport"]["link"]["tls"]["connect_certificate"] == f"/pki/{name}.crt"
+        assert (tmp_path / f"{name}.crt").is_file()
 
 
 def test_published_ports_and_sim_endpoints():
     services = load(False)["services"]
-    assert services["console"]["ports"] == [f"{table.HTTP_PORT}:{table.HTTP_PORT}"]
+    # plain HTTP: on the Docker host's loopback only, never every interface
+    assert services["console"]["ports"] == [f"127.0.0.1:{table.HTTP_PORT}:{table.HTTP_PORT}"]
     assert services["gateway"]["environment"]["CAN_CHANNEL"] == "socket://sim:7600"
     gateway = services["gateway"]["command"]
     assert gateway[gateway.index("--serial") + 1] == "socket://sim:7601"

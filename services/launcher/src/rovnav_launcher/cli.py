@@ -10,6 +10,8 @@
     rovnav tracker track VIDEO --calibration C.toml --out T.csv       rovnav_tracker.cli
     rovnav thrusters test port|starboard|vertical [--thrust T --seconds S]  rovnav_launcher.thrusters
     rovnav compose [--hardware] [--check FILE]                         docker compose files
+    rovnav pki init DIR | issue NAME --role R | services | list ...    CA and certificates
+    rovnav router [--listen tls/HOST:PORT --pki DIR] [--insecure]      the Zenoh router alone
 """
 
 from __future__ import annotations
@@ -35,6 +37,8 @@ DELEGATED = {
     "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-gateway"),
     "tracker": ("rovnav_tracker.cli", "main", "rovnav-tracker"),
     "thrusters": ("rovnav_launcher.thrusters", "main", "rovnav-launcher"),
+    "pki": ("rovnav_launcher.pki_cli", "main", "rovnav-launcher"),
+    "router": ("rovnav_launcher.router", "main", "rovnav-launcher"),
 }
 HELP = {
     "up": "start a Zenoh router and every service, supervised (Ctrl-C stops all)",
@@ -48,6 +52,8 @@ HELP = {
     "tracker": "overhead-camera tracker offline (rovnav tracker calibrate/track ...)",
     "thrusters": "motor test: one thruster alone through the pilot (bring-up, direction check)",
     "compose": "print or check the docker compose file generated from the service table",
+    "pki": "a CA and one certificate per service, operator and viewer (mTLS, access control)",
+    "router": "run the Zenoh router alone (TLS and access control with --pki)",
 }
 
 
@@ -181,7 +187,8 @@ def build_parser() -> argparse.ArgumentParser:
                                      epilog="`rovnav COMMAND --help` shows each command's options.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
-    for name in ("run", "record", "replay", "mission", "lab", "navmodule", "thrusters", "compose"):
+    for name in ("run", "record", "replay", "mission", "lab", "navmodule", "thrusters", "compose",
+                 "pki", "router"):
         sub.add_parser(name, help=HELP[name], add_help=False)
     return parser
 
