@@ -3,17 +3,20 @@
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import importlib.util
 import os
 import shlex
 import sys
 import threading
+from pathlib import Path
 from typing import TextIO
 
 from rovnav.errors import ConfigError, LinkError
-from rovnav.session import SessionOptions, open_session
 from rovnav.signals import set_on_stop_signals
+from rovnav_launcher import router as router_cmd
 from rovnav_launcher import services as table
+from rovnav_launcher import zenoh_config as zc
 from rovnav_launcher.supervisor import PrefixedLog, Supervisor
 
 DEFAULT_LISTEN = f"tcp/127.0.0.1:{table.ROUTER_PORT}"
@@ -22,8 +25,21 @@ DEFAULT_LISTEN = f"tcp/127.0.0.1:{table.ROUTER_PORT}"
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     p = parser
     p.add_argument("--listen", action="append", metavar="ENDPOINT",
-                   help=f"router endpoint (repeatable; default {DEFAULT_LISTEN}; "
-                        "tcp/0.0.0.0:7447 lets remote consoles connect)")
+                   help=f"router endpoint (repeatable; default {DEFAULT_LISTEN}, with --pki "
+                        f"{router_cmd.TLS_LISTEN}); anything but loopback needs --pki or "
+                        "--insecure")
+    p.add_argument("--pki", metavar="DIR",
+                   help="PKI folder (rovnav pki init DIR): the router listens on mTLS with "
+                        "access control and each service connects with its own certificate "
+                        "(issued here when missing)")
+    p.add_argument("--insecure", action="store_true",
+                   help="allow a plain (no TLS, no access control) endpoint beyond loopback")
+    p.add_argument("--san", action="append", default=[], metavar="HOST",
+                   help="with --pki: a name/address remote clients reach the router at, for "
+                        "its certificate when it is first issued")
+    p.add_argument("--no-router", action="store_true",
+                   help="start no router: the services connect to one already running at the "
+                        "--listen endpoint (`rovnav router`), and ride out its restarts")
     p.add_argument("--vehicle", help="vehicle id passed to every service")
     p.add_argument("--only", metavar="SVC,SVC", help="start only these services")
     p.add_argument("--without", metavar="SVC,SVC", help="start every service but these")
@@ -96,11 +112,28 @@ def plan(args: argparse.Namespace) -> tuple[list[table.Launch], list[str]]:
                          "pilot": ["--mission", args.mission] if args.mission else []}
     specs = table.select(table.table(args.hardware), _names(args.only), _names(args.without),
                          record=bool(args.record), aiding=aiding)
-    listen = args.listen or [DEFAULT_LISTEN]
+    listen = listen_endpoints(args)
     session_args = ["--connect", connect_endpoint(listen[0])]
     if args.vehicle:
         session_args += ["--vehicle", args.vehicle]
     return [table.resolve(s, target) for s in specs], session_args
+
+
+def listen_endpoints(args: argparse.Namespace) -> list[str]:
+    return args.listen or router_cmd.default_listen(getattr(args, "pki", None))
+
+
+def with_identities(launches: list[table.Launch], pki_dir: str, connect: str,
+                    hosts: list[str]) -> tuple[list[table.Launch], list[str]]:
+    """Each child with ``--zenoh-config`` of its own identity (certificates issued where the
+    folder lacks them, configs written to ``DIR/zenoh/``); the names newly issued."""
+    issued = router_cmd.ensure_identities(pki_dir, [la.name for la in launches], hosts)
+    out = []
+    for launch in launches:
+        path = zc.write(Path(pki_dir) / "zenoh" / f"{launch.name}.json5",
+                        zc.client_config(pki_dir, launch.name, [connect]))
+        out.append(dataclasses.replace(launch, args=(*launch.args, "--zenoh-config", str(path))))
+    return out, issued
 
 
 def installed(module: str) -> bool:
@@ -129,20 +162,40 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     except ConfigError as err:
         print(f"rovnav up: {err}", file=sys.stderr)
         return 2
-    listen = args.listen or [DEFAULT_LISTEN]
+    listen = listen_endpoints(args)
+    pki_dir = getattr(args, "pki", None)
+    try:
+        warning = router_cmd.check_listen(listen, pki_dir, getattr(args, "insecure", False))
+    except ConfigError as err:
+        print(f"rovnav up: {err}", file=sys.stderr)
+        return 2
     if args.check:
         print_plan(launches, session_args, listen, out)
         return 0
+    log = PrefixedLog(out)
+    if warning:
+        log.line("rovnav", warning)
+    if pki_dir:
+        try:
+            launches, issued = with_identities(launches, pki_dir, connect_endpoint(listen[0]),
+                                               getattr(args, "san", []))
+        except (ConfigError, ValueError, OSError) as err:
+            print(f"rovnav up: {err}", file=sys.stderr)
+            return 2
+        if issued:
+            log.line("rovnav", f"issued certificates in {pki_dir}: {', '.join(issued)}")
 
     stop = threading.Event()
     set_on_stop_signals(stop)
-    log = PrefixedLog(out)
-    try:
-        router = open_session(SessionOptions(mode="router", connect=[], listen=list(listen)))
-    except LinkError as err:
-        print(f"rovnav up: cannot start the router on {listen}: {err}", file=sys.stderr)
-        return 1
-    log.line("rovnav", f"router listening on {', '.join(listen)}")
+    router = None
+    if not getattr(args, "no_router", False):
+        try:
+            router = router_cmd.open_router(listen, pki_dir)
+        except (LinkError, ConfigError) as err:
+            print(f"rovnav up: {err}", file=sys.stderr)
+            return 1
+        mode = "mTLS + access control" if pki_dir else "plain"
+        log.line("rovnav", f"router listening on {', '.join(listen)} ({mode})")
     # A missing package would only crash and restart forever: say so once and leave it out.
     for launch in [la for la in launches if not installed(la.module)]:
         log.line("rovnav", f"{launch.module} is not installed; not starting {launch.name}")
@@ -159,6 +212,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         log.line("rovnav", "stopping")
     finally:
         supervisor.stop_all(timeout_s=args.stop_timeout)
-        router.close()
+        if router is not None:
+            router.close()
     log.line("rovnav", "stopped")
     return 0
