@@ -14,8 +14,12 @@ import zenoh
 
 
 class ApiClient:
-    def __init__(self, endpoint: str, vehicle: str = "videoray"):
+    def __init__(self, endpoint: str, vehicle: str = "videoray", tls: dict | None = None):
+        """``tls``: zenoh's ``transport/link/tls`` section (CA, certificate, key, mTLS) for a
+        ``tls/`` endpoint."""
         conf = zenoh.Config()
+        if tls is not None:
+            conf.insert_json5("transport/link/tls", json.dumps(tls))
         conf.insert_json5("mode", '"client"')
         conf.insert_json5("connect/endpoints", json.dumps([endpoint]))
         conf.insert_json5("scouting/multicast/enabled", "false")
