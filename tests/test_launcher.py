@@ -249,7 +249,8 @@ def test_up_check_with_aiding_enables_the_sim_devices_and_starts_their_drivers(c
 def test_up_check_hardware_and_remote_listen(capsys, monkeypatch):
     monkeypatch.setenv("CAN_INTERFACE", "pcan")
     monkeypatch.setenv("CAN_CHANNEL", "PCAN_USBBUS1")
-    assert cli.main(["up", "--check", "--hardware", "--listen", "tcp/0.0.0.0:7447",
+    # a plain endpoint beyond loopback needs --insecure (or --pki: docs/security.md)
+    assert cli.main(["up", "--check", "--hardware", "--listen", "tcp/0.0.0.0:7447", "--insecure",
                      "--serial", "/dev/ttyS1", "--vehicle", "rov2"]) == 0
     text = capsys.readouterr().out
     assert "sim:" not in text and "recorder:" not in text

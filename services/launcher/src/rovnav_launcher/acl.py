@@ -18,7 +18,7 @@ from __future__ import annotations
 from typing import Any, Iterable
 
 from rovnav import registry
-from rovnav.keys import ROOT, SERVICES
+from rovnav.keys import ROOT
 
 from rovnav_launcher.pki import Identity
 
@@ -103,7 +103,3 @@ def describe(idents: Iterable[Identity]) -> list[str]:
             parts.append(f"{'/'.join(rule['messages'])} {' '.join(rule['key_exprs'])}")
         lines.append(f"{ident.name} ({ident.role}): " + "; ".join(parts))
     return lines
-
-
-def known_services() -> tuple[str, ...]:
-    return SERVICES

@@ -52,12 +52,13 @@ def default_listen(pki_dir: str | None) -> list[str]:
     return [TLS_LISTEN if pki_dir else PLAIN_LISTEN]
 
 
-def ensure_identities(pki_dir: str | Path, names: list[str], hosts: list[str]) -> list[str]:
-    """Issue the router's and each service's certificate that the folder lacks (needs the
-    CA key there); the names issued."""
+def ensure_identities(pki_dir: str | Path, names: list[str], hosts: list[str],
+                      router: bool = True) -> list[str]:
+    """Issue each service's certificate (and with ``router`` the router's) that the folder
+    lacks (needs the CA key there); the names issued."""
     have = {i.name for i in pki.identities(pki_dir)}
     issued = []
-    if pki.ROUTER_NAME not in have:
+    if router and pki.ROUTER_NAME not in have:
         pki.issue(pki_dir, pki.ROUTER_NAME, "router", hosts=hosts)
         issued.append(pki.ROUTER_NAME)
     for name in names:

@@ -124,10 +124,10 @@ def listen_endpoints(args: argparse.Namespace) -> list[str]:
 
 
 def with_identities(launches: list[table.Launch], pki_dir: str, connect: str,
-                    hosts: list[str]) -> tuple[list[table.Launch], list[str]]:
+                    hosts: list[str], router: bool = True) -> tuple[list[table.Launch], list[str]]:
     """Each child with ``--zenoh-config`` of its own identity (certificates issued where the
     folder lacks them, configs written to ``DIR/zenoh/``); the names newly issued."""
-    issued = router_cmd.ensure_identities(pki_dir, [la.name for la in launches], hosts)
+    issued = router_cmd.ensure_identities(pki_dir, [la.name for la in launches], hosts, router)
     out = []
     for launch in launches:
         path = zc.write(Path(pki_dir) / "zenoh" / f"{launch.name}.json5",
@@ -177,8 +177,9 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         log.line("rovnav", warning)
     if pki_dir:
         try:
-            launches, issued = with_identities(launches, pki_dir, connect_endpoint(listen[0]),
-                                               getattr(args, "san", []))
+            launches, issued = with_identities(
+                launches, pki_dir, connect_endpoint(listen[0]), getattr(args, "san", []),
+                router=not getattr(args, "no_router", False))
         except (ConfigError, ValueError, OSError) as err:
             print(f"rovnav up: {err}", file=sys.stderr)
             return 2
