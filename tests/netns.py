@@ -1,7 +1,9 @@
-"""Hosts as Linux network namespaces joined by veth pairs, with ``tc netem`` on the links.
+"""Hosts as Linux network namespaces joined by links that can be delayed, made lossy or cut.
 
-The vehicle host is the hub: one link to each other host, each its own /24. Names carry the
-test's process id, so two runs on one machine never share a namespace.
+The vehicle host is the hub: one link to each other host, each its own subnet. A link is a
+veth pair shaped by ``tc netem`` where the kernel has netem; where it does not, it is a pair of
+TUN devices joined by ``tunlink.py``, which delays, drops and cuts packets itself. Names carry
+the test's process id, so two runs on one machine never share a namespace.
 """
 
 from __future__ import annotations
@@ -9,21 +11,25 @@ from __future__ import annotations
 import os
 import shutil
 import subprocess
+import sys
 from dataclasses import dataclass, field
+from pathlib import Path
 
-NETEM_GOOD = ("delay", "50ms", "loss", "1%")
-NETEM_CUT = ("loss", "100%")
-# A token bucket smaller than any packet drops every packet: a cut where the kernel has tbf
-# but no netem.
-TBF_CUT = ("tbf", "rate", "8bit", "burst", "10", "limit", "10")
+TUNLINK = Path(__file__).resolve().parent / "tunlink.py"
 
 
 def _run(*cmd: str) -> subprocess.CompletedProcess:
     return subprocess.run(cmd, capture_output=True, text=True, timeout=20)
 
 
+def _ok(*cmd: str) -> None:
+    done = _run(*cmd)
+    if done.returncode != 0:
+        raise RuntimeError(f"{' '.join(cmd)}: {done.stderr.strip()}")
+
+
 def unavailable() -> str | None:
-    """Why namespaces cannot be used here, or None."""
+    """Why namespaces with shaped links cannot be made here, or None."""
     if os.geteuid() != 0:
         return "network namespaces need root"
     for tool in ("ip", "tc"):
@@ -34,18 +40,34 @@ def unavailable() -> str | None:
     if made.returncode != 0:
         return f"ip netns add failed: {made.stderr.strip()}"
     _run("ip", "netns", "del", probe)
+    if not has_netem() and not os.path.exists("/dev/net/tun"):
+        return f"neither tc netem nor /dev/net/tun on kernel {os.uname().release}"
     return None
+
+
+def has_netem() -> bool:
+    """Whether the kernel has the netem qdisc (tried on a probe namespace's loopback)."""
+    probe = f"rvnetem{os.getpid()}"
+    if _run("ip", "netns", "add", probe).returncode != 0:
+        return False
+    try:
+        done = _run("ip", "netns", "exec", probe, "tc", "qdisc", "add", "dev", "lo", "root",
+                    "netem", "delay", "1ms")
+        return done.returncode == 0
+    finally:
+        _run("ip", "netns", "del", probe)
 
 
 @dataclass
 class Link:
-    """One veth pair: ``hub_dev`` in the hub's namespace, ``dev`` in the host's."""
+    """``hub_dev``/``hub_ip`` in the hub's namespace, ``dev``/``ip`` in the host's."""
 
     host: str
     hub_dev: str
     dev: str
     hub_ip: str
     ip: str
+    relay: subprocess.Popen | None = None  # tunlink.py, without netem
 
 
 @dataclass
@@ -55,27 +77,51 @@ class Net:
     tag: str = field(default_factory=lambda: str(os.getpid() % 100000))
     links: dict[str, Link] = field(default_factory=dict)
     made: list[str] = field(default_factory=list)
+    netem: bool = False
+
+    @property
+    def shaping(self) -> str:
+        return "tc netem on veth pairs" if self.netem else "tunlink.py between TUN devices"
 
     def ns(self, host: str) -> str:
         return f"rv{self.tag}{host}"
 
     def up(self) -> Net:
+        self.netem = has_netem()
         for host in (self.hub, *self.hosts):
-            self._ok("ip", "netns", "add", self.ns(host))
+            _ok("ip", "netns", "add", self.ns(host))
             self.made.append(self.ns(host))
-            self._ok("ip", "-n", self.ns(host), "link", "set", "lo", "up")
+            _ok("ip", "-n", self.ns(host), "link", "set", "lo", "up")
         for i, host in enumerate(self.hosts, start=1):
             link = Link(host, f"to{host[:8]}", "eth0", f"10.77.{i}.1", f"10.77.{i}.2")
-            self._ok("ip", "link", "add", link.hub_dev, "netns", self.ns(self.hub), "type", "veth",
-                     "peer", "name", link.dev, "netns", self.ns(host))
-            for ns, dev, ip in ((self.ns(self.hub), link.hub_dev, link.hub_ip),
-                                (self.ns(host), link.dev, link.ip)):
-                self._ok("ip", "-n", ns, "addr", "add", f"{ip}/24", "dev", dev)
-                self._ok("ip", "-n", ns, "link", "set", dev, "up")
             self.links[host] = link
+            if self.netem:
+                self._veth(link)
+            else:
+                self._tun(link, seed=i)
         return self
 
+    def _veth(self, link: Link) -> None:
+        _ok("ip", "link", "add", link.hub_dev, "netns", self.ns(self.hub), "type", "veth",
+            "peer", "name", link.dev, "netns", self.ns(link.host))
+        for ns, dev, ip in ((self.ns(self.hub), link.hub_dev, link.hub_ip),
+                            (self.ns(link.host), link.dev, link.ip)):
+            _ok("ip", "-n", ns, "addr", "add", f"{ip}/24", "dev", dev)
+            _ok("ip", "-n", ns, "link", "set", dev, "up")
+
+    def _tun(self, link: Link, seed: int) -> None:
+        link.relay = subprocess.Popen(
+            [sys.executable, str(TUNLINK), self.ns(self.hub), link.hub_dev, link.hub_ip,
+             self.ns(link.host), link.dev, link.ip, "--seed", str(seed)],
+            stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+        if link.relay.stdout is None or link.relay.stdout.readline().strip() != "ready":
+            raise RuntimeError(f"tunlink for {link.host} did not start")
+
     def down(self) -> None:
+        for link in self.links.values():
+            if link.relay is not None and link.relay.poll() is None:
+                link.relay.kill()
+                link.relay.wait(5)
         for ns in reversed(self.made):
             _run("ip", "netns", "del", ns)
         self.made.clear()
@@ -83,50 +129,25 @@ class Net:
     def exec_argv(self, host: str, argv: list[str]) -> list[str]:
         return ["ip", "netns", "exec", self.ns(host), *argv]
 
-    def _ends(self, host: str) -> list[tuple[str, str]]:
+    def shape(self, host: str, delay_ms: float, loss: float) -> None:
+        """Both directions of ``host``'s link: each packet held ``delay_ms``, a fraction
+        ``loss`` dropped (1.0 cuts the link)."""
         link = self.links[host]
-        return [(self.ns(self.hub), link.hub_dev), (self.ns(host), link.dev)]
-
-    def netem(self, host: str, *params: str) -> None:
-        """Both directions of ``host``'s link through ``netem params`` (replacing any)."""
-        for ns, dev in self._ends(host):
-            self._ok("ip", "netns", "exec", ns, "tc", "qdisc", "replace", "dev", dev, "root",
-                     "netem", *params)
-
-    def clear_netem(self, host: str) -> None:
-        for ns, dev in self._ends(host):
-            _run("ip", "netns", "exec", ns, "tc", "qdisc", "del", "dev", dev, "root")
+        if link.relay is not None:
+            assert link.relay.stdin is not None and link.relay.stdout is not None
+            link.relay.stdin.write(f"{delay_ms} {loss}\n")
+            link.relay.stdin.flush()
+            if link.relay.stdout.readline().strip() != "ok":
+                raise RuntimeError(f"tunlink for {host} did not take the change")
+            return
+        params = ["loss", "100%"] if loss >= 1.0 else ["delay", f"{delay_ms:g}ms", "loss",
+                                                          f"{loss * 100:g}%"]
+        for ns, dev in ((self.ns(self.hub), link.hub_dev), (self.ns(host), link.dev)):
+            _ok("ip", "netns", "exec", ns, "tc", "qdisc", "replace", "dev", dev, "root", "netem",
+                *params)
 
     def cut(self, host: str) -> None:
-        """Drop every packet of ``host``'s link, both ways (netem, else tbf)."""
-        if self.netem_unavailable() is None:
-            self.netem(host, *NETEM_CUT)
-            return
-        for ns, dev in self._ends(host):
-            self._ok("ip", "netns", "exec", ns, "tc", "qdisc", "replace", "dev", dev, "root",
-                     *TBF_CUT)
+        self.shape(host, 0.0, 1.0)
 
-    def _probe(self, *qdisc: str) -> str | None:
-        host = self.hosts[0]
-        ns, dev = self._ends(host)[1]
-        probe = _run("ip", "netns", "exec", ns, "tc", "qdisc", "replace", "dev", dev, "root",
-                     *qdisc)
-        if probe.returncode != 0:
-            return f"tc {qdisc[0]}: {probe.stderr.strip()} (kernel {os.uname().release})"
-        self.clear_netem(host)
-        return None
-
-    def netem_unavailable(self) -> str | None:
-        return self._probe("netem", "delay", "1ms")
-
-    def cut_unavailable(self) -> str | None:
-        """Why no link can be cut here, or None (netem or tbf is enough)."""
-        if self.netem_unavailable() is None:
-            return None
-        return self._probe(*TBF_CUT)
-
-    @staticmethod
-    def _ok(*cmd: str) -> None:
-        done = _run(*cmd)
-        if done.returncode != 0:
-            raise RuntimeError(f"{' '.join(cmd)}: {done.stderr.strip()}")
+    def clear(self, host: str) -> None:
+        self.shape(host, 0.0, 0.0)

@@ -9,7 +9,9 @@ completion over clean links, then with 50 ms delay and 1 % loss each way; a 3 s 
 surface host brings the thrusters written to the ICB to neutral within 1 s and the mission
 goes on when the link returns. A client without a certificate cannot join; a viewer watches
 but its thruster demands never reach the wire and its commands are refused.
-Skipped, saying why, where namespaces or netem are not available (not root, no iproute2).
+Links are veth pairs under ``tc netem``; on a kernel without netem, TUN devices joined by
+``tunlink.py``, which delays and drops packets itself (tests/netns.py). Skipped, saying why,
+where namespaces cannot be made (not root, no iproute2, neither netem nor TUN).
 """
 
 from __future__ import annotations
@@ -131,7 +133,7 @@ def world(tmp_path_factory):
         operator = wait_for(lambda: _agent(net, vehicle_ep["laptop"], pki, "alice", agents), 30)
         assert operator, logs()
         operator.ask("watch", suffixes=["estimator/state", "pilot/status", "sim/truth",
-                                        "gateway/thrusters"], keep=2000)
+                                        "gateway/thrusters"], keep=3000)
         want = {"sim", "gateway", "estimator", "pilot", "console"}
         assert wait_for(lambda: want <= set(operator.ask("alive").get("alive", [])), 60), logs()
         assert wait_for(lambda: operator.latest("estimator/state")["age_s"] < 0.5, 60), logs()
@@ -230,64 +232,64 @@ def test_a_mission_flies_to_completion_over_tls(world):
     _check_arrived(operator, status, *target)
 
 
+DELAY_MS, LOSS = 50.0, 0.01
+
+
 def test_with_delay_and_loss_the_mission_still_completes(world):
-    net, *_, operator, _agents, logs = world
-    reason = net.netem_unavailable()
-    if reason:
-        pytest.skip(reason)
+    net, *_, operator, _agents, _logs = world
+    print(f"links shaped by {net.shaping}")
     try:
         for host in HOSTS:
-            net.netem(host, *netns.NETEM_GOOD)
+            net.shape(host, DELAY_MS, LOSS)
         start = operator.latest("sim/truth")["value"]
         target = (start["x_m"] - 2.0, start["y_m"])
         status = fly_to_completion(operator, _mission("netem", (*target, 0.4)), 40)
         _check_arrived(operator, status, *target)
     finally:
         for host in HOSTS:
-            net.clear_netem(host)
+            net.clear(host)
 
 
 def test_a_cut_surface_leaves_the_thrusters_neutral_and_the_mission_resumes(world):
-    """Over 50 ms + 1 % links where the kernel has netem; over clean links where it has only
-    tbf (which cuts, but cannot delay)."""
     net, *_, operator, _agents, logs = world
-    reason = net.cut_unavailable()
-    if reason:
-        pytest.skip(reason)
-    netem = net.netem_unavailable() is None
 
     def moving():
         th = (operator.latest("sim/truth")["value"] or {}).get("thrusters", {})
         return th and not _neutral(th)
 
     try:
-        for host in HOSTS if netem else ():
-            net.netem(host, *netns.NETEM_GOOD)
+        for host in HOSTS:
+            net.shape(host, DELAY_MS, LOSS)
         start_mission(operator, _mission("long", (30.0, 0.0, 0.3)))
         assert wait_for(moving, 20), operator.latest("sim/truth")
         cut_at = time.monotonic()
         net.cut("surface")
         time.sleep(3.0)
-        if netem:
-            net.netem("surface", *netns.NETEM_GOOD)
-        else:
-            net.clear_netem("surface")
+        net.shape("surface", DELAY_MS, LOSS)
         wire = operator.ask("history", suffix="sim/truth", since=cut_at)["samples"]
         neutral_at = next((t for t, v in wire if _neutral(v["thrusters"])), None)
         assert neutral_at is not None, "the thrusters never went neutral during the cut"
-        # the laptop's view of the wire lags it by one 50 ms hop, which this bound includes
         print(f"cut: thrusters neutral on the wire {neutral_at - cut_at:.3f} s after the cut")
+        # the laptop's view of the wire lags it by one 50 ms hop, which this bound includes
         assert neutral_at - cut_at < 1.0, neutral_at - cut_at
         after = [v for t, v in wire if t > neutral_at and t < cut_at + 3.0]
         assert all(_neutral(v["thrusters"]) for v in after)  # and they stay neutral
         # the link is back: AUTO goes on (or the pilot holds), never a stale command
         restored_at = time.monotonic()
-        assert wait_for(lambda: moving() or (operator.latest("pilot/status")["value"] or {})
-                        .get("mode") == "hold", 20), logs()
-        status = operator.latest("pilot/status")["value"]
-        print(f"cut: {status['mode']} {time.monotonic() - restored_at:.3f} s after the link "
-              f"returned, thrusters {operator.latest('sim/truth')['value']['thrusters']}")
+
+        def fresh_status():
+            samples = operator.ask("history", suffix="pilot/status", since=restored_at)["samples"]
+            return samples[-1][1] if samples else None
+
+        def resumed_or_holding():
+            status = fresh_status()  # said after the link returned, not before the cut
+            return status and not status.get("state_stale") and (
+                moving() or status.get("mode") == "hold")
+
+        assert wait_for(resumed_or_holding, 20), (fresh_status(), logs())
+        print(f"cut: {fresh_status()['mode']} {time.monotonic() - restored_at:.3f} s after the "
+              f"link returned, thrusters {operator.latest('sim/truth')['value']['thrusters']}")
     finally:
         operator.rpc("pilot", "mode", {"mode": "idle"})
         for host in HOSTS:
-            net.clear_netem(host)
+            net.clear(host)
