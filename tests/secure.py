@@ -38,6 +38,13 @@ def client(folder: Path, name: str, endpoint: str) -> zenoh.Session:
     return zenoh.open(client_config(folder, name, endpoint))
 
 
+def tls_section(folder: Path, name: str) -> dict:
+    """zenoh's ``transport/link/tls`` for identity ``name`` of ``folder``."""
+    return {"root_ca_certificate": str(folder / "ca.crt"),
+            "connect_certificate": str(folder / f"{name}.crt"),
+            "connect_private_key": str(folder / f"{name}.key"), "enable_mtls": True}
+
+
 def anonymous_config(endpoint: str, ca: Path | None = None) -> zenoh.Config:
     """A client with no certificate of its own (it may trust the CA, to get as far as it can)."""
     conf: dict = {"mode": "client", "connect": {"endpoints": [endpoint]},

@@ -8,6 +8,7 @@ may only put its own keys.
 
 from __future__ import annotations
 
+import json
 import time
 
 import pytest
@@ -190,3 +191,46 @@ def test_clients_ride_out_a_router_restart(tmp_path):
         pilot.close()
         router.terminate()
         router.wait(5)
+
+
+@pytest.mark.slow
+def test_rovnav_up_with_certificates_runs_each_service_as_itself(tmp_path):
+    """`rovnav up --pki`: a TLS router with ACL, each child with its own identity; a viewer
+    sees the samples, a client without a certificate sees nothing."""
+    from apiclient import ApiClient
+    from system import System
+
+    folder = tmp_path / "pki"
+    from rovnav_launcher import pki as pki_mod
+
+    pki_mod.init(folder)
+    pki_mod.issue(folder, "bob", "viewer")
+    sysm = System("--only", "sim,gateway", "--pki", str(folder))
+    sysm.endpoint = f"tls/127.0.0.1:{sysm.router_port}"
+    sysm.args[sysm.args.index("--listen") + 1] = sysm.endpoint
+    sysm.start()
+    viewer = None
+    try:
+        tls = secure.tls_section(folder, "bob")
+        viewer = wait_for(lambda: _api_client(ApiClient, sysm.endpoint, tls), 30)
+        assert viewer is not None, sysm.log()
+        viewer.watch("gateway/navmodule")
+        assert wait_for(lambda: viewer.age_s("gateway/navmodule") < 0.5, 30), sysm.log()
+        assert {"sim", "gateway"} <= viewer.alive()
+        for name in ("sim", "gateway"):  # issued by `rovnav up`, one config each
+            conf = json.loads((folder / "zenoh" / f"{name}.json5").read_text())
+            assert conf["transport"]["link"]["tls"]["connect_certificate"].endswith(f"{name}.crt")
+        assert "mTLS + access control" in sysm.log()
+        with pytest.raises(zenoh.ZError):
+            zenoh.open(secure.anonymous_config(sysm.endpoint, ca=folder / "ca.crt"))
+    finally:
+        if viewer is not None:
+            viewer.close()
+        assert sysm.stop() == 0, sysm.log()
+
+
+def _api_client(cls, endpoint, tls):
+    try:
+        return cls(endpoint, tls=tls)
+    except zenoh.ZError:  # the router is not listening yet
+        return None

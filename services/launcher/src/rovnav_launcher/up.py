@@ -145,8 +145,11 @@ def installed(module: str) -> bool:
 
 
 def print_plan(launches: list[table.Launch], session_args: list[str], listen: list[str],
-               out: TextIO) -> None:
-    out.write(f"router: zenoh (in-process) listening on {', '.join(listen)}\n")
+               out: TextIO, own_router: bool = True) -> None:
+    if own_router:
+        out.write(f"router: zenoh (in-process) listening on {', '.join(listen)}\n")
+    else:
+        out.write(f"router: none started; the services connect to {listen[0]}\n")
     for launch in launches:
         env = " ".join(f"{k}={shlex.quote(v)}" for k, v in launch.env)
         cmd = shlex.join(launch.argv("python") + session_args)
@@ -170,7 +173,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
         print(f"rovnav up: {err}", file=sys.stderr)
         return 2
     if args.check:
-        print_plan(launches, session_args, listen, out)
+        print_plan(launches, session_args, listen, out, own_router=not getattr(args, "no_router", False))
         return 0
     log = PrefixedLog(out)
     if warning:
