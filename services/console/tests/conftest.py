@@ -4,8 +4,10 @@ console (real Bridge + FastAPI app + uvicorn) on the test router."""
 from __future__ import annotations
 
 import math
+import sys
 import threading
 import time
+from pathlib import Path
 from typing import ClassVar
 
 import cv2
@@ -22,6 +24,9 @@ from rovnav_console.auth import OperatorAuth
 from rovnav_console.bridge import Bridge
 from rovnav_console.missionfile import validate_mission
 from rovnav_console.server import BackgroundServer
+
+# this folder on sys.path: the tests share browser_util and the stand-ins below
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 PASSWORD = "test-operator-pw"
 GAIN_LIMITS = {"yaw_kp": (0, 10), "yaw_ki": (0, 5), "depth_kp": (0, 10), "depth_ki": (0, 5),

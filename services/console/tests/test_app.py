@@ -8,7 +8,8 @@ import pytest
 from fastapi.testclient import TestClient
 
 from rovnav.errors import LinkError
-from rovnav_console.app import create_app, needs_operator
+from rovnav_console.app import create_app
+from rovnav_console.doors import needs_operator
 from rovnav_console.auth import OperatorAuth
 from rovnav_console.bridge import Bridge
 from rovnav_console.fanout import Hub, Message
@@ -29,6 +30,10 @@ class FakeSession:
 
     def __init__(self) -> None:
         self.subscribed: list[str] = []
+        self.puts: list[str] = []
+
+    def put(self, key, payload) -> None:
+        self.puts.append(key)
 
     def declare_subscriber(self, key, callback):
         self.subscribed.append(key)
@@ -108,7 +113,8 @@ def test_rpc_errors_are_passed_verbatim(client):
     assert r.status_code == 200 and r.json() == {"ok": False, "error": "yaw_kp must be >= 0"}
     r = client.post("/api/rpc/nobody/x", json={})
     assert r.status_code == 504 and "no reply" in r.json()["error"]
-    r = client.post("/api/rpc/pilot/gains", content=b"{not json")
+    r = client.post("/api/rpc/pilot/gains", content=b"{not json",
+                    headers={"content-type": "application/json"})
     assert r.status_code == 400 and "not valid JSON" in r.json()["error"]
     r = client.post("/api/rpc/pilot/gains", json=[1, 2])
     assert r.status_code == 400
@@ -137,10 +143,18 @@ def test_mission_file_endpoints(client):
 
 
 def test_needs_operator():
-    assert not needs_operator("mission", None)
-    assert not needs_operator("pattern", {"upload": False})
-    assert needs_operator("pattern", {})
-    assert needs_operator("gains", {})
+    assert not needs_operator("pilot", "mission", None)
+    assert not needs_operator("pilot", "pattern", {"upload": False})
+    assert needs_operator("pilot", "pattern", {})
+    assert needs_operator("pilot", "gains", {})
+    # commands whatever their body, and unknown RPCs are commands
+    assert needs_operator("estimator", "calibrate", None)
+    assert needs_operator("sim", "reset", None)
+    assert needs_operator("sim", "fault", None)
+    assert needs_operator("pilot", "manual", None)
+    assert needs_operator("someone", "else", None)
+    assert not needs_operator("recorder", "recording", None)
+    assert needs_operator("recorder", "recording", {"recording": True})
 
 
 def test_websocket_hello_samples_video_and_garbage(client):
@@ -148,6 +162,8 @@ def test_websocket_hello_samples_video_and_garbage(client):
     with client.websocket_connect("/ws") as ws:
         hello = json.loads(ws.receive_text())
         assert hello["type"] == "hello" and hello["vehicle"] == "videoray"
+        control = json.loads(ws.receive_text())
+        assert control["type"] == "control" and control["holder"] is None
         ws.send_text("garbage that is not JSON")  # ignored, the socket stays up
         ws.send_text(json.dumps([1]))
         ws.send_bytes(b"\x00\x01")

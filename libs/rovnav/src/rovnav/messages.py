@@ -369,6 +369,22 @@ class VideoStatus:
     extra: dict = field(default_factory=dict)
 
 
+@dataclass
+class ConsoleControl:
+    """Who holds control of the vehicle among the consoles. Each console announces it on every
+    take, release or handover and once a second while one of its operators holds control."""
+
+    t: float
+    seq: int
+    console: str  # the announcing console's instance id
+    holder_console: str  # "" when nobody holds control
+    holder_session: str  # the public session id of the holding operator on that console
+    holder_name: str  # what the others show: who and where
+    since_t: float  # wall time of the take (or of the release); the newest take wins
+    reason: str = ""  # take | release | gone | held
+    extra: dict = field(default_factory=dict)
+
+
 SCHEMAS = (
     NavModuleSample,
     NavModuleAck,
@@ -383,6 +399,7 @@ SCHEMAS = (
     TrackerPosition,
     VideoFrame,
     VideoStatus,
+    ConsoleControl,
 )
 
 # ------------------------------------------------------------------------------------------

@@ -49,12 +49,17 @@ class Topic:
 class Rpc:
     """One queryable ``rov/<v>/@rpc/<service>/<name>``. ``request``/``reply`` name the fields
     (nested ones too, e.g. a waypoint's ``x_m``); every reply also has ``ok`` and, when refused,
-    ``error``."""
+    ``error``.
+
+    ``read``: an empty request only reads the current value and changes nothing. Only such RPCs
+    may be forwarded without an operator login (the console), and only with an empty body; every
+    other RPC is a command whatever its body (an empty ``calibrate`` calibrates)."""
 
     service: str
     name: str
     request: tuple[str, ...]
     reply: tuple[str, ...]
+    read: bool = False
 
 
 _ALL_READERS = (CONSOLE, RECORDER)  # the console shows every sample, the recorder keeps them
@@ -75,48 +80,50 @@ TOPICS: tuple[Topic, ...] = (
     Topic("video/overhead/jpeg", m.VideoFrame, TRACKER, (CONSOLE,)),
     Topic("video/<camera>/jpeg", m.VideoFrame, VIDEO, _ALL_READERS),
     Topic("video/status", m.VideoStatus, VIDEO, _ALL_READERS),
+    Topic("console/control", m.ConsoleControl, CONSOLE, _ALL_READERS),
 )
 
 _WAYPOINT = ("x_m", "y_m", "z_m", "radius_m")
 
 RPCS: tuple[Rpc, ...] = (
     Rpc(PILOT, "mission", ("name", "waypoints", *_WAYPOINT),
-        ("name", "waypoints_total", "waypoints", *_WAYPOINT)),
+        ("name", "waypoints_total", "waypoints", *_WAYPOINT), read=True),
     Rpc(PILOT, "pattern", ("type", "start", "x_m", "y_m", "z_m", "radius_m", "heading_deg", "turn",
                            "name", "side_m", "length_m", "width_m", "spacing_m", "legs", "upload"),
         ("name", "waypoints", *_WAYPOINT, "uploaded")),
-    Rpc(PILOT, "mode", ("mode",), ("mode",)),
+    Rpc(PILOT, "mode", ("mode",), ("mode",), read=True),
     Rpc(PILOT, "gains", ("yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_deg",
                          "integral_limit", "guidance", "los_lookahead_m", "ilos_kappa"),
-        ("gains",)),
+        ("gains",), read=True),
     Rpc(PILOT, "manual", ("surge", "yaw", "heave", "lights"), ()),
     Rpc(PILOT, "motor_test", ("thruster", "thrust", "seconds"),
         ("mode", "motor_test", "id", "thruster", "thrust", "seconds", "remaining_s", "ran_s", "running",
-         "outcome")),
-    Rpc(ESTIMATOR, "params", (), ("params",)),  # request: any EstimatorParams field
+         "outcome"), read=True),
+    Rpc(ESTIMATOR, "params", (), ("params",), read=True),  # request: any EstimatorParams field
     Rpc(ESTIMATOR, "calibrate", ("duration_s", "reset_position"),
         ("surface_pa", "gyro_bias_rad_s", "roll_rad", "pitch_rad", "yaw_rad", "yaw_from_compass",
          "samples")),
-    Rpc(ESTIMATOR, "run", ("running",), ("running",)),
-    Rpc(ESTIMATOR, "position", ("x_m", "y_m", "sigma_m"), ("x_m", "y_m")),
+    Rpc(ESTIMATOR, "run", ("running",), ("running",), read=True),
+    Rpc(ESTIMATOR, "position", ("x_m", "y_m", "sigma_m"), ("x_m", "y_m"), read=True),
     Rpc(GATEWAY, "navmodule", ("command", "rate_hz", "gyro_range_deg_s", "filter_taps_log2",
                                "bias_null", "smpl_prd", "action", "arg"),
         ("command", "result", "value", "token")),
-    Rpc(GATEWAY, "status", (), ("can", "icb", "dropped_samples")),
+    Rpc(GATEWAY, "status", (), ("can", "icb", "dropped_samples"), read=True),
     Rpc(SIM, "environment", ("current_north_m_s", "current_east_m_s", "tether_length_m",
-                             "tether_enabled"), ("environment",)),
+                             "tether_enabled"), ("environment",), read=True),
     Rpc(SIM, "reset", ("x_m", "y_m", "z_m", "yaw_rad"), ("pose", "x_m", "y_m", "z_m", "yaw_rad")),
     Rpc(SIM, "fault", ("can_garbage_lines", "can_bad_frames", "icb_garbage_bytes"),
         ("injected", "receivers", "can_adapters", "icb")),
-    Rpc(VIDEO, "settings", ("quality", "rate_hz"), ("quality", "rate_hz")),
+    Rpc(VIDEO, "settings", ("quality", "rate_hz"), ("quality", "rate_hz"), read=True),
     Rpc(TRACKER, "calibration", (), ("points", "rms_error_m", "rms_error_px", "max_error_m",
                                      "pixel_from_world", "image_width", "image_height", "source",
                                      "camera", "pairs", "u_px", "v_px", "x_m", "y_m", "error_m",
-                                     "frames", "frames_lost", "online")),
+                                     "frames", "frames_lost", "online"), read=True),
     Rpc(MAVLINK, "status", (), ("links", "url", "open", "bad_data", "send_errors",
                                 "uploads_accepted", "uploads_refused", "manual_forwarded",
                                 "manual_ignored", "failsafes", "owned_mode", "ignored",
-                                "dropped_samples")),
+                                "dropped_samples"), read=True),
+    Rpc(RECORDER, "recording", ("recording",), ("recording", "file", "size_bytes"), read=True),
 )
 
 
@@ -135,6 +142,12 @@ def schema_class(key: str) -> type | None:
     """The payload dataclass of ``key``, or None (third-party keys carry no rovnav schema)."""
     topic = topic_for(key)
     return None if topic is None else topic.schema
+
+
+def is_read(service: str, name: str) -> bool:
+    """True if an empty request to ``service``/``name`` only reads (``Rpc.read``); False for
+    commands and for RPCs the registry does not know (unknown means command)."""
+    return any(r.service == service and r.name == name and r.read for r in RPCS)
 
 
 def rpcs_of(service: str) -> tuple[Rpc, ...]:

@@ -3,7 +3,9 @@
 Anyone may watch; commanding the vehicle needs a token from :meth:`OperatorAuth.login`. The
 password and the tokens are compared in constant time (``hmac.compare_digest``) so response time
 does not leak how much of a guess was right. Repeated wrong passwords lock login for a while to
-make guessing slow. Tokens expire after ``token_ttl_s`` without use.
+make guessing slow: per client address (:class:`~rovnav_console.doors.LoginThrottle`), so a
+stranger's guesses do not lock the real operator out. Tokens expire after ``token_ttl_s`` without
+use. Each token has a public session id (never the token itself) naming who holds control.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ import time
 from typing import Callable, Mapping
 
 from rovnav.errors import ConfigError
+
+from rovnav_console.doors import LoginThrottle
 
 PASSWORD_ENV = "ROVNAV_CONSOLE_PASSWORD"
 COOKIE_NAME = "rovnav_operator"
@@ -53,30 +57,33 @@ class OperatorAuth:
         self._password = _digest(password)
         self._clock = clock
         self.token_ttl_s = token_ttl_s
-        self.max_failures = max_failures
-        self.lockout_s = lockout_s
+        self.throttle = LoginThrottle(clock, max_failures, lockout_s)
         self._tokens: dict[bytes, float] = {}  # sha256(token) -> expiry (clock s)
-        self._failures = 0
-        self._locked_until = -1e18
+        self._sessions: dict[bytes, str] = {}  # sha256(token) -> public session id
 
-    def locked_for_s(self) -> float:
-        """Seconds until login is possible again after too many wrong passwords (0: open)."""
-        return max(0.0, self._locked_until - self._clock())
+    def locked_for_s(self, client: str = "") -> float:
+        """Seconds until ``client`` may log in again after too many wrong passwords (0: open)."""
+        return self.throttle.locked_for_s(client)
 
-    def login(self, password: str) -> str | None:
-        """A new token for the right password, None otherwise (also while locked out)."""
-        if not isinstance(password, str) or self.locked_for_s() > 0:
+    def login(self, password: str, client: str = "") -> str | None:
+        """A new token for the right password, None otherwise (also while ``client`` is locked
+        out)."""
+        if not isinstance(password, str) or self.locked_for_s(client) > 0:
             return None
         if not hmac.compare_digest(_digest(password), self._password):
-            self._failures += 1
-            if self._failures >= self.max_failures:
-                self._failures = 0
-                self._locked_until = self._clock() + self.lockout_s
+            self.throttle.failed(client)
             return None
-        self._failures = 0
+        self.throttle.succeeded(client)
         token = secrets.token_urlsafe(32)
         self._tokens[_digest(token)] = self._clock() + self.token_ttl_s
+        self._sessions[_digest(token)] = secrets.token_hex(6)
         return token
+
+    def session_id(self, token: str | None) -> str | None:
+        """The public id of a live token's session, None for no or a dead token."""
+        if not self.check(token):
+            return None
+        return self._sessions.get(_digest(token or ""))
 
     def check(self, token: str | None) -> bool:
         """True if ``token`` is a live session token; using it extends its life."""
@@ -88,6 +95,7 @@ class OperatorAuth:
         for stored, stored_expiry in list(self._tokens.items()):
             if stored_expiry < now:
                 del self._tokens[stored]
+                self._sessions.pop(stored, None)
         expiry = self._tokens.get(key)
         if expiry is None:
             return False
@@ -97,3 +105,4 @@ class OperatorAuth:
     def logout(self, token: str | None) -> None:
         if token:
             self._tokens.pop(_digest(token), None)
+            self._sessions.pop(_digest(token), None)

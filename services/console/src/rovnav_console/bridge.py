@@ -28,6 +28,7 @@ from rovnav.errors import MessageError, RequestError
 from rovnav.keys import ALL_VEHICLES_ALIVE, VehicleKeys, check_chunk, parse_alive
 from rovnav.messages import unpack
 
+from rovnav_console.control_link import ControlLink
 from rovnav_console.fanout import Hub, Message, Outbox, Registry, is_video_topic
 from rovnav_console.watchers import ALL_VEHICLES, WatchCounts, video_key
 
@@ -67,7 +68,8 @@ class Bridge:
     """Zenoh -> hub, plus RPC calls. ``session`` is owned by the caller (the ServiceShell)."""
 
     def __init__(self, session: zenoh.Session, vehicle: str, hub: Hub | None = None,
-                 wall_clock: Callable[[], float] = time.time, rpc_timeout_s: float = 3.0):
+                 wall_clock: Callable[[], float] = time.time, rpc_timeout_s: float = 3.0,
+                 console_id: str | None = None):
         self.session = session
         self.vehicle = check_chunk(vehicle, "vehicle")
         self.hub = hub if hub is not None else Hub()
@@ -85,15 +87,19 @@ class Bridge:
         self._watchers = WatchCounts()
         self._video_subs: dict[str, Any] = {}  # vehicle or '*' -> subscriber
         self._video_all = False  # a '*' subscriber exists: the per-vehicle ones stay quiet
+        # who holds control among the consoles of this vehicle (control.py)
+        self.control = ControlLink(session, self.vehicle, self.hub.broadcast, console_id)
 
     # --- lifetime ------------------------------------------------------------------------
     def start(self) -> Bridge:
         self._declared.append(self.session.declare_subscriber(NON_VIDEO_SAMPLES, self._on_sample))
         self._declared.append(self.session.liveliness().declare_subscriber(
             ALL_VEHICLES_ALIVE, self._on_token, history=True))
+        self.control.start()
         return self
 
     def close(self) -> None:
+        self.control.close()
         with self._watch_lock:
             items = [*self._video_subs.values(), *reversed(self._declared)]
             self._video_subs.clear()

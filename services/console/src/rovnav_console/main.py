@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import threading
 from dataclasses import dataclass
 
@@ -15,6 +16,7 @@ from rovnav.service import ServiceShell
 from rovnav_console.app import create_app
 from rovnav_console.auth import PASSWORD_ENV, OperatorAuth, resolve_password
 from rovnav_console.bridge import Bridge
+from rovnav_console.doors import OriginPolicy
 from rovnav_console.server import ShellServer
 
 
@@ -27,6 +29,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                              "if neither is set a new one is generated and printed)")
     parser.add_argument("--rpc-timeout", type=float, default=3.0, metavar="S",
                         help="seconds to wait for an RPC reply (default 3)")
+    parser.add_argument("--tls-cert", default=None, metavar="PEM",
+                        help="serve HTTPS with this certificate (chain) file, e.g. from rovnav pki")
+    parser.add_argument("--tls-key", default=None, metavar="PEM",
+                        help="the private key of --tls-cert")
+    parser.add_argument("--allow-origin", action="append", default=[], metavar="URL",
+                        help="another origin (scheme://host:port) whose pages may send commands, "
+                             "e.g. a reverse proxy's; repeatable (default: only the console's own)")
 
 
 @dataclass
@@ -36,6 +45,13 @@ class Settings:
     rpc_timeout_s: float
     password: str
     generated: bool
+    tls_cert: str | None = None
+    tls_key: str | None = None
+    allow_origins: tuple[str, ...] = ()
+
+    @property
+    def scheme(self) -> str:
+        return "https" if self.tls_cert else "http"
 
 
 def configure(args: argparse.Namespace) -> Settings:
@@ -43,8 +59,18 @@ def configure(args: argparse.Namespace) -> Settings:
         raise ConfigError(f"--http-port must be 1..65535, got {args.http_port}")
     if not 0.1 <= args.rpc_timeout <= 60:
         raise ConfigError(f"--rpc-timeout must be 0.1..60 s, got {args.rpc_timeout}")
+    if (args.tls_cert is None) != (args.tls_key is None):
+        raise ConfigError("--tls-cert and --tls-key go together")
+    for path in (args.tls_cert, args.tls_key):
+        if path is not None and not os.path.isfile(path):
+            raise ConfigError(f"no such file: {path}")
+    try:
+        OriginPolicy(args.allow_origin)
+    except ValueError as err:
+        raise ConfigError(f"--allow-origin: {err}") from err
     password, generated = resolve_password(args.operator_password)
-    return Settings(args.http_host, args.http_port, args.rpc_timeout, password, generated)
+    return Settings(args.http_host, args.http_port, args.rpc_timeout, password, generated,
+                    args.tls_cert, args.tls_key, tuple(args.allow_origin))
 
 
 def run(shell: ServiceShell, s: Settings) -> None:
@@ -53,11 +79,12 @@ def run(shell: ServiceShell, s: Settings) -> None:
     bridge = Bridge(shell.session, opts.vehicle, rpc_timeout_s=s.rpc_timeout_s).start()
     where = f"{s.http_host}:{s.http_port}"
     try:
-        app = create_app(bridge, OperatorAuth(s.password))
+        app = create_app(bridge, OperatorAuth(s.password), allowed_origins=s.allow_origins)
         config = uvicorn.Config(app, host=s.http_host, port=s.http_port,
-                                log_level="warning", ws_ping_interval=20.0)
+                                log_level="warning", ws_ping_interval=20.0,
+                                ssl_certfile=s.tls_cert, ssl_keyfile=s.tls_key)
         server = ShellServer(config)
-        print(f"rovnav console: http://{where}/ "
+        print(f"rovnav console: {s.scheme}://{where}/ "
               f"(zenoh {opts.mode}, connect={','.join(opts.connect)}, vehicle {opts.vehicle})",
               flush=True)
         if s.generated:

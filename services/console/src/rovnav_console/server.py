@@ -25,15 +25,18 @@ class ShellServer(uvicorn.Server):
 class BackgroundServer:
     """``with BackgroundServer(app, port=p) as srv: ... srv.url``; stops on exit."""
 
-    def __init__(self, app, host: str = "127.0.0.1", port: int = 8080):
+    def __init__(self, app, host: str = "127.0.0.1", port: int = 8080,
+                 tls_cert: str | None = None, tls_key: str | None = None):
         self.host, self.port = host, port
-        config = uvicorn.Config(app, host=host, port=port, log_level="warning", ws_ping_interval=None)
+        self.scheme = "https" if tls_cert else "http"
+        config = uvicorn.Config(app, host=host, port=port, log_level="warning", ws_ping_interval=None,
+                                ssl_certfile=tls_cert, ssl_keyfile=tls_key)
         self.server = ShellServer(config)
         self._thread = threading.Thread(target=self.server.run, name="console-http", daemon=True)
 
     @property
     def url(self) -> str:
-        return f"http://{self.host}:{self.port}"
+        return f"{self.scheme}://{self.host}:{self.port}"
 
     def start(self, timeout_s: float = 10.0) -> BackgroundServer:
         self._thread.start()

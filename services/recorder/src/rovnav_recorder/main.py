@@ -7,6 +7,7 @@ import argparse
 import logging
 import threading
 import time
+from pathlib import Path
 
 from rovnav.errors import ConfigError
 from rovnav.keys import ALL_SAMPLES
@@ -14,6 +15,7 @@ from rovnav.runner import Service, build_parser, run_program, run_service
 from rovnav.service import ServiceShell
 from rovnav.session import open_session, options_from
 from rovnav.signals import set_on_stop_signals
+from rovnav_recorder.recording import RecordingSwitch
 from rovnav_recorder.shell import Recorder, replay
 
 log = logging.getLogger("rovnav.recorder")
@@ -23,6 +25,8 @@ def _record_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("file", metavar="FILE.mcap", help="output file (overwritten)")
     p.add_argument("--duration", type=float, metavar="S", help="stop after S seconds")
     p.add_argument("--key", default=ALL_SAMPLES, help=f"key expression (default {ALL_SAMPLES})")
+    p.add_argument("--paused", action="store_true",
+                   help="start without recording: wait for the recording RPC (the console's Record)")
 
 
 def _configure(args: argparse.Namespace) -> argparse.Namespace:
@@ -32,13 +36,23 @@ def _configure(args: argparse.Namespace) -> argparse.Namespace:
 
 
 def _record(shell: ServiceShell, args: argparse.Namespace) -> None:
-    """Record until SIGINT/SIGTERM or ``--duration``; holds the ``recorder`` liveliness token."""
-    try:
-        recorder = Recorder(shell.session, args.file, args.key)
-    except OSError as err:
-        raise OSError(f"cannot write {args.file}: {err}") from err
+    """Record until SIGINT/SIGTERM or ``--duration``; holds the ``recorder`` liveliness token and
+    serves the ``recording`` RPC (start/stop while running)."""
+    key = args.key
+
+    def open_recorder(path: Path) -> Recorder:
+        recorder = Recorder(shell.session, path, key)
+        log.info("recording %s into %s", key, path)
+        return recorder
+
+    switch = RecordingSwitch(args.file, open_recorder)
+    if not args.paused:
+        try:
+            switch.start()
+        except OSError as err:
+            raise OSError(f"cannot write {args.file}: {err}") from err
+    shell.rpc("recording", switch.handle)
     shell.announce()
-    log.info("recording %s into %s", args.key, args.file)
     deadline = None if args.duration is None else time.monotonic() + args.duration
     try:
         while not shell.stop_event.is_set():
@@ -47,8 +61,10 @@ def _record(shell: ServiceShell, args: argparse.Namespace) -> None:
             shell.stop_event.wait(0.05 if deadline is None else
                                   max(0.0, min(0.05, deadline - time.monotonic())))
     finally:
-        recorder.close()
-    log.info("recorded %d samples into %s", recorder.messages, args.file)
+        recorder = switch.recorder
+        switch.stop()
+    if recorder is not None:
+        log.info("recorded %d samples into %s", getattr(recorder, "messages", 0), switch.path)
 
 
 SERVICE = Service("recorder", "Record rov/** samples into MCAP.", _record_arguments, _configure,

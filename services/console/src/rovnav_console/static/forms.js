@@ -8,7 +8,9 @@ const GAINS = ["yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_de
   "los_lookahead_m", "ilos_kappa"];
 const GAIN_CHOICES = ["guidance"]; // <select>s: sent as their string value
 const PARAMS = ["q_diag", "r_diag", "bias_time_constant_s", "surge_speed_m_s", "position_sigma_growth"];
-const LISTS = { q_diag: [1, 6], r_diag: [3] }; // allowed lengths
+// allowed lengths (the estimator's params.py); every list field must be here, or it is read back
+// as "a, b" and sent as one number, which the estimator refuses
+const LISTS = { q_diag: [1, 6], r_diag: [3], position_sigma_growth: [2] };
 
 function fill(prefix, values) {
   for (const [k, v] of Object.entries(values || {})) {
