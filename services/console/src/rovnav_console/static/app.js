@@ -8,6 +8,7 @@ import { NavMap } from "./map.js";
 import { MissionEditor } from "./mission.js";
 import { TrackerPanel } from "./tracker.js";
 import { MotorTestPanel } from "./motortest.js";
+import { ControlPanel } from "./control.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
@@ -31,6 +32,12 @@ new ManualFlight(() => state.latest["pilot/status"]?.mode === "manual", vehicle,
   (text) => { $("manual-out").textContent = text; });
 bindForms(vehicle);
 const motorTest = new MotorTestPanel($("motor-test"), vehicle);
+const control = new ControlPanel();
+async function whoAmI() {
+  const info = await (await fetch("/api/info", { credentials: "same-origin" })).json();
+  control.setSession(info.session);
+  return info;
+}
 
 // --- WebSocket ---------------------------------------------------------------------------
 function connect() {
@@ -52,6 +59,7 @@ function onText(msg) {
     renderHealth();
     return;
   }
+  if (msg.type === "control") { control.onEvent(msg); return; }
   if (msg.type !== "sample" || msg.vehicle !== state.vehicle) return;
   state.latest[msg.topic] = msg.data;
   state.rxAt[msg.topic] = performance.now();
@@ -243,12 +251,15 @@ $("login-form").addEventListener("submit", async (e) => {
   state.authenticated = await login($("password").value);
   $("password").value = "";
   renderLogin();
+  if (state.authenticated) await whoAmI().catch(() => {});
 });
-$("logout").addEventListener("click", async () => { await logout(); state.authenticated = false; renderLogin(); });
+$("logout").addEventListener("click", async () => {
+  await logout(); state.authenticated = false; control.setSession(null); renderLogin();
+});
 
 async function start() {
   try {
-    const info = await (await fetch("/api/info", { credentials: "same-origin" })).json();
+    const info = await whoAmI();
     state.authenticated = !!info.authenticated;
     state.vehicle = info.vehicle;
   } catch { notice("console unreachable", "error"); }
