@@ -133,10 +133,13 @@ def test_slow_anonymous_reads_never_hold_up_an_operator(console, session_factory
         with httpx.Client(base_url=url, timeout=30) as op:
             _login(op)
             statuses: list[int] = []
+            waits_s: list[float] = []
 
             def read() -> None:
                 with httpx.Client(base_url=url, timeout=40) as anon:
+                    t0 = time.monotonic()
                     statuses.append(anon.post("/api/rpc/tracker/calibration?timeout_s=30").status_code)
+                    waits_s.append(time.monotonic() - t0)
 
             readers = [threading.Thread(target=read) for _ in range(60)]
             for t in readers:
@@ -153,12 +156,12 @@ def test_slow_anonymous_reads_never_hold_up_an_operator(console, session_factory
             release.set()
             for t in readers:
                 t.join(timeout=40)
-        # the readers were bounded: some refused as busy, the admitted ones cut off by the
-        # anonymous time limit (504) rather than holding their thread for 30 s
+        # the readers were bounded: most refused at once as busy, the admitted ones cut off by
+        # the anonymous time limit (504) instead of holding a thread for the 30 s they asked
         assert len(statuses) == 60
         assert set(statuses) <= {200, 503, 504}, statuses
         assert statuses.count(503) >= 30
-        assert len(slow_rpcs.calls) <= 20
+        assert max(waits_s) < 25.0
     finally:
         release.set()
         slow_rpcs.close()

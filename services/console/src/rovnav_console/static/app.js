@@ -9,10 +9,12 @@ import { MissionEditor } from "./mission.js";
 import { TrackerPanel } from "./tracker.js";
 import { MotorTestPanel } from "./motortest.js";
 import { ControlPanel } from "./control.js";
+import { RecordingPanel } from "./recording.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
 const SERVICES = ["sim", "gateway", "estimator", "pilot", "video", "console", "recorder", "tracker"];
+const OPTIONAL = new Set(["recorder", "tracker", "dvl", "usbl", "mavlink"]); // absent is no fault
 
 const state = {
   vehicle: null, vehicles: [], alive: {}, latest: {}, rxAt: {}, authenticated: false,
@@ -33,6 +35,7 @@ new ManualFlight(() => state.latest["pilot/status"]?.mode === "manual", vehicle,
 bindForms(vehicle);
 const motorTest = new MotorTestPanel($("motor-test"), vehicle);
 const control = new ControlPanel();
+new RecordingPanel(vehicle, () => (state.alive[state.vehicle] || []).includes("recorder"), () => state.authenticated);
 async function whoAmI() {
   const info = await (await fetch("/api/info", { credentials: "same-origin" })).json();
   control.setSession(info.session);
@@ -175,8 +178,9 @@ function ageText(topic) {
 
 function renderHealth() {
   const alive = new Set(state.alive[state.vehicle] || []);
-  const rows = [...new Set([...SERVICES, ...alive])].map((s) =>
-    `<tr><td>${s}</td><td class="${alive.has(s) ? "alive" : "dead"}">${alive.has(s) ? "alive" : "absent"}</td></tr>`);
+  const rows = [...new Set([...SERVICES, ...alive])].map((s) => (alive.has(s) || !OPTIONAL.has(s)
+    ? `<tr><td>${s}</td><td class="${alive.has(s) ? "alive" : "dead"}">${alive.has(s) ? "alive" : "absent"}</td></tr>`
+    : `<tr><td>${s}</td><td class="optional">not running (optional)</td></tr>`));
   const icb = state.latest["gateway/icb"], nav = state.latest["gateway/navmodule"];
   const vs = state.latest["video/status"], st = state.latest["pilot/status"];
   const flag = (ok, yes, no) => `<td class="${ok ? "alive" : "dead"}">${ok ? yes : no}</td>`;
