@@ -54,6 +54,8 @@ class FakeVehicle:
                        "bias_time_constant_s": 300.0, "surge_speed_m_s": 0.8, "position_sigma_growth": 0.1}
         self.motor_tests: list[dict] = []
         self._motor_test: dict | None = None  # the running stand-in test, until it ends
+        self.status_extra: dict = {}  # more pilot/status fields (reason, distance_to_waypoint_m)
+        self.state_extra: dict = {}  # estimator/state fields to override (position_sigma_m)
         self._stop = threading.Event()
         self._declared = []
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -192,7 +194,7 @@ class FakeVehicle:
                 "yaw_rad": a + math.pi / 2, "x_m": 4 * math.sin(a), "y_m": 4 - 4 * math.cos(a),
                 "z_m": 1.5 + 0.5 * math.sin(a), "roll_unfiltered_rad": 0.05 * math.sin(3 * a) + 0.01,
                 "pitch_unfiltered_rad": 0.03 * math.cos(2 * a) - 0.01, "yaw_unfiltered_rad": a + 1.6,
-                "position_sigma_m": 0.3 + 0.05 * (t - t0), "calibrated": True}))
+                "position_sigma_m": 0.3 + 0.05 * (t - t0), "calibrated": True, **self.state_extra}))
             thrusters = self._motor_test_samples(t)
             if i % 2 == 0:
                 s.put(k.sim_truth, pack({"t": t, "seq": i, "roll_rad": 0, "pitch_rad": 0, "yaw_rad": a + 1.57,
@@ -204,6 +206,7 @@ class FakeVehicle:
                     "t": t, "seq": i, "mode": self.mode, "mission_name": self.mission["name"],
                     "waypoint_index": 0, "waypoints_total": len(self.mission["waypoints"]),
                     "mission_complete": False, "depth_setpoint_m": 2.0, "state_stale": False,
+                    **self.status_extra,
                     **({"motor_test": {k: v for k, v in self.motor_tests[-1].items() if k != "end_s"}}
                        if self.motor_tests else {})}))
                 s.put(k.icb, pack({"t": t, "seq": i, "heading_deg": 90.0, "depth_raw": 100, "depth_m": 1.5,

@@ -10,6 +10,8 @@ import { TrackerPanel } from "./tracker.js";
 import { MotorTestPanel } from "./motortest.js";
 import { ControlPanel } from "./control.js";
 import { RecordingPanel } from "./recording.js";
+import { renderProgress } from "./progress.js";
+import { PositionFix } from "./uncertainty.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
@@ -22,7 +24,8 @@ const state = {
 };
 const vehicle = () => state.vehicle;
 
-const map = new NavMap($("map"), (x, y) => editor.prompt(x, y));
+const map = new NavMap($("map"), (x, y) => { if (!fix.takeClick(x, y)) editor.prompt(x, y); });
+const fix = new PositionFix(map, vehicle);
 const tracker = new TrackerPanel($("tracker-panel"));
 const editor = new MissionEditor(map, vehicle);
 const plots = {
@@ -106,6 +109,7 @@ function onPilot(p) {
   pill.title = p.reason || "";
   for (const b of document.querySelectorAll("button[data-mode]")) b.classList.toggle("active", b.dataset.mode === p.mode);
   if (map.mission.length !== p.waypoints_total) editor.loadCurrent(true);
+  renderProgress(p, state.latest["estimator/state"], map.mission);
   dirtyGauges = true;
 }
 

@@ -3,6 +3,8 @@
 // (heading arrow, trail, 1-sigma position circle), the true track from sim/truth and the
 // overhead tracker's track (tracker/position) beside the estimate.
 
+import { SIGMA_COLOURS, sigmaLevel, trackSpacing } from "./uncertainty.js";
+
 const TRAIL_MAX = 2000;
 
 export class NavMap {
@@ -16,6 +18,7 @@ export class NavMap {
     this.mission = []; // the pilot's current mission
     this.draft = []; // waypoints being edited or previewed
     this.waypointIndex = -1;
+    this.handles = false; // draw the + insert handles at the middle of the draft's legs (editor.js)
     this.est = null; // {x, y, yaw, sigma}
     this.truth = null;
     this.trail = [];
@@ -202,15 +205,36 @@ export class NavMap {
       // mission labels above the point, draft labels below, so both read when they coincide
       c.fillText(`${i}${isMission ? "" : "'"} ${wp.z_m.toFixed(1)}m`, s.u + 6, isMission ? s.v - 6 : s.v + 16);
     });
+    if (!isMission && this.handles) this._insertHandles(wps, color);
+  }
+
+  _insertHandles(wps, color) {
+    const c = this.ctx;
+    for (let i = 0; i + 1 < wps.length; i += 1) {
+      const s = this.toScreen({ x: (wps[i].x_m + wps[i + 1].x_m) / 2, y: (wps[i].y_m + wps[i + 1].y_m) / 2 });
+      c.fillStyle = "#fff"; c.strokeStyle = color; c.lineWidth = 1.5;
+      c.fillRect(s.u - 5, s.v - 5, 10, 10); c.strokeRect(s.u - 5, s.v - 5, 10, 10);
+      c.beginPath(); c.moveTo(s.u - 3, s.v); c.lineTo(s.u + 3, s.v); c.moveTo(s.u, s.v - 3); c.lineTo(s.u, s.v + 3); c.stroke();
+    }
   }
 
   _rov(x, y, yaw, color, sigma) {
     const c = this.ctx, s = this.toScreen({ x, y });
     if (sigma !== null && sigma !== undefined && Number.isFinite(sigma) && sigma > 0) {
-      c.strokeStyle = color; c.lineWidth = 1.5; c.setLineDash([3, 3]);
-      c.fillStyle = "rgba(192, 80, 0, 0.08)";
-      c.beginPath(); c.arc(s.u, s.v, sigma * this.scale, 0, 2 * Math.PI); c.fill(); c.stroke();
+      // coloured against the mission's track spacing; a ring only once it outgrows the view,
+      // so a large sigma never tints the whole map (uncertainty.js)
+      const spacing = trackSpacing(this.mission.length ? this.mission : this.draft);
+      const level = sigmaLevel(sigma, spacing), ring = SIGMA_COLOURS[level], r = sigma * this.scale;
+      this.canvas.dataset.sigmaLevel = level;
+      c.strokeStyle = ring; c.lineWidth = 2.5; c.setLineDash([6, 4]);
+      c.beginPath(); c.arc(s.u, s.v, r, 0, 2 * Math.PI);
+      if (r < 0.25 * Math.min(this.canvas.width, this.canvas.height)) {
+        c.fillStyle = `${ring}1a`; c.fill();
+      }
+      c.stroke();
       c.setLineDash([]);
+      c.fillStyle = ring; c.font = "bold 12px system-ui";
+      c.fillText(`σ ${sigma.toFixed(1)} m${Number.isFinite(spacing) ? ` / spacing ${spacing.toFixed(1)} m` : ""}`, s.u + 12, s.v + 22);
     }
     // yaw 0 = north (screen up), positive clockwise: screen angle = yaw
     c.save(); c.translate(s.u, s.v); c.rotate(yaw);

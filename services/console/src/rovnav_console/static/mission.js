@@ -1,7 +1,9 @@
 // Mission editing: waypoints by clicking the map (with a depth prompt), the waypoint table,
 // pattern previews from the pilot's `pattern` RPC (upload false), sending, and mission files.
+// Dragging, inserting, cell editing and undo/redo are in editor.js.
 
 import { notice, number, postJson, rpc } from "./api.js";
+import { DraftHistory, MapEditing, checkWaypoint, editableCell } from "./editor.js";
 
 const $ = (id) => document.getElementById(id);
 const MAX_DEPTH_M = 58.5, MAX_RADIUS_M = 50;
@@ -13,17 +15,37 @@ export class MissionEditor {
     this.draft = [];
     this.preview = null; // waypoints of the last pattern preview
     this._pending = null;
+    this.history = new DraftHistory();
+    this.previewing = false; // the map shows a pattern preview, not the draft
     this._wire();
+    new MapEditing(map, this);
     this.render();
   }
+
+  // Every change of the draft comes here: one undo step.
+  changed(label = "") {
+    this.history.record(this.draft);
+    this.render();
+    if (label) $("btn-undo").title = `undo: ${label}`;
+  }
+  undo() { this.draft = this.history.undo(); this.render(); }
+  redo() { this.draft = this.history.redo(); this.render(); }
 
   _wire() {
     $("depth-form").addEventListener("submit", (e) => { e.preventDefault(); this._acceptPrompt(); });
     $("depth-cancel").addEventListener("click", () => this._closePrompt());
     $("depth-prompt").addEventListener("keydown", (e) => { if (e.key === "Escape") this._closePrompt(); });
     $("btn-send").addEventListener("click", () => this.send());
-    $("btn-undo").addEventListener("click", () => { this.draft.pop(); this.render(); });
-    $("btn-clear").addEventListener("click", () => { this.draft = []; this.preview = null; this.render(); });
+    $("btn-undo").addEventListener("click", () => this.undo());
+    $("btn-redo").addEventListener("click", () => this.redo());
+    document.addEventListener("keydown", (e) => {
+      const t = e.target;
+      if (!(e.ctrlKey || e.metaKey) || t.isContentEditable || ["INPUT", "SELECT", "TEXTAREA"].includes(t.tagName)) return;
+      const k = e.key.toLowerCase();
+      if (k === "z" && !e.shiftKey) { e.preventDefault(); this.undo(); }
+      else if (k === "y" || (k === "z" && e.shiftKey)) { e.preventDefault(); this.redo(); }
+    });
+    $("btn-clear").addEventListener("click", () => { this.draft = []; this.preview = null; this.changed("clear"); });
     $("btn-load-current").addEventListener("click", () => this.loadCurrent());
     $("btn-save-json").addEventListener("click", () => this.save("json"));
     $("btn-save-toml").addEventListener("click", () => this.save("toml"));
@@ -53,22 +75,43 @@ export class MissionEditor {
     } catch (err) { notice(err.message, "error"); return; }
     this.draft.push({ x_m: this._pending.x, y_m: this._pending.y, z_m: z, radius_m: r });
     this._closePrompt();
-    this.render();
+    this.changed(`waypoint ${this.draft.length - 1} added`);
   }
 
   render() {
+    this.previewing = false;
+    this.map.handles = true;
     this.map.draft = this.draft;
     this.map.dirty = true;
+    $("btn-undo").disabled = !this.history.canUndo;
+    $("btn-redo").disabled = !this.history.canRedo;
     const body = $("waypoints").querySelector("tbody");
     body.replaceChildren();
     this.draft.forEach((wp, i) => {
       const tr = document.createElement("tr");
-      for (const v of [i, wp.x_m.toFixed(1), wp.y_m.toFixed(1), wp.z_m.toFixed(1), wp.radius_m.toFixed(1)]) {
-        const td = document.createElement("td"); td.textContent = v; tr.append(td);
+      const num = document.createElement("td"); num.textContent = String(i); tr.append(num);
+      for (const f of ["x_m", "y_m", "z_m", "radius_m"]) {
+        const td = document.createElement("td");
+        td.textContent = wp[f].toFixed(1);
+        editableCell(td, this, i, f);
+        tr.append(td);
       }
-      const td = document.createElement("td"), del = document.createElement("button");
-      del.type = "button"; del.textContent = "×"; del.title = "delete waypoint";
-      del.addEventListener("click", () => { this.draft.splice(i, 1); this.render(); });
+      const td = document.createElement("td");
+      if (i + 1 < this.draft.length) {
+        const ins = document.createElement("button");
+        ins.type = "button"; ins.textContent = "+"; ins.title = `insert a waypoint between ${i} and ${i + 1}`;
+        ins.className = "insert";
+        ins.addEventListener("click", () => {
+          const a = this.draft[i], b = this.draft[i + 1];
+          this.draft.splice(i + 1, 0, { x_m: (a.x_m + b.x_m) / 2, y_m: (a.y_m + b.y_m) / 2,
+            z_m: (a.z_m + b.z_m) / 2, radius_m: Math.min(a.radius_m, b.radius_m) });
+          this.changed(`waypoint ${i + 1} inserted`);
+        });
+        td.append(ins);
+      }
+      const del = document.createElement("button");
+      del.type = "button"; del.textContent = "×"; del.title = "delete waypoint"; del.className = "delete";
+      del.addEventListener("click", () => { this.draft.splice(i, 1); this.changed(`waypoint ${i} deleted`); });
       td.append(del); tr.append(td); body.append(tr);
     });
   }
@@ -77,6 +120,7 @@ export class MissionEditor {
 
   async send() {
     if (!this.draft.length) { notice("the mission has no waypoints: click the map to add some", "error"); return; }
+    try { this.draft.forEach((wp, i) => checkWaypoint(i, wp)); } catch (err) { notice(err.message, "error"); return; }
     try {
       const reply = await rpc("pilot", "mission", this.mission(), { vehicle: this.vehicle(), quiet: true });
       notice(`mission "${reply.name}" sent: ${reply.waypoints_total} waypoints`, "ok");
@@ -94,7 +138,7 @@ export class MissionEditor {
       if (!quiet) {
         this.draft = this.map.mission.map((w) => ({ ...w }));
         if (reply.name) $("mission-name").value = reply.name;
-        this.render();
+        this.changed("load current");
         notice(`loaded the pilot's mission "${reply.name}" (${this.draft.length} waypoints)`, "ok");
       }
     } catch { /* shown */ } finally { this._loading = false; }
@@ -132,6 +176,8 @@ export class MissionEditor {
       const reply = await rpc("pilot", "pattern", req, { vehicle: this.vehicle(), quiet: true });
       this.preview = reply.waypoints || [];
       this.map.draft = this.preview;
+      this.previewing = true;
+      this.map.handles = false;
       this.map.dirty = true;
       this.map.fit();
       this.previewName = reply.name;
@@ -143,7 +189,7 @@ export class MissionEditor {
     this.draft = this.preview.map((w) => ({ x_m: w.x_m, y_m: w.y_m, z_m: w.z_m, radius_m: w.radius_m }));
     if (this.previewName) $("mission-name").value = this.previewName;
     this.preview = null;
-    this.render();
+    this.changed("use pattern");
   }
 
   // --- files -----------------------------------------------------------------------------
@@ -168,7 +214,7 @@ export class MissionEditor {
     if (!reply.ok) { notice(`${file.name}: ${reply.error}`, "error"); return; }
     this.draft = reply.mission.waypoints;
     $("mission-name").value = reply.mission.name;
-    this.render();
+    this.changed(`load ${file.name}`);
     this.map.fit();
     notice(`loaded ${file.name}: ${this.draft.length} waypoints (not sent yet)`, "ok");
   }
