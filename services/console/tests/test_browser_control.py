@@ -42,7 +42,8 @@ def test_take_control_handover_is_announced_and_only_the_holder_commands(console
             b.click("#btn-take")
             _holder_is(b, "you")
             _holder_is(a, "other")
-            a.wait_for_function("document.getElementById('control-banner').textContent.includes('taken from you')")
+            a.wait_for_function(
+                "document.getElementById('control-banner').textContent.includes('taken from you')")
             assert a.get_attribute("#control-banner", "class") == "banner error"
             watcher.wait_for_function(
                 "document.getElementById('control-banner').textContent.includes('passed from')")

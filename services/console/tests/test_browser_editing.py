@@ -73,7 +73,8 @@ def test_drag_insert_edit_undo_redo_then_send(page, fake_vehicle):
     page.keyboard.press("Control+A")
     page.keyboard.type("70")
     page.keyboard.press("Enter")
-    page.wait_for_function("document.getElementById('notice').textContent.includes('z_m must be between 0 and 58.5 m')")
+    page.wait_for_function(
+        "document.getElementById('notice').textContent.includes('z_m must be between 0 and 58.5 m')")
     assert "invalid" in z.get_attribute("class")
     z.click()
     page.keyboard.press("Control+A")
@@ -115,7 +116,8 @@ def test_cell_rules_are_the_pilots(page):
 
     got = page.evaluate("""async (cases) => {
         const { checkWaypoint } = await import('/static/editor.js');
-        return cases.map((wp, i) => { try { checkWaypoint(i, wp); return ''; } catch (e) { return e.message; } });
+        return cases.map((wp, i) => {
+            try { checkWaypoint(i, wp); return ''; } catch (e) { return e.message; } });
     }""", CASES)
     for i, (case, message) in enumerate(zip(CASES, got)):
         try:
@@ -150,11 +152,11 @@ def test_sigma_against_track_spacing_and_fix_position_here(page, fake_vehicle, s
             fixes.append(req)
         return {}
 
-    q = rpc.serve(session_factory(), VehicleKeys("videoray").rpc("estimator", "position"), on_position)
+    key = VehicleKeys("videoray").rpc("estimator", "position")
+    q = rpc.serve(session_factory(), key, on_position)
     try:
         fake_vehicle.on_mission({"name": "mower", "waypoints": [
-            {"x_m": 0, "y_m": 0, "z_m": 1, "radius_m": 0.5}, {"x_m": 20, "y_m": 0, "z_m": 1, "radius_m": 0.5},
-            {"x_m": 20, "y_m": 2, "z_m": 1, "radius_m": 0.5}, {"x_m": 0, "y_m": 2, "z_m": 1, "radius_m": 0.5}]})
+            {"x_m": x, "y_m": y, "z_m": 1, "radius_m": 0.5} for x, y in ((0, 0), (20, 0), (20, 2), (0, 2))]})
         fake_vehicle.state_extra = {"position_sigma_m": 0.3}  # spacing 2 m: well within
         page.wait_for_function("document.getElementById('map').dataset.sigmaLevel === 'good'")
         fake_vehicle.state_extra = {"position_sigma_m": 0.8}

@@ -38,11 +38,13 @@ def test_apply_q_diag_with_the_values_read_back(console, estimator_params):
         try:
             log_in(page)
             page.click("#btn-params-read")
-            page.wait_for_function("document.getElementById('p-position_sigma_growth').value.includes(',')")
+            page.wait_for_function(
+                "document.getElementById('p-position_sigma_growth').value.includes(',')")
             assert page.input_value("#p-position_sigma_growth") == "0.2, 0.05"
             page.fill("#p-q_diag", "0.0002")
             page.click("#params-form button[type=submit]")
-            page.wait_for_function("document.getElementById('notice').textContent.includes('estimator params')")
+            page.wait_for_function(
+                "document.getElementById('notice').textContent.includes('estimator params')")
             notice = page.text_content("#notice")
             assert page.get_attribute("#notice", "class") == "ok", notice
             params = estimator_params.estimator.params
