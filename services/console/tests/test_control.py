@@ -15,7 +15,7 @@ from rovnav.messages import ConsoleControl
 from rovnav.testing import free_port, wait_for
 from rovnav_console.control import ControlBoard
 
-from conftest import PASSWORD
+PASSWORD = "test-operator-pw"  # the console fixture's (conftest.py)
 
 
 class Clock:

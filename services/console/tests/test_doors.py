@@ -22,7 +22,7 @@ from rovnav_console.auth import OperatorAuth
 from rovnav_console.bridge import Bridge
 from rovnav_console.server import BackgroundServer
 
-from conftest import PASSWORD
+PASSWORD = "test-operator-pw"  # the console fixture's (conftest.py)
 
 
 def _login(c: httpx.Client) -> None:
@@ -113,9 +113,9 @@ def test_wrong_passwords_lock_out_their_sender_only(console):
     with stranger, httpx.Client(base_url=url, timeout=10) as operator:
         for _ in range(5):
             assert stranger.post("/api/login", json={"password": "guess"}).status_code == 401
+        assert operator.post("/api/login", json={"password": PASSWORD}).status_code == 200
         r = stranger.post("/api/login", json={"password": PASSWORD})
         assert r.status_code == 429 and "127.0.0.2" in r.json()["error"]
-        assert operator.post("/api/login", json={"password": PASSWORD}).status_code == 200
 
 
 def test_slow_anonymous_reads_never_hold_up_an_operator(console, session_factory, served):
@@ -135,27 +135,35 @@ def test_slow_anonymous_reads_never_hold_up_an_operator(console, session_factory
             statuses: list[int] = []
             waits_s: list[float] = []
 
+            # one client, 60 connections: the anonymous readers come from one place
+            anon = httpx.Client(base_url=url, timeout=40, limits=httpx.Limits(max_connections=100))
+
             def read() -> None:
-                with httpx.Client(base_url=url, timeout=40) as anon:
-                    t0 = time.monotonic()
-                    statuses.append(anon.post("/api/rpc/tracker/calibration?timeout_s=30").status_code)
-                    waits_s.append(time.monotonic() - t0)
+                t0 = time.monotonic()
+                statuses.append(anon.post("/api/rpc/tracker/calibration?timeout_s=30").status_code)
+                waits_s.append(time.monotonic() - t0)
 
             readers = [threading.Thread(target=read) for _ in range(60)]
             for t in readers:
                 t.start()
-            deadline = time.monotonic() + 10
-            while len(slow_rpcs.calls) < 4 and time.monotonic() < deadline:
+            # every reader is in: waiting at the service or already answered (refused as busy)
+            started = time.monotonic()
+            deadline = time.monotonic() + 15
+            while len(slow_rpcs.calls) + len(statuses) < 40 and time.monotonic() < deadline:
                 time.sleep(0.05)
-            assert len(slow_rpcs.calls) >= 4  # the readers are in
+            assert len(slow_rpcs.calls) + len(statuses) >= 40
+            time.sleep(0.3)
             t0 = time.monotonic()
             r = op.post("/api/rpc/pilot/mode", json={"mode": "hold"})
             took_s = time.monotonic() - t0
+            print(f"operator command behind 60 slow anonymous reads: {took_s:.3f} s "
+                  f"(readers in after {t0 - started:.1f} s)")
             assert r.status_code == 200 and r.json()["ok"]
             assert took_s < 2.0, f"operator command took {took_s:.2f} s behind anonymous reads"
             release.set()
             for t in readers:
                 t.join(timeout=40)
+            anon.close()
         # the readers were bounded: most refused at once as busy, the admitted ones cut off by
         # the anonymous time limit (504) instead of holding a thread for the 30 s they asked
         assert len(statuses) == 60
