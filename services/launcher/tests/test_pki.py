@@ -103,6 +103,16 @@ def test_only_operators_and_their_services_query_command_rpcs():
     assert "declare_queryable" not in _rules("bob", "viewer")
 
 
+def test_consoles_announce_control_and_their_instance_tokens_only():
+    console = acl.rules_for("console", "service")
+    assert any("put" in r["messages"] and "rov/*/console/control" in r["key_exprs"] for r in console)
+    instances = [r for r in console if acl.CONSOLE_INSTANCES in r["key_exprs"]]
+    assert len(instances) == 1 and "liveliness_token" in instances[0]["messages"]
+    for name, role in (("pilot", "service"), ("bob", "viewer"), ("alice", "operator")):
+        assert all(acl.CONSOLE_INSTANCES not in r["key_exprs"] for r in acl.rules_for(name, role))
+        assert all("console/control" not in k for k in _rules(name, role).get("put", []))
+
+
 def test_read_only_rpcs_exist_in_the_registry():
     names = {(r.service, r.name) for r in registry.RPCS}
     assert set(acl.READ_ONLY_RPCS) <= names

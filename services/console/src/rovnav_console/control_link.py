@@ -68,7 +68,7 @@ class ControlLink:
         self._declared.append(self.session.liveliness().declare_token(
             instance_key(self.vehicle, self.console_id)))
         self._declared.append(self.session.liveliness().declare_subscriber(
-            instance_key(self.vehicle), self._on_token, history=False))
+            instance_key(self.vehicle), self._on_token, history=True))
         self._thread.start()
         return self
 

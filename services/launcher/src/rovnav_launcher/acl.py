@@ -38,6 +38,9 @@ _ALL_MESSAGES = ("put", "delete", "declare_subscriber", "query", "declare_querya
 SAMPLES = f"{VEHICLE}/**"
 RPC_ALL = f"{VEHICLE}/@rpc/*/*"
 ALIVE_ALL = f"{VEHICLE}/@alive/*"
+# Each console process's own token, so the consoles of a vehicle know when a holder of control
+# has gone (console/control in docs/api.md).
+CONSOLE_INSTANCES = f"{VEHICLE}/@console/*"
 
 
 def published_keys(service: str) -> list[str]:
@@ -63,6 +66,9 @@ def rules_for(name: str, role: str) -> list[dict[str, Any]]:
         out.append(_rule(f"{name}:serve", ("declare_queryable", "reply"),
                          (f"{VEHICLE}/@rpc/{name}/*",)))
         out.append(_rule(f"{name}:alive", ("liveliness_token",), (f"{VEHICLE}/@alive/{name}",)))
+        if name == "console":
+            out.append(_rule(f"{name}:instances", ("liveliness_token", *_LIVELINESS_READ),
+                             (CONSOLE_INSTANCES,)))
     if role == "operator" or (role == "service" and name in OPERATOR_SERVICES):
         out.append(_rule(f"{name}:command", ("query",), (RPC_ALL,)))
         out.append(_rule(f"{name}:heartbeat", ("put",), OPERATOR_PUTS))
@@ -85,7 +91,8 @@ def access_control(idents: Iterable[Identity]) -> dict[str, Any]:
         policies.append({"id": ident.name, "rules": [r["id"] for r in own],
                          "subjects": [ident.name]})
     if members:
-        rules.append(_rule("deliver", _ALL_MESSAGES, (SAMPLES, RPC_ALL, ALIVE_ALL), ("egress",)))
+        rules.append(_rule("deliver", _ALL_MESSAGES, (SAMPLES, RPC_ALL, ALIVE_ALL, CONSOLE_INSTANCES),
+                           ("egress",)))
         policies.append({"id": "deliver", "rules": ["deliver"],
                          "subjects": [i.name for i in members]})
     return {"enabled": True, "default_permission": "deny", "rules": rules,
