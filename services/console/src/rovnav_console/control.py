@@ -29,6 +29,10 @@ STOP_COMMANDS: tuple[tuple[str, str, dict], ...] = (
 
 
 def is_stop(service: str, name: str, body: dict | None) -> bool:
+    """A command that only stops: IDLE, disarm, or neutral manual thrust (lights as they are)."""
+    if service == "pilot" and name == "manual" and isinstance(body, dict):
+        return set(body) <= {"surge", "yaw", "heave", "lights"} and \
+            all(body.get(k) == 0 and not isinstance(body.get(k), bool) for k in ("surge", "yaw", "heave"))
     return any(service == s and name == n and (body or {}) == b for s, n, b in STOP_COMMANDS)
 
 
