@@ -5,17 +5,19 @@ from __future__ import annotations
 
 import argparse
 import logging
+import sys
 import threading
 import time
 from pathlib import Path
 
-from rovnav.errors import ConfigError
+from rovnav.errors import ConfigError, MessageError
 from rovnav.keys import ALL_SAMPLES
 from rovnav.runner import Service, build_parser, run_program, run_service
 from rovnav.service import ServiceShell
 from rovnav.session import open_session, options_from
 from rovnav.signals import set_on_stop_signals
 from rovnav_recorder.recording import RecordingSwitch
+from rovnav_recorder.recover import recover
 from rovnav_recorder.shell import Recorder, replay
 
 log = logging.getLogger("rovnav.recorder")
@@ -72,7 +74,34 @@ SERVICE = Service("recorder", "Record rov/** samples into MCAP.", _record_argume
 
 
 def record_main(argv: list[str] | None = None, prog: str = "rovnav record") -> int:
+    args = list(argv) if argv is not None else None
+    if args is not None and "--recover" in args:
+        return recover_main(args, prog)
     return run_service(SERVICE, argv, prog=prog)
+
+
+def _recover_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--recover", metavar="FILE.mcap", required=True,
+                   help="rewrite a cut-off recording (e.g. after a crash) as a complete MCAP")
+    p.add_argument("--out", metavar="OUT.mcap", help="write there instead of over FILE")
+
+
+def recover_main(argv: list[str], prog: str = "rovnav record") -> int:
+    """``rovnav record --recover FILE [--out OUT]``: exit 0 recovered (or already complete),
+    1 nothing readable in FILE, 2 bad usage."""
+    parser = argparse.ArgumentParser(prog=f"{prog} --recover",
+                                     description="Rewrite a cut-off recording as complete MCAP.")
+    _recover_arguments(parser)
+    args = parser.parse_args(argv)
+    try:
+        result = recover(args.recover, args.out)
+    except (MessageError, OSError) as err:
+        print(f"{prog}: {err}", file=sys.stderr)
+        return 1
+    state = "was complete" if result.complete else f"was cut off ({result.problem})"
+    print(f"{args.out or args.recover}: {result.messages} messages on {result.channels} "
+          f"channels; the input {state}")
+    return 0
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -12,6 +12,7 @@ from typing import Callable
 import zenoh
 
 from rovnav_recorder.mcapfile import RecordingWriter, read_recording
+from rovnav_recorder.missionwatch import MissionWatch
 from rovnav_recorder.timing import ReplayClock
 
 log = logging.getLogger("rovnav.recorder")
@@ -30,6 +31,7 @@ class Recorder:
         self.skipped = 0
         self.errors = 0
         self._clock_ns = clock_ns
+        self.missions = MissionWatch(session, self.writer, clock_ns)
         self._sub = session.declare_subscriber(key, self._on_sample)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
@@ -39,7 +41,9 @@ class Recorder:
             self.skipped += 1
             return
         try:
-            self.writer.add(key, sample.payload.to_bytes(), received_ns)
+            payload = sample.payload.to_bytes()
+            self.writer.add(key, payload, received_ns)
+            self.missions.on_sample(key, payload)
         except Exception:  # noqa: BLE001 - a failing write must not kill Zenoh's thread
             self.errors += 1
             log.exception("cannot record a sample on %s", key)
