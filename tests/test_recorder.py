@@ -86,15 +86,18 @@ def test_record_replay_round_trip_keeps_keys_bytes_and_timing(session_factory, t
     span_s = (log_ns[-1] - log_ns[0]) / 1e9
     assert log_ns == sorted(log_ns) and span_s > 0  # receipt times: how far apart is wall time
 
-    # One channel per key, msgpack encoding, schemas named where rovnav defines the key.
+    # One channel per key, JSON encoding, schemas named where rovnav defines the key; a payload
+    # that is not msgpack is kept as base64 (rovnav.RawPayload).
     with open(path, "rb") as f:
         summary = make_reader(f).get_summary()
-    channels = {c.topic: c for c in summary.channels.values()}
+    channels = {c.topic: c for c in summary.channels.values() if not c.metadata}
     assert set(channels) == {STATE, THRUST, OTHER}
-    assert {c.message_encoding for c in channels.values()} == {"msgpack"}
+    derived = {c.topic for c in summary.channels.values() if c.metadata}
+    assert derived == {"rov/videoray/foxglove/pose", "rov/videoray/foxglove/tf"}
+    assert {c.message_encoding for c in channels.values()} == {"json"}
     schemas = {t: summary.schemas[c.schema_id].name for t, c in channels.items() if c.schema_id}
     assert schemas == {STATE: "rovnav.messages.EstimatorState",
-                       THRUST: "rovnav.messages.ThrusterDemand"}
+                       THRUST: "rovnav.messages.ThrusterDemand", OTHER: "rovnav.RawPayload"}
 
     for speed in (1.0, 2.0):
         got, replay_s = replay_into(session_factory, path, speed)
