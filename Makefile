@@ -5,7 +5,7 @@ VENV   ?= .venv
 BIN    := $(VENV)/bin
 PACKAGES := libs/rovnav services/sim services/gateway services/estimator services/pilot \
             services/video services/console services/recorder services/launcher services/dvl \
-            services/usbl services/mavlink services/tracker lab
+            services/usbl services/mavlink services/tracker services/foxglove lab
 STAMP  := $(VENV)/.bootstrapped
 SRC_DIRS := $(wildcard libs/*/src services/*/src lab/src)
 PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt

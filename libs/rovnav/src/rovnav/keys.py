@@ -16,7 +16,7 @@ ROOT = "rov"
 
 # Service names used in liveliness tokens and RPC keys.
 SERVICES = ("sim", "gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
-            "usbl", "mavlink", "tracker")
+            "usbl", "mavlink", "tracker", "foxglove")
 
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")
 

@@ -25,6 +25,7 @@ DVL_PORT = 7603
 UGPS_PORT = 7604
 OVERHEAD_PORT = 7605
 HTTP_PORT = 8080
+FOXGLOVE_PORT = 8765
 
 
 @dataclass(frozen=True)
@@ -65,6 +66,7 @@ class Target:
     overhead_port: int = OVERHEAD_PORT
     http_host: str = "127.0.0.1"
     http_port: int = HTTP_PORT
+    foxglove_port: int = FOXGLOVE_PORT
     serial_device: str = "/dev/ttyUSB0"
     video_source: str = "/dev/video0"
     can_interface: str = "slcan"
@@ -131,6 +133,11 @@ _CONSOLE = ServiceSpec(name="console", module="rovnav_console",
                        ports=("{http_port}",), published=("{http_port}",))
 _MAVLINK = ServiceSpec(name="mavlink", module="rovnav_mavlink",
                        args=("--endpoints", "{gcs_endpoint}"), depends_on=("pilot",))
+# The live Foxglove WebSocket bridge: optional (`rovnav run foxglove`, `rovnav up --only ...`).
+_FOXGLOVE = ServiceSpec(name="foxglove", module="rovnav_foxglove",
+                        args=("--host", "{http_host}", "--port", "{foxglove_port}"),
+                        ports=("{foxglove_port}",), published=("{foxglove_port}",),
+                        optional=True)
 _RECORDER = ServiceSpec(name="recorder", module="rovnav_recorder", args=("{record_file}",),
                         optional=True)
 
@@ -154,9 +161,9 @@ AIDING_SIM_ARGS = ("--set", "dvl_enabled=true", "--set", "usbl_enabled=true")
 
 SIMULATION: tuple[ServiceSpec, ...] = (_SIM, _GATEWAY_SIM, _ESTIMATOR, _PILOT, _VIDEO_SIM,
                                        _CONSOLE, _MAVLINK, _RECORDER, _DVL_SIM, _USBL_SIM,
-                                       _TRACKER_SIM)
+                                       _TRACKER_SIM, _FOXGLOVE)
 HARDWARE: tuple[ServiceSpec, ...] = (_GATEWAY_HW, _ESTIMATOR, _PILOT, _VIDEO_HW, _CONSOLE,
-                                     _MAVLINK, _RECORDER)
+                                     _MAVLINK, _RECORDER, _FOXGLOVE)
 
 # `rovnav run gateway` is friendlier than the liveliness name.
 # the gateway's earlier service name, still accepted on the command line

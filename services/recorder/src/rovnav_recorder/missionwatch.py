@@ -6,15 +6,13 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import Callable
+from typing import Callable, Protocol
 
 import zenoh
 
 from rovnav.errors import LinkError, MessageError
 from rovnav.messages import unpack
 from rovnav.rpc import call
-
-from rovnav_recorder.mcapfile import RecordingWriter
 
 log = logging.getLogger("rovnav.recorder")
 STATUS_SUFFIX = "pilot/status"
@@ -34,8 +32,12 @@ def mission_identity(payload: bytes) -> tuple[str, int] | None:
     return name, total
 
 
+class MissionSink(Protocol):
+    def add_mission(self, vehicle: str, mission: dict, log_time_ns: int) -> bool: ...
+
+
 class MissionWatch:
-    def __init__(self, session: zenoh.Session, writer: RecordingWriter,
+    def __init__(self, session: zenoh.Session, writer: MissionSink,
                  clock_ns: Callable[[], int], timeout_s: float = 3.0):
         self._session = session
         self._writer = writer

@@ -1,0 +1,3 @@
+from rovnav_foxglove.main import main
+
+raise SystemExit(main())

@@ -1,0 +1,87 @@
+"""Samples from Zenoh onto Foxglove SDK channels: the same JSON channels, schemas and derived
+well-known messages as a recording (:mod:`rovnav_recorder.layout`), served live by the
+SDK's WebSocket server (subprotocol ``foxglove.websocket.v1``), so Foxglove Studio or Lichtblick
+connect with "Foxglove WebSocket" to ``ws://HOST:8765``."""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from typing import Callable
+
+import foxglove
+import zenoh
+
+from rovnav_recorder import layout
+from rovnav_recorder.missionwatch import MissionWatch
+
+log = logging.getLogger("rovnav.foxglove")
+
+
+class Bridge:
+    """Subscribes ``key`` and logs every sample to ``context``'s channels (one per topic and
+    schema, made on first use). Thread-safe: Zenoh calls from several threads."""
+
+    def __init__(self, session: zenoh.Session, context: foxglove.Context, key: str = "rov/**",
+                 clock_ns: Callable[[], int] = time.time_ns):
+        self._context = context
+        self._clock_ns = clock_ns
+        self._channels: dict[tuple[str, str | None], foxglove.Channel] = {}
+        self._lock = threading.Lock()
+        self.samples = 0
+        self.errors = 0
+        self.missions = MissionWatch(session, self, clock_ns)
+        self._sub = session.declare_subscriber(key, self._on_sample)
+
+    def _channel(self, entry: layout.Entry) -> foxglove.Channel:
+        ident = (entry.topic, entry.schema)
+        with self._lock:
+            channel = self._channels.get(ident)
+            if channel is None:
+                schema = None if entry.schema is None else foxglove.Schema(
+                    name=entry.schema, encoding="jsonschema",
+                    data=layout.schema_data(entry.schema))
+                channel = self._channels[ident] = foxglove.Channel(
+                    entry.topic, message_encoding=layout.JSON, schema=schema,
+                    context=self._context,
+                    metadata=dict(layout.DERIVED_META) if entry.derived else None)
+        return channel
+
+    def _log(self, entry: layout.Entry, log_time_ns: int) -> None:
+        self._channel(entry).log(entry.data, log_time=log_time_ns)
+
+    def _on_sample(self, sample: zenoh.Sample) -> None:
+        now_ns = self._clock_ns()
+        key = str(sample.key_expr)
+        if "/@" in key:
+            return
+        try:
+            payload = sample.payload.to_bytes()
+            for entry in layout.entries(key, payload, now_ns):
+                self._log(entry, now_ns)
+            self.samples += 1
+            self.missions.on_sample(key, payload)
+        except Exception:  # noqa: BLE001 - a failing sample must not kill Zenoh's thread
+            self.errors += 1
+            log.exception("cannot forward a sample on %s", key)
+
+    def add_mission(self, vehicle: str, mission: dict, log_time_ns: int) -> bool:
+        """The pilot's mission as a SceneUpdate (called by :class:`MissionWatch`)."""
+        entry = layout.mission_entry(vehicle, mission, log_time_ns)
+        if entry is None:
+            return False
+        self._log(entry, log_time_ns)
+        return True
+
+    @property
+    def topics(self) -> list[str]:
+        with self._lock:
+            return sorted({t for t, _ in self._channels})
+
+    def close(self) -> None:
+        self._sub.undeclare()
+        with self._lock:
+            channels, self._channels = list(self._channels.values()), {}
+        for channel in channels:
+            channel.close()
