@@ -37,9 +37,10 @@ RUN pip install \
       ./services/usbl \
       ./services/mavlink \
       ./services/tracker \
+      ./services/foxglove \
       ./services/launcher \
       ./lab \
-    && python -c "import rovnav, rovnav_launcher, rovnav_recorder, rovnav_dvl, rovnav_usbl, rovnav_mavlink, rovnav_tracker" \
+    && python -c "import rovnav, rovnav_launcher, rovnav_recorder, rovnav_dvl, rovnav_usbl, rovnav_mavlink, rovnav_tracker, rovnav_foxglove" \
     && python -c "from rovnav_sim.config import SimConfig; from rovnav_sim.world import World; \
 assert World(SimConfig()).step(0.1), 'the firmware sends nothing'"
 # The default vehicle file is where rovnav.vehicle looks for it (ROVNAV_VEHICLES_DIR above).
