@@ -157,9 +157,8 @@ def test_recover_rewrites_a_torn_file_with_a_summary(tmp_path):
     data = path.read_bytes()
     torn = tmp_path / "torn.mcap"
     torn.write_bytes(data[: len(data) * 3 // 5])  # cut inside the data section
-    with pytest.raises(Exception):  # noqa: B017 - an ordinary reader cannot open it
-        with open(torn, "rb") as f:
-            list(make_reader(f).iter_messages())
+    with pytest.raises(Exception), open(torn, "rb") as f:  # noqa: B017 - unreadable as it is
+        list(make_reader(f).iter_messages())
     result = recover(torn)
     assert not result.complete and 0 < result.messages < 40
     with open(torn, "rb") as f:

@@ -56,7 +56,9 @@ class RecordingWriter:
             raise ValueError(f"flush_period_s must be >= 0, got {flush_period_s!r}")
         self.path = Path(path)
         self._sink = CommittedFile(self.path, fsync=fsync)
-        self._writer = Writer(self._sink, chunk_size=CHUNK_SIZE, compression=_compression())
+        # CommittedFile has the write/tell/flush the Writer uses (not a whole IO)
+        self._writer = Writer(self._sink, chunk_size=CHUNK_SIZE,  # type: ignore[arg-type]
+                              compression=_compression())
         self._writer.start(profile=PROFILE, library="rovnav-recorder")
         self._sink.commit()  # a valid, empty MCAP from the start
         self._channels: dict[tuple[str, str | None], int] = {}

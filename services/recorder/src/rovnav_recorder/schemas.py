@@ -44,9 +44,10 @@ def _json_type(hint: typing.Any) -> dict:
         return {"type": "array", **({"items": _json_type(args[0])} if args else {})}
     if origin is dict or hint is dict:
         return {"type": "object"}
-    return {bool: {"type": "boolean"}, int: {"type": "integer"}, float: dict(_NUMBER),
-            str: {"type": "string"}, bytes: {"type": "string", "contentEncoding": "base64"},
-            }.get(hint, {})
+    scalars: dict[typing.Any, dict] = {
+        bool: {"type": "boolean"}, int: {"type": "integer"}, float: dict(_NUMBER),
+        str: {"type": "string"}, bytes: {"type": "string", "contentEncoding": "base64"}}
+    return scalars.get(hint, {})
 
 
 def schema_doc(cls: type) -> dict:
