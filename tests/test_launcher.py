@@ -325,11 +325,12 @@ def test_table_order_dependencies_and_selection():
         for dep in spec.depends_on:
             assert names.index(dep) < names.index(spec.name)
     assert "sim" not in [s.name for s in table.table(hardware=True)]
-    optional = {"recorder", "dvl", "usbl", "tracker"}
+    optional = {"recorder", "dvl", "usbl", "tracker", "foxglove"}
     assert [s.name for s in table.select(table.table())] == [n for n in names if n not in optional]
     assert [s.name for s in table.select(table.table(), aiding=True)] == [
-        n for n in names if n not in ("recorder", "tracker")]
+        n for n in names if n not in ("recorder", "tracker", "foxglove")]
     assert [s.name for s in table.select(table.table(), only=["dvl"])] == ["dvl"]
+    assert [s.name for s in table.select(table.table(), only=["foxglove"])] == ["foxglove"]
     assert [s.name for s in table.select(table.table(), without=["video", "gateway"])] == [
         "sim", "estimator", "pilot", "console", "mavlink"]
     with pytest.raises(ConfigError):
