@@ -4,6 +4,7 @@
     rovnav run SERVICE [args]                                          one service
     rovnav record FILE.mcap [--duration S] [--key rov/**]              rov/** samples to MCAP
     rovnav replay FILE.mcap [--speed X] [--loop]                       publish them again
+    rovnav replay-can FILE.asc|.log|.blf --report DIR                  rovnav_lab.replay_can
     rovnav mission run ...                                             rovnav_lab.mission
     rovnav navmodule ...                                               rovnav_gateway.navmodule_cli
     rovnav navmodule flash FILE.hex [--interface I --channel C]        firmware/tools/rovnav_flash.py
@@ -33,6 +34,7 @@ DELEGATED = {
     "record": ("rovnav_recorder.main", "record_main", "rovnav-recorder"),
     "replay": ("rovnav_recorder.main", "replay_main", "rovnav-recorder"),
     "mission": ("rovnav_lab.mission", "main", "rovnav-lab"),
+    "replay-can": ("rovnav_lab.replay_can", "main", "rovnav-lab"),
     "lab": ("rovnav_lab.lab_cli", "main", "rovnav-lab"),
     "navmodule": ("rovnav_gateway.navmodule_cli", "main", "rovnav-gateway"),
     "tracker": ("rovnav_tracker.cli", "main", "rovnav-tracker"),
@@ -46,6 +48,8 @@ HELP = {
     "record": "record rov/** samples into an MCAP file",
     "replay": "publish a recording again with its original timing",
     "mission": "lockstep mission runs (rovnav mission run ...)",
+    "replay-can": "a recorded CAN log (.asc/.log/.blf) through the gateway and estimator cores "
+                  "offline, with a mission run's report",
     "lab": "navigation experiments (rovnav lab montecarlo ...)",
     "navmodule": "commands to the navigation module through the gateway; "
                  "`navmodule flash FILE.hex` programs it over CAN",
@@ -187,8 +191,8 @@ def build_parser() -> argparse.ArgumentParser:
                                      epilog="`rovnav COMMAND --help` shows each command's options.")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
-    for name in ("run", "record", "replay", "mission", "lab", "navmodule", "thrusters", "compose",
-                 "pki", "router"):
+    for name in ("run", "record", "replay", "replay-can", "mission", "lab", "navmodule",
+                 "thrusters", "compose", "pki", "router"):
         sub.add_parser(name, help=HELP[name], add_help=False)
     return parser
 

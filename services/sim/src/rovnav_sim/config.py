@@ -32,6 +32,8 @@ class SimConfig:
     compass_noise: bool = param(True, help="OS4000-T 1.5 deg rms noise")
     compass_rate_hz: float = param(10.0, unit="Hz", min=1.0, max=40.0)
     pressure_noise: bool = param(True, help="pressure noise and speed-induced error")
+    navmodule_muted: bool = param(False, help="the navigation module off the CAN bus (sends and "
+                                  "hears nothing), so a replayed CAN log drives the gateway")
     navmodule_rate_hz: float = param(100.0, unit="Hz", min=1.0, max=905.0,
                                      help="master routine rate at boot")
     plant_dt_s: float = param(0.001, unit="s", min=1e-4, max=0.01, help="integration step")

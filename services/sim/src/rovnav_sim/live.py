@@ -66,9 +66,12 @@ class LiveSim:
         # its own stream: injecting faults never changes the world's noise
         self._fault_rng = random.Random(config.seed ^ 0xFA17)
         self._fault_lock = threading.Lock()
+        self.frames_muted = 0  # module frames not sent: navmodule_muted
 
     # --- from the server threads -----------------------------------------------------------
     def _on_can_frame(self, frame_id: int, data: bytes) -> None:
+        if self.config.navmodule_muted:
+            return  # off the bus; the frame still reached the other adapters
         with self.lock:
             self.world.can_receive(frame_id, data)
 
@@ -125,8 +128,11 @@ class LiveSim:
             aiding = self.world.poll_aiding()
             world_t, s = self.world.t, self.world.plant.s
             attitude = (s.roll_rad, s.pitch_rad, s.yaw_rad)
-        for _, frame_id, data in frames:
-            self.can.send_frame(frame_id, data)
+        if self.config.navmodule_muted:
+            self.frames_muted += len(frames)
+        else:
+            for _, frame_id, data in frames:
+                self.can.send_frame(frame_id, data)
         if self.dvl is not None or self.ugps is not None:
             self._send_aiding(aiding, world_t, attitude)
         if truth is not None and self._publish is not None:
