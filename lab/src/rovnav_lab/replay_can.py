@@ -92,7 +92,7 @@ def replay_log(path: Path, calibrate_s: float = 2.0,
         stop = getattr(reader, "stop", None)
         if callable(stop):
             stop()
-    cols = list(zip(*rows)) if rows else [[] for _ in COLUMNS]
+    cols: list = list(zip(*rows)) if rows else [[] for _ in COLUMNS]
     log = {name: np.asarray(col, dtype=float) for name, col in zip(COLUMNS, cols)}
     metrics = _metrics(log, path, frames, skipped, samples, states, t, calibration,
                        decoder.counters(), dict(estimator.dropped))
