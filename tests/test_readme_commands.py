@@ -39,5 +39,6 @@ def test_checked_in_compose_files_match_the_launcher():
 def test_help_lists_the_commands():
     r = run("--help")
     assert r.returncode == 0
-    for word in ("up", "run", "record", "replay", "mission", "navmodule", "thrusters", "compose"):
+    for word in ("up", "run", "record", "replay", "replay-can", "mission", "navmodule", "thrusters",
+                 "compose"):
         assert word in r.stdout

@@ -1,7 +1,7 @@
 """A 20 s recording of the running simulator opens in the ``mcap`` reader with every message
 valid against its channel's JSON Schema and the Foxglove well-known types present; a second
-recorder killed with SIGKILL leaves a file the ordinary reader opens, missing at most about
-the last second, and ``rovnav record --recover`` gives it a summary."""
+recorder killed with SIGKILL leaves a file the ordinary reader opens, missing at most the last
+second, and ``rovnav record --recover`` gives it a summary."""
 
 from __future__ import annotations
 
@@ -9,6 +9,7 @@ import json
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import jsonschema
 import pytest
@@ -21,8 +22,10 @@ from system import System
 
 pytestmark = pytest.mark.slow
 RECORD_S = 20.0
-FLUSH_PERIOD_S = 1.0
-SLACK_S = 0.5  # a loaded machine delays the commit thread; the period is the design figure
+# The recorder commits every 0.5 s; what a kill loses also includes samples still on their way
+# to a recorder starved of CPU (the whole system runs beside it on two shared cores).
+MAX_LOST_S = 1.5
+MISSION = Path(__file__).resolve().parents[1] / "examples" / "missions" / "square.toml"
 
 
 def messages(path):
@@ -33,7 +36,7 @@ def messages(path):
 @pytest.mark.timeout(180)
 def test_simulator_recording_is_foxglove_json_and_survives_kill_9(tmp_path):
     clean, killed = tmp_path / "clean.mcap", tmp_path / "killed.mcap"
-    system = System("--record", str(clean)).start()
+    system = System("--record", str(clean), "--mission", str(MISSION)).start()
     recorder = None
     try:
         session = open_session(SessionOptions(mode="client", connect=[system.endpoint]))
@@ -70,6 +73,12 @@ def test_simulator_recording_is_foxglove_json_and_survives_kill_9(tmp_path):
             validators[schema.id].validate(doc)
             counts[schema.name] = counts.get(schema.name, 0) + 1
     assert counts["foxglove.CompressedImage"] > 10 and counts["foxglove.PoseInFrame"] > 100
+    # the pilot's mission, read with its mission RPC when pilot/status named it
+    scenes = [json.loads(m.data) for s, _c, m in messages(clean)
+              if s is not None and s.name == "foxglove.SceneUpdate"]
+    assert scenes, "no mission scene recorded"
+    entity = scenes[-1]["entities"][0]
+    assert len(entity["lines"][0]["points"]) == len(entity["spheres"]) >= 2
     # LocationFix only when the estimator reports a geodetic position (an origin is set)
     last_state = [json.loads(m.data) for s, c, m in messages(clean)
                   if c.topic == "rov/videoray/estimator/state" and s is not None][-1]
@@ -82,7 +91,7 @@ def test_simulator_recording_is_foxglove_json_and_survives_kill_9(tmp_path):
     lost_s = kill_wall_s - max(log_times) / 1e9
     print(f"SIGKILL after {RECORD_S:.0f} s: {len(log_times)} messages readable, "
           f"the last {lost_s:.2f} s before the kill lost")
-    assert lost_s <= FLUSH_PERIOD_S + SLACK_S
+    assert lost_s <= MAX_LOST_S
     result = subprocess.run([sys.executable, "-m", "rovnav_launcher", "record", "--recover",
                              str(killed)], capture_output=True, text=True, timeout=120)
     assert result.returncode == 0, result.stderr

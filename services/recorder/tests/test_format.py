@@ -167,3 +167,41 @@ def test_recover_rewrites_a_torn_file_with_a_summary(tmp_path):
         assert [m.log_time for _s, _c, m in reader.iter_messages()] == \
             [1_000 + i for i in range(result.messages)]
     assert recover(torn).complete
+
+
+WRITER_SCRIPT = """
+import sys, time
+from rovnav.messages import pack
+from rovnav_recorder.mcapfile import RecordingWriter
+writer = RecordingWriter(sys.argv[1])
+print("ready", flush=True)
+i = 0
+while True:
+    writer.add("rov/videoray/estimator/state", pack({"t": time.time(), "seq": i}), time.time_ns())
+    i += 1
+    time.sleep(0.005)
+"""
+
+
+def test_a_writer_killed_with_sigkill_loses_at_most_the_last_second(tmp_path):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    path = tmp_path / "killed.mcap"
+    proc = subprocess.Popen([sys.executable, "-c", WRITER_SCRIPT, str(path)],
+                            stdout=subprocess.PIPE, text=True)
+    try:
+        assert proc.stdout.readline().strip() == "ready"
+        time.sleep(3.0)
+        killed_ns = time.time_ns()
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    with open(path, "rb") as f:  # the ordinary reader, on the file as the kill left it
+        log_times = [m.log_time for _s, _c, m in make_reader(f).iter_messages()]
+    lost_s = (killed_ns - max(log_times)) / 1e9
+    assert len(log_times) > 100 and lost_s <= 1.0, lost_s

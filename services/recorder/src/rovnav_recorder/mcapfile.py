@@ -3,7 +3,7 @@
 Channels and messages are :mod:`rovnav_recorder.layout`'s (JSON that Foxglove reads);
 ``log_time`` = ``publish_time`` is the receive time in ns since the epoch. Writing is
 crash-safe (:mod:`rovnav_recorder.crashsafe`): chunks are committed to disk every
-``flush_period_s`` (default 1 s), each commit leaving a complete file, so a recorder killed
+``flush_period_s`` (default 0.5 s), each commit leaving a complete file, so a recorder killed
 with SIGKILL loses at most that last period.
 """
 
@@ -25,7 +25,7 @@ from rovnav_recorder import layout
 from rovnav_recorder.crashsafe import CommittedFile
 
 PROFILE = "rovnav"
-FLUSH_PERIOD_S = 1.0
+FLUSH_PERIOD_S = 0.5  # a SIGKILL loses at most this (plus a late commit): under 1 s
 CHUNK_SIZE = 1024 * 1024  # a chunk also ends at every commit
 
 log = logging.getLogger("rovnav.recorder")
