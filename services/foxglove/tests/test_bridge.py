@@ -2,9 +2,10 @@
 ``websockets`` package, not the SDK) speaking the Foxglove WebSocket protocol: serverInfo,
 advertise, subscribe, binary message data (github.com/foxglove/ws-protocol, docs/spec.md).
 
-The client offers both subprotocol names: ``foxglove.websocket.v1`` (the spec's, which
-Lichtblick sends) and ``foxglove.sdk.v1`` (what foxglove-sdk >= 0.16 servers accept; same
-messages)."""
+With ``--protocol websocket.v1`` the client offers only the spec's subprotocol name
+``foxglove.websocket.v1`` (what Lichtblick sent before it learned the new name); with the
+default foxglove-sdk server it offers only ``foxglove.sdk.v1`` (the SDK refuses the old name).
+The messages are the same."""
 
 from __future__ import annotations
 
@@ -23,21 +24,22 @@ import websockets
 from rovnav.messages import EstimatorState, encode
 from rovnav.testing import free_port, listening, wait_for
 
-SUBPROTOCOLS = ["foxglove.websocket.v1", "foxglove.sdk.v1"]
+SUBPROTOCOL = {"sdk": "foxglove.sdk.v1", "websocket.v1": "foxglove.websocket.v1"}
 STATE = "rov/videoray/estimator/state"
+POSE = "rov/videoray/foxglove/pose"
 MESSAGE_DATA = 0x01  # server binary opcode
 
 
-async def subscribe_and_receive(url: str, topic: str, timeout_s: float = 20.0):
+async def subscribe_and_receive(url: str, subprotocol: str, topic: str, timeout_s: float = 20.0):
     """Connect, wait for the channel of ``topic`` to be advertised, subscribe, and return
     (the advertised channel, the first message's log time and payload)."""
     # proxy=None: a loopback server, whatever proxy the environment names
-    async with websockets.connect(url, subprotocols=SUBPROTOCOLS, proxy=None) as ws:
-        assert ws.subprotocol in SUBPROTOCOLS
+    async with websockets.connect(url, subprotocols=[subprotocol], proxy=None) as ws:
+        assert ws.subprotocol == subprotocol
         channels: dict[str, dict] = {}
         server_info = None
         deadline = time.monotonic() + timeout_s
-        while topic not in channels:
+        while topic not in channels or POSE not in channels:
             msg = json.loads(await asyncio.wait_for(ws.recv(), deadline - time.monotonic()))
             if msg["op"] == "serverInfo":
                 server_info = msg
@@ -56,10 +58,12 @@ async def subscribe_and_receive(url: str, topic: str, timeout_s: float = 20.0):
 
 
 @pytest.mark.timeout(90)
-def test_foxglove_client_subscribes_and_receives_a_state(zenoh_router, session_factory):
+@pytest.mark.parametrize("protocol", ["sdk", "websocket.v1"])
+def test_foxglove_client_subscribes_and_receives_a_state(zenoh_router, session_factory, protocol):
     port = free_port()
     proc = subprocess.Popen([sys.executable, "-m", "rovnav_foxglove", "--port", str(port),
-                             "--connect", zenoh_router], stdout=subprocess.PIPE,
+                             "--protocol", protocol, "--connect", zenoh_router],
+                            stdout=subprocess.PIPE,
                             stderr=subprocess.STDOUT, text=True)
     stop = threading.Event()
     try:
@@ -77,7 +81,7 @@ def test_foxglove_client_subscribes_and_receives_a_state(zenoh_router, session_f
 
         threading.Thread(target=publish, daemon=True).start()
         channels, log_time, payload = asyncio.run(
-            subscribe_and_receive(f"ws://127.0.0.1:{port}", STATE))
+            subscribe_and_receive(f"ws://127.0.0.1:{port}", SUBPROTOCOL[protocol], STATE))
     finally:
         stop.set()
         proc.terminate()
@@ -88,5 +92,5 @@ def test_foxglove_client_subscribes_and_receives_a_state(zenoh_router, session_f
     jsonschema.validate(doc, json.loads(state["schema"]))
     assert doc["x_m"] == 2.0 and doc["pitch_rad"] == 0.1
     assert abs(log_time / 1e9 - time.time()) < 60
-    pose = channels["rov/videoray/foxglove/pose"]
+    pose = channels[POSE]
     assert pose["schemaName"] == "foxglove.PoseInFrame"

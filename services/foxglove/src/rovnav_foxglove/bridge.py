@@ -1,16 +1,15 @@
-"""Samples from Zenoh onto Foxglove SDK channels: the same JSON channels, schemas and derived
-well-known messages as a recording (:mod:`rovnav_recorder.layout`), served live by the
-SDK's WebSocket server (subprotocol ``foxglove.websocket.v1``), so Foxglove Studio or Lichtblick
-connect with "Foxglove WebSocket" to ``ws://HOST:8765``."""
+"""Samples from Zenoh onto Foxglove WebSocket channels: the same JSON channels, schemas and
+derived well-known messages as a recording (:mod:`rovnav_recorder.layout`), served live by one
+of :mod:`rovnav_foxglove.servers`, so Foxglove or Lichtblick connect with "Foxglove WebSocket"
+to ``ws://HOST:8765``."""
 
 from __future__ import annotations
 
 import logging
 import threading
 import time
-from typing import Callable
+from typing import Any, Callable
 
-import foxglove
 import zenoh
 
 from rovnav_recorder import layout
@@ -20,36 +19,33 @@ log = logging.getLogger("rovnav.foxglove")
 
 
 class Bridge:
-    """Subscribes ``key`` and logs every sample to ``context``'s channels (one per topic and
-    schema, made on first use). Thread-safe: Zenoh calls from several threads."""
+    """Subscribes ``key`` and logs every sample to ``server``'s channels (one per topic and
+    schema, opened on first use). Thread-safe: Zenoh calls from several threads."""
 
-    def __init__(self, session: zenoh.Session, context: foxglove.Context, key: str = "rov/**",
+    def __init__(self, session: zenoh.Session, server: Any, key: str = "rov/**",
                  clock_ns: Callable[[], int] = time.time_ns):
-        self._context = context
+        self._server = server
         self._clock_ns = clock_ns
-        self._channels: dict[tuple[str, str | None], foxglove.Channel] = {}
+        self._channels: dict[tuple[str, str | None], Any] = {}
         self._lock = threading.Lock()
         self.samples = 0
         self.errors = 0
         self.missions = MissionWatch(session, self, clock_ns)
         self._sub = session.declare_subscriber(key, self._on_sample)
 
-    def _channel(self, entry: layout.Entry) -> foxglove.Channel:
+    def _channel(self, entry: layout.Entry) -> Any:
         ident = (entry.topic, entry.schema)
         with self._lock:
             channel = self._channels.get(ident)
             if channel is None:
-                schema = None if entry.schema is None else foxglove.Schema(
-                    name=entry.schema, encoding="jsonschema",
-                    data=layout.schema_data(entry.schema))
-                channel = self._channels[ident] = foxglove.Channel(
-                    entry.topic, message_encoding=layout.JSON, schema=schema,
-                    context=self._context,
-                    metadata=dict(layout.DERIVED_META) if entry.derived else None)
+                schema = None if entry.schema is None else layout.schema_data(entry.schema)
+                channel = self._channels[ident] = self._server.open_channel(
+                    entry.topic, entry.schema, schema,
+                    dict(layout.DERIVED_META) if entry.derived else {})
         return channel
 
     def _log(self, entry: layout.Entry, log_time_ns: int) -> None:
-        self._channel(entry).log(entry.data, log_time=log_time_ns)
+        self._server.log(self._channel(entry), entry.data, log_time_ns)
 
     def _on_sample(self, sample: zenoh.Sample) -> None:
         now_ns = self._clock_ns()
@@ -81,7 +77,3 @@ class Bridge:
 
     def close(self) -> None:
         self._sub.undeclare()
-        with self._lock:
-            channels, self._channels = list(self._channels.values()), {}
-        for channel in channels:
-            channel.close()

@@ -5,14 +5,13 @@ from __future__ import annotations
 import argparse
 import logging
 
-import foxglove
-
 from rovnav.errors import ConfigError
 from rovnav.keys import ALL_SAMPLES
 from rovnav.runner import Service, run_service
 from rovnav.service import ServiceShell
 
 from rovnav_foxglove.bridge import Bridge
+from rovnav_foxglove.servers import PROTOCOLS, start_server
 
 log = logging.getLogger("rovnav.foxglove")
 DEFAULT_PORT = 8765  # Foxglove's own default for a WebSocket connection
@@ -24,6 +23,10 @@ def _arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--port", type=int, default=DEFAULT_PORT,
                    help=f"WebSocket port (default {DEFAULT_PORT}; 0: any free port)")
     p.add_argument("--key", default=ALL_SAMPLES, help=f"key expression (default {ALL_SAMPLES})")
+    p.add_argument("--protocol", choices=PROTOCOLS, default="sdk",
+                   help="sdk: foxglove-sdk's server (subprotocol foxglove.sdk.v1, default); "
+                        "websocket.v1: foxglove-websocket's (foxglove.websocket.v1, for older "
+                        "Lichtblick releases)")
 
 
 def _configure(args: argparse.Namespace) -> argparse.Namespace:
@@ -33,13 +36,11 @@ def _configure(args: argparse.Namespace) -> argparse.Namespace:
 
 
 def _run(shell: ServiceShell, args: argparse.Namespace) -> None:
-    context = foxglove.Context()
-    server = foxglove.start_server(name="rovnav", host=args.host, port=args.port,
-                                   context=context)
-    bridge = Bridge(shell.session, context, args.key)
+    server = start_server(args.protocol, args.host, args.port)
+    bridge = Bridge(shell.session, server, args.key)
     shell.announce()
-    log.info("Foxglove WebSocket server on ws://%s:%d (foxglove.websocket.v1), %s",
-             args.host, server.port, args.key)
+    log.info("Foxglove WebSocket server on ws://%s:%d (%s), %s", args.host, server.port,
+             "foxglove.sdk.v1" if args.protocol == "sdk" else "foxglove.websocket.v1", args.key)
     try:
         shell.stop_event.wait()
     finally:
