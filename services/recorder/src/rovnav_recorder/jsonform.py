@@ -54,6 +54,8 @@ def _convert(value: Any, path: str, restore: dict, depth: int) -> Any:
         restore.setdefault("bytes", []).append(path)
         return base64.b64encode(bytes(value)).decode("ascii")
     if isinstance(value, (list, tuple)):
+        if all(type(v) is int or (type(v) is float and math.isfinite(v)) for v in value):
+            return list(value)  # the common case (vectors, covariances): nothing to convert
         return [_convert(v, f"{path}/{i}", restore, depth + 1) for i, v in enumerate(value)]
     if isinstance(value, dict):
         out = {}

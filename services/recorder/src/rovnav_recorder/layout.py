@@ -19,6 +19,7 @@ Recordings made before the JSON layout (``msgpack`` channels) are read as they a
 from __future__ import annotations
 
 import base64
+import functools
 import json
 from dataclasses import dataclass
 
@@ -64,6 +65,11 @@ def schema_data(name: str) -> bytes:
     raise KeyError(name)
 
 
+@functools.lru_cache(maxsize=4096)
+def _schema_class(key: str) -> type | None:
+    return schema_class(key)  # the registry matches patterns: once per key, not per sample
+
+
 def entries(key: str, payload: bytes, log_time_ns: int) -> list[Entry]:
     """The messages one sample on ``key`` is recorded as."""
     try:
@@ -72,7 +78,7 @@ def entries(key: str, payload: bytes, log_time_ns: int) -> list[Entry]:
     except (MessageError, NotJson):
         return [Entry(key, RAW_SCHEMA,
                       _dumps({"payload_base64": base64.b64encode(payload).decode("ascii")}))]
-    cls = schema_class(key)
+    cls = _schema_class(key)
     schema = None
     if cls is not None:
         try:
