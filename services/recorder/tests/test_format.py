@@ -205,3 +205,18 @@ def test_a_writer_killed_with_sigkill_loses_at_most_the_last_second(tmp_path):
         log_times = [m.log_time for _s, _c, m in make_reader(f).iter_messages()]
     lost_s = (killed_ns - max(log_times)) / 1e9
     assert len(log_times) > 100 and lost_s <= 1.0, lost_s
+
+
+def test_recover_command_exit_codes(tmp_path, capsys):
+    from rovnav_recorder.main import record_main
+
+    junk = tmp_path / "junk.mcap"
+    junk.write_bytes(b"\x00not mcap" * 50)
+    assert record_main(["--recover", str(junk)]) == 1
+    assert "junk.mcap" in capsys.readouterr().err
+    good = tmp_path / "good.mcap"
+    write(good, sample_set()[:2])
+    out = tmp_path / "out.mcap"
+    assert record_main(["--recover", str(good), "--out", str(out)]) == 0
+    assert "the input was complete" in capsys.readouterr().out
+    assert [s.payload for s in read_recording(out)] == [p for _k, p in sample_set()[:2]]
