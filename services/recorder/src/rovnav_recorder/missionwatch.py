@@ -1,11 +1,14 @@
 """The pilot's mission into the recording: when ``pilot/status`` names a new mission (name or
 waypoint count changed), ask the pilot's ``mission`` RPC for it (an empty request reads) and
-record it as a Foxglove SceneUpdate. The query runs on its own thread, never on Zenoh's."""
+record it as a Foxglove SceneUpdate. The query runs on its own thread, never on Zenoh's; one at
+a time per vehicle, and after a failure (no pilot, or an access control that lets this identity
+query only read-only RPCs) not again for ``retry_s``."""
 
 from __future__ import annotations
 
 import logging
 import threading
+import time
 from typing import Callable, Protocol
 
 import zenoh
@@ -38,8 +41,13 @@ class MissionSink(Protocol):
 
 class MissionWatch:
     def __init__(self, session: zenoh.Session, writer: MissionSink,
-                 clock_ns: Callable[[], int], timeout_s: float = 3.0):
+                 clock_ns: Callable[[], int], timeout_s: float = 3.0, retry_s: float = 30.0,
+                 monotonic: Callable[[], float] = time.monotonic):
         self._session = session
+        self._retry_s = retry_s
+        self._monotonic = monotonic
+        self._busy: set[str] = set()
+        self._failed_at: dict[str, float] = {}
         self._writer = writer
         self._clock_ns = clock_ns
         self._timeout_s = timeout_s
@@ -55,10 +63,15 @@ class MissionWatch:
         ident = mission_identity(payload)
         if ident is None or ident[1] == 0:
             return
+        vehicle = parts[1]
         with self._lock:
-            if self._seen.get(parts[1]) == ident:
+            if self._seen.get(vehicle) == ident or vehicle in self._busy:
                 return
-            self._seen[parts[1]] = ident
+            failed_at = self._failed_at.get(vehicle)
+            if failed_at is not None and self._monotonic() - failed_at < self._retry_s:
+                return
+            self._seen[vehicle] = ident
+            self._busy.add(vehicle)
         threading.Thread(target=self._fetch, args=(parts[1],), name="recorder-mission",
                          daemon=True).start()
 
@@ -68,9 +81,15 @@ class MissionWatch:
                          timeout_s=self._timeout_s)
         except (LinkError, zenoh.ZError) as err:
             self.failed += 1
-            log.warning("cannot read the mission of %s: %s", vehicle, err)
+            log.warning("cannot read the mission of %s (next try in %.0f s): %s", vehicle,
+                        self._retry_s, err)
             with self._lock:
-                self._seen.pop(vehicle, None)  # try again with the next status
+                self._seen.pop(vehicle, None)
+                self._failed_at[vehicle] = self._monotonic()
+                self._busy.discard(vehicle)
             return
+        with self._lock:
+            self._failed_at.pop(vehicle, None)
+            self._busy.discard(vehicle)
         if reply.get("ok", True) and self._writer.add_mission(vehicle, reply, self._clock_ns()):
             self.recorded += 1
