@@ -29,7 +29,8 @@ KEYS = VehicleKeys("videoray")
 def running(session_factory, zenoh_router):
     """An estimator wired on its own session; yields (client session, states list, service)."""
     shell = ServiceShell("estimator", SessionOptions(connect=[zenoh_router]), session=session_factory())
-    service = wire(shell, Estimator(EstimatorParams(align_window_s=0.1)))
+    # the synthetic samples start at t = 0, not at the wall clock: no clock gate here
+    service = wire(shell, Estimator(EstimatorParams(align_window_s=0.1)), max_clock_offset_s=None)
     client = session_factory()
     states: list[EstimatorState] = []
     sub = client.declare_subscriber(KEYS.estimator_state,

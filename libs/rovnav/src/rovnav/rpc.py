@@ -1,7 +1,10 @@
 """Request/reply over Zenoh queryables under ``rov/<v>/@rpc/<service>/<name>``.
 
 A request is a msgpack map (or a UTF-8 JSON object, for hand-written clients), or no payload at
-all (a read of the current value). The reply is always a map with ``ok``: ``{"ok": true, ...}``
+all (a read of the current value). Every request is bounded (:mod:`rovnav.bounds`: 64 KiB, no
+duplicate or non-string keys, bounded nesting) and, when the RPC declares one, checked against
+its schema (:mod:`rovnav.requests`: each field's type and range) before the handler runs; an
+empty request (no payload or ``{}``) is a read and reaches the handler as it came. The reply is always a map with ``ok``: ``{"ok": true, ...}``
 or ``{"ok": false, "error": "why"}``; it is encoded like the request (JSON for JSON). A handler
 raises :class:`rovnav.errors.RequestError` to refuse (its ``fields`` go into the error reply);
 any other exception becomes an ``internal error`` reply and is logged, so a caller never waits on
@@ -23,8 +26,10 @@ from typing import Any, Callable
 
 import zenoh
 
+from rovnav.bounds import loads_json, unpack_bounded
 from rovnav.errors import LinkError, MessageError, RequestError
 from rovnav.messages import pack, unpack
+from rovnav.requests import Record, validate
 
 log = logging.getLogger(__name__)
 
@@ -35,18 +40,11 @@ def parse_request(raw: bytes | None) -> tuple[dict | None, bool]:
     """Decode a request payload; returns ``(request, is_json)``."""
     if not raw:
         return None, False
-    if raw[:1] == b"{":
-        try:
-            value = json.loads(raw.decode("utf-8"))
-        except (UnicodeDecodeError, json.JSONDecodeError) as err:
-            raise RequestError(f"request is not valid JSON: {err}") from err
-        is_json = True
-    else:
-        try:
-            value = unpack(raw)
-        except MessageError as err:
-            raise RequestError(str(err)) from err
-        is_json = False
+    is_json = raw[:1] == b"{"
+    try:
+        value = loads_json(raw) if is_json else unpack_bounded(raw)
+    except MessageError as err:
+        raise RequestError(f"request refused: {err}") from err
     if not isinstance(value, dict):
         raise RequestError(f"request must be a map, got {type(value).__name__}")
     return value, is_json
@@ -64,11 +62,15 @@ def _json_default(value: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
 
 
-def handle(handler: Handler, raw: bytes | None) -> tuple[dict, bool]:
-    """Run one request through ``handler``; never raises."""
+def handle(handler: Handler, raw: bytes | None,
+           schema: Record | None = None) -> tuple[dict, bool]:
+    """Run one request through ``handler`` (after checking it against ``schema``, if any);
+    never raises."""
     is_json = raw is not None and raw[:1] == b"{"
     try:
         request, is_json = parse_request(raw)
+        if schema is not None and request:
+            validate(schema, request)
         result = handler(request) or {}
         reply = {"ok": True, **result}
     except RequestError as err:
@@ -82,8 +84,10 @@ def handle(handler: Handler, raw: bytes | None) -> tuple[dict, bool]:
 STOPPING_REPLY = {"ok": False, "error": "service is stopping"}
 
 
-def serve(session: zenoh.Session, key: str, handler: Handler, pool: Executor | None = None) -> Any:
+def serve(session: zenoh.Session, key: str, handler: Handler, pool: Executor | None = None,
+          schema: Record | None = None) -> Any:
     """Declare a queryable on ``key`` that answers with ``handler``; returns the queryable.
+    ``schema``: the request's declared fields (:func:`rovnav.requests.schema_for`).
 
     With ``pool`` the handler runs in it; a query that arrives after the pool was shut down is
     answered :data:`STOPPING_REPLY` without running the handler. Without ``pool`` the handler
@@ -91,7 +95,7 @@ def serve(session: zenoh.Session, key: str, handler: Handler, pool: Executor | N
 
     def answer(query: zenoh.Query, raw: bytes | None, body: dict | None = None) -> None:
         if body is None:
-            body, is_json = handle(handler, raw)
+            body, is_json = handle(handler, raw, schema)
         else:
             is_json = raw is not None and raw[:1] == b"{"
         try:

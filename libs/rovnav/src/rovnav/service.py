@@ -12,7 +12,9 @@ The token goes out after the RPCs are declared: a client that sees it can call t
 RPC handlers run in the shell's worker pool, so a handler may block (a calibration collects
 seconds of samples) without holding up Zenoh's callback thread and the queries behind it.
 Malformed samples are counted per key in ``shell.dropped`` and logged (rate-limited), never
-raised into Zenoh's callback thread. A rovnav service may publish and serve only what
+raised into Zenoh's callback thread. Every sample is bounded before it is decoded
+(:mod:`rovnav.bounds`: size, duplicate and non-string keys). Every RPC request is checked against its declared schema
+(:mod:`rovnav.requests`) before the handler runs. A rovnav service may publish and serve only what
 :mod:`rovnav.registry` declares for it (ValueError otherwise).
 """
 
@@ -27,16 +29,18 @@ from typing import Any, Callable, TypeVar
 
 import zenoh
 
-from rovnav import registry, rpc
+from rovnav import registry, requests, rpc
+from rovnav.bounds import MAX_PAYLOAD_BYTES, unpack_bounded
 from rovnav.errors import MessageError
 from rovnav.keys import VehicleKeys
-from rovnav.messages import decode, encode
+from rovnav.messages import VideoFrame, encode, from_dict
 from rovnav.session import SessionOptions, open_session
 from rovnav.signals import set_on_stop_signals
 
 T = TypeVar("T")
 
 RPC_WORKERS = 4  # concurrent RPC handlers per service; a fifth request queues
+MAX_FRAME_BYTES = 8 * 1024 * 1024  # a video frame (JPEG); every other sample: MAX_PAYLOAD_BYTES
 
 
 class Publisher:
@@ -109,12 +113,16 @@ class ServiceShell:
     def subscribe(self, key: str, cls: type[T] | None, callback: Callable[..., None]) -> Any:
         """Subscribe to ``key``; ``callback(msg, key)`` gets a decoded ``cls`` (or raw bytes
         when ``cls`` is None). Decode errors and callback errors are counted and logged."""
+        max_bytes = MAX_FRAME_BYTES if cls is VideoFrame or cls is None else MAX_PAYLOAD_BYTES
 
         def on_sample(sample: zenoh.Sample) -> None:
             key_str = str(sample.key_expr)
             try:
                 raw = sample.payload.to_bytes()
-                msg = raw if cls is None else decode(cls, raw)
+                if cls is None:
+                    msg: Any = raw
+                else:
+                    msg = from_dict(cls, unpack_bounded(raw, max_bytes))
             except MessageError as err:
                 self._count_drop(key_str, err)
                 return
@@ -128,14 +136,20 @@ class ServiceShell:
         self._declared.append(sub)
         return sub
 
-    def rpc(self, name: str, handler: rpc.Handler) -> Any:
+    def rpc(self, name: str, handler: rpc.Handler, config: type | None = None) -> Any:
         """Serve ``rov/<v>/@rpc/<service>/<name>``: ``handler`` runs in the shell's worker pool
-        and may block; the queryable is returned."""
+        and may block; the queryable is returned. Requests are checked against the RPC's schema
+        in :mod:`rovnav.requests` first; ``config`` is the settings class of a config RPC
+        (``requests.CONFIG_RPCS``), whose fields and ranges are its schema."""
         registry.check_rpc(self.name, name)
+        if (self.name, name) in requests.CONFIG_RPCS and config is None:
+            raise ValueError(f"{self.name}/{name} sets a config: pass its class as config=")
+        schema = requests.schema_for(self.name, name, config)
         if self._rpc_pool is None:
             self._rpc_pool = ThreadPoolExecutor(max_workers=RPC_WORKERS,
                                                 thread_name_prefix=f"{self.name}-rpc")
-        q = rpc.serve(self.session, self.keys.rpc(self.name, name), handler, self._rpc_pool)
+        q = rpc.serve(self.session, self.keys.rpc(self.name, name), handler, self._rpc_pool,
+                      schema)
         self._declared.append(q)
         return q
 

@@ -29,6 +29,7 @@ from rovnav.protocol.pressure import depth_m
 from rovnav_estimator.attitude import EskfAttitude, make_attitude
 from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
 from rovnav_estimator.deadreckoning import PositionTracker
+from rovnav_estimator.health import unhealthy_reason
 from rovnav_estimator.navfilter.tracker import ModelPositionTracker
 from rovnav_estimator.model import (GRAVITY_M_S2, input_matrix, measurement_matrix,
                                     rates_to_tangent, tilt_from_specific_force, transition_matrix)
@@ -59,6 +60,8 @@ class Estimator:
         self._eskf_yaw_rad = 0.0  # the ESKF's yaw, continuous (unwrapped)
         self._eskf_euler = (0.0, 0.0, 0.0)  # the ESKF's (roll, pitch, yaw) of the latest step
         self._last_state: EstimatorState | None = None
+        self.resets = 0  # re-alignments after a non-finite or diverged state
+        self.reset_reason = ""  # why the latest one happened: non_finite | diverged
 
     # --- inputs ------------------------------------------------------------------------------
     @property
@@ -85,7 +88,8 @@ class Estimator:
 
     def update(self, sample: NavModuleSample) -> EstimatorState:
         """Process one sample (``sample.t`` gives dT). A refused sample (non-finite IMU values,
-        time not increasing) is counted in :attr:`dropped` and the previous state returned."""
+        time not increasing) is counted in :attr:`dropped` and the previous state returned. A
+        step that leaves the state non-finite or diverged re-aligns the filter (:meth:`_realign`)."""
         t = float(sample.t)
         if not math.isfinite(t) or not sample_is_finite(sample):
             return self._refuse("non_finite", t)
@@ -101,8 +105,36 @@ class Estimator:
         else:
             self._filter_step(sample, dt_s)
         self._step_position(sample, t, dt_s)
-        self._last_state = self._snapshot(t)
+        previous, self._last_state = self._last_state, self._snapshot(t)
+        reason = unhealthy_reason(self._last_state)
+        if reason:
+            self._realign(reason, t, previous)
+            self._last_state = self._snapshot(t)
         return self._last_state
+
+    def _realign(self, reason: str, t: float, previous: EstimatorState | None) -> None:
+        """Drop a filter whose state went non-finite or diverged and coarse-align again on the
+        next ``align_window_s`` of samples, as at start-up (``aligned`` and ``calibrated`` false
+        until then). The position restarts at the last sound state's, as uncertain as it was."""
+        self.resets += 1
+        self.reset_reason = reason
+        self.calibrated = False
+        self.filter_ready = False
+        self._align_buffer = []
+        self.kf = KalmanFilter(dim_x=6, dim_z=3, dim_u=3)
+        self.attitude = make_attitude(self.params)
+        self._eskf_yaw_rad, self._eskf_euler = 0.0, (0.0, 0.0, 0.0)
+        self._compass_used = False
+        for name in ("_yaw_unfiltered_rad", "_roll_meas_rad", "_pitch_meas_rad", "_depth_m"):
+            if not math.isfinite(getattr(self, name)):
+                setattr(self, name, 0.0)
+        x_m, y_m, sigma_m = 0.0, 0.0, 0.0
+        if previous is not None and not unhealthy_reason(previous):
+            x_m, y_m, sigma_m = previous.x_m, previous.y_m, previous.position_sigma_m
+        self.position = PositionTracker()
+        self.position.fix(x_m, y_m, sigma_m)
+        self.nav = ModelPositionTracker(self.params)
+        self.nav.reset(t, x_m, y_m, sigma_m)
 
     # --- commands ----------------------------------------------------------------------------
     def calibrate(self, samples: list[NavModuleSample], reset_position: bool = True) -> dict:
@@ -368,7 +400,7 @@ class Estimator:
             accel_innovation_m_s2=list(innovations[0]), accel_innovation_var=list(innovations[1]),
             heading_innovation_rad=innovations[2], heading_innovation_var_rad2=innovations[3],
             aligned=self.filter_ready, compass_used=self._compass_used,
-            samples_dropped=self.samples_dropped,
+            samples_dropped=self.samples_dropped, resets=self.resets, reset_reason=self.reset_reason,
         )
 
 

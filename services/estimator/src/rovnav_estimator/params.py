@@ -20,19 +20,21 @@ from rovnav_estimator.navfilter.params import NavFilterParams
 
 @dataclass
 class EstimatorParams(NavFilterParams):
+    # Each value has a range (not just a type): an extreme Q (1e308) overflowed P and made every
+    # later state NaN. 1 rad^2 per step already means "trust no gyro at all".
     q_diag: list[float] = param(
-        [0.015] * 6, min=0.0,
+        [0.015] * 6, min=0.0, max=1.0,
         help="diagonal of the process noise Q per filter step, states "
              "[roll, b_roll, pitch, b_pitch, yaw, b_yaw] (rad^2, (rad/s)^2); thesis 5.4: 0.015")
     r_diag: list[float] = param(
-        [0.135, 0.135, 0.5], min=0.0,
+        [0.135, 0.135, 0.5], min=0.0, max=10.0,
         help="measurement noise R: accelerometer roll, accelerometer pitch, compass yaw (rad^2); "
              "thesis 5.4: 0.135, 0.135, 0.5; must be > 0")
     bias_time_constant_s: float = param(
         5.0, unit="s", min=1e-3, max=1e6,
         help="time constant T_i of the first-order Markov gyro bias model (thesis 5.4: 5 s)")
     p0_diag: list[float] = param(
-        [0.05, 1e-4, 0.05, 1e-4, 0.1, 1e-4], min=0.0,
+        [0.05, 1e-4, 0.05, 1e-4, 0.1, 1e-4], min=0.0, max=10.0,
         help="initial covariance P after alignment (rad^2, (rad/s)^2)")
     gyro_transform: str = param(
         "thesis", choices=("thesis", "euler"),
@@ -136,7 +138,7 @@ class EstimatorParams(NavFilterParams):
     tracker_min_confidence: float = param(
         0.5, min=0.0, max=1.0, help="tracker positions with a lower confidence are not used")
     position_sigma_growth: list[float] = param(
-        [0.2, 0.05], min=0.0,
+        [0.2, 0.05], min=0.0, max=10.0,
         help="[k_dist (m per m travelled), k_time (m/s)]: position 1-sigma = sqrt(sigma_fix^2 + "
              "(k_dist * distance)^2 + (k_time * time)^2) since the last fix")
     surface_pa: float = param(
@@ -152,13 +154,13 @@ class EstimatorParams(NavFilterParams):
         0.5, unit="s", min=1e-4, max=10.0,
         help="longest prediction step; a longer gap between samples is integrated as this long")
     calib_max_gyro_std_rad_s: float = param(
-        0.05, unit="rad/s", min=0.0,
+        0.05, unit="rad/s", min=0.0, max=1.0,
         help="calibration refuses if any gyro axis spreads more than this (vehicle moving)")
     calib_max_accel_std_m_s2: float = param(
-        0.5, unit="m/s^2", min=0.0,
+        0.5, unit="m/s^2", min=0.0, max=10.0,
         help="calibration refuses if any accelerometer axis spreads more than this")
     calib_max_gyro_mean_rad_s: float = param(
-        0.1, unit="rad/s", min=0.0,
+        0.1, unit="rad/s", min=0.0, max=1.0,
         help="calibration refuses a mean rate above this (turning steadily, not a bias)")
 
     def check(self) -> None:

@@ -7,11 +7,13 @@ docs/api.md. :func:`wire` declares its subscriptions, publisher and queryables o
 
 from __future__ import annotations
 
+import logging
 import math
 import threading
 import time
 from typing import Callable
 
+from rovnav.bounds import ClockGate
 from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, ThrusterDemand,
                              TrackerPosition,
@@ -19,10 +21,18 @@ from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, Thrus
 from rovnav.service import ServiceShell
 
 from rovnav_estimator.core import Estimator
+from rovnav_estimator.params import EstimatorParams
 from rovnav_estimator.feed import (CALIBRATE_MAX_S, CALIBRATE_MIN_S, GATEWAY_TIMEOUT_S,
                                    EstimatorFeed)
 
-__all__ = ["CALIBRATE_MAX_S", "CALIBRATE_MIN_S", "EstimatorService", "wire"]
+log = logging.getLogger("rovnav.estimator")
+
+__all__ = ["CALIBRATE_MAX_S", "CALIBRATE_MIN_S", "MAX_CLOCK_OFFSET_S", "EstimatorService", "wire"]
+
+# A navmodule sample stamped further than this from our wall clock is refused and counted
+# ("clock_offset"): one sample from the far future would otherwise stop every later one (the core
+# needs increasing time). Hosts must keep their clocks within this of each other (chrony/NTP).
+MAX_CLOCK_OFFSET_S = 2.0
 
 
 def _number(request: dict, name: str, default: float | None = None) -> float:
@@ -38,16 +48,21 @@ class EstimatorService:
     ``publish(state)`` is called for every accepted navmodule sample while running. Which
     thrusters the dead reckoning uses, and how calibration samples are collected, are the
     feed's rules (shared with the lab's lockstep runs); ``clock`` is the receipt clock.
+    ``max_clock_offset_s`` (None: off) gates navmodule samples on their ``t`` against ``wall()``.
     """
 
     def __init__(self, estimator: Estimator, publish: Callable[[EstimatorState], None],
                  gateway_timeout_s: float = GATEWAY_TIMEOUT_S,
-                 clock: Callable[[], float] = time.monotonic):
+                 clock: Callable[[], float] = time.monotonic,
+                 max_clock_offset_s: float | None = MAX_CLOCK_OFFSET_S,
+                 wall: Callable[[], float] = time.time):
         self.feed = EstimatorFeed(estimator, gateway_timeout_s)
         self.estimator = estimator
         self.publish = publish
         self.clock = clock
+        self.clock_gate = None if max_clock_offset_s is None else ClockGate(max_clock_offset_s, wall)
         self._lock = threading.Lock()
+        self._resets_logged = 0
 
     @property
     def running(self) -> bool:
@@ -55,9 +70,17 @@ class EstimatorService:
 
     # --- subscriptions -------------------------------------------------------------------
     def on_navmodule(self, sample: NavModuleSample, _key: str = "") -> None:
+        if self.clock_gate is not None and not self.clock_gate.accepts(sample.t):
+            with self._lock:
+                self.estimator.dropped["clock_offset"] += 1
+            return
         with self._lock:
             state = self.feed.on_navmodule(sample, self.clock())
         if state is not None:
+            if state.resets != self._resets_logged:
+                self._resets_logged = state.resets
+                log.warning("estimator state was %s: re-aligning (%d re-alignments so far)",
+                            state.reset_reason, state.resets)
             self.publish(state)
 
     def on_gateway_thrusters(self, msg: ThrustersWritten, _key: str = "") -> None:
@@ -130,10 +153,12 @@ class EstimatorService:
 
 
 def wire(shell: ServiceShell, estimator: Estimator,
-         gateway_timeout_s: float = GATEWAY_TIMEOUT_S) -> EstimatorService:
+         gateway_timeout_s: float = GATEWAY_TIMEOUT_S,
+         max_clock_offset_s: float | None = MAX_CLOCK_OFFSET_S) -> EstimatorService:
     """Declare the estimator's publisher, subscriptions and RPCs on ``shell``."""
     pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True)
-    service = EstimatorService(estimator, pub.put, gateway_timeout_s=gateway_timeout_s)
+    service = EstimatorService(estimator, pub.put, gateway_timeout_s=gateway_timeout_s,
+                               max_clock_offset_s=max_clock_offset_s)
     keys = shell.keys
     shell.subscribe(keys.navmodule, NavModuleSample, service.on_navmodule)
     shell.subscribe(keys.gateway_thrusters, ThrustersWritten, service.on_gateway_thrusters)
@@ -141,7 +166,7 @@ def wire(shell: ServiceShell, estimator: Estimator,
     shell.subscribe(keys.dvl_velocity, DvlVelocity, service.on_dvl)
     shell.subscribe(keys.usbl_fix, UsblFix, service.on_usbl)
     shell.subscribe(keys.tracker_position, TrackerPosition, service.on_tracker)
-    shell.rpc("params", service.handle_params)
+    shell.rpc("params", service.handle_params, config=EstimatorParams)
     shell.rpc("run", service.handle_run)
     shell.rpc("position", service.handle_position)
     shell.rpc("calibrate", lambda req: service.handle_calibrate(req, wait=shell.stop_event.wait))

@@ -14,6 +14,7 @@ from typing import Callable
 
 from rovnav.messages import EstimatorState
 from rovnav.service import ServiceShell
+from rovnav_pilot.control import Gains
 from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
 from rovnav_pilot.ticker import CONTROL_RATE_HZ, STATUS_RATE_HZ, PilotTicker, Tick
@@ -36,7 +37,7 @@ class PilotNode:
         self._status = shell.publisher(shell.keys.pilot_status)
         shell.subscribe(shell.keys.estimator_state, EstimatorState, self._on_state)
         for name, handler in PilotRpcs(pilot, self.lock, clock).handlers().items():
-            shell.rpc(name, handler)
+            shell.rpc(name, handler, config=Gains if name == "gains" else None)
 
     @property
     def steps(self) -> int:

@@ -46,13 +46,13 @@ class NavFilterParams:
     nav_tether_diameter_m: float = param(0.0075, unit="m", min=0.001, max=0.05)
     nav_tether_normal_drag: float = param(1.2, min=0.0, max=3.0,
                                           help="tether normal drag coefficient C_n")
-    nav_q_position_m2_s: float = param(1e-4, unit="m^2/s", min=0.0,
+    nav_q_position_m2_s: float = param(1e-4, unit="m^2/s", min=0.0, max=1000.0,
                                        help="process noise on position (unmodelled motion)")
-    nav_q_surge_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0,
+    nav_q_surge_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0, max=1000.0,
                                      help="process noise on surge (thrust/damping model error)")
-    nav_q_sway_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0,
+    nav_q_sway_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0, max=1000.0,
                                     help="process noise on sway")
-    nav_q_current_m2_s3: float = param(1e-6, unit="m^2/s^3", min=0.0,
+    nav_q_current_m2_s3: float = param(1e-6, unit="m^2/s^3", min=0.0, max=1000.0,
                                        help="random-walk density of the water current")
     # Without a DVL or USBL nothing observes the current, so this prior *is* the position
     # uncertainty after a few minutes. 0.1 m/s: an unknown site, rather too cautious than
