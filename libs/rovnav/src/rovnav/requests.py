@@ -20,7 +20,7 @@ import dataclasses
 import math
 import typing
 from dataclasses import dataclass, field
-from typing import Any, Union
+from typing import Any
 
 from rovnav.errors import RequestError
 
@@ -71,7 +71,14 @@ class Record:
     required: tuple[str, ...] = ()
 
 
-Spec = Union[Num, Flag, Text, Items, Record]
+@dataclass(frozen=True)
+class _NumberOrList:
+    """A config list: a list of up to 16 numbers, or one number (a shorthand for all)."""
+
+    item: Num
+
+
+Spec = Num | Flag | Text | Items | Record | _NumberOrList
 
 
 def _xy() -> dict[str, Spec]:
@@ -153,15 +160,8 @@ def config_record(cls: type) -> Record:
         elif typing.get_origin(hint) is list:
             item = Num(-math.inf if lo is None else lo, math.inf if hi is None else hi,
                        meta.get("unit", ""))
-            out[f.name] = _NumberOrList(item)  # type: ignore[assignment]
+            out[f.name] = _NumberOrList(item)
     return Record(out)
-
-
-@dataclass(frozen=True)
-class _NumberOrList:
-    """A config list: a list of up to 16 numbers, or one number (a shorthand for all)."""
-
-    item: Num
 
 
 def validate(schema: Record, request: Any, where: str = "") -> None:

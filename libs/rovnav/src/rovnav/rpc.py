@@ -4,8 +4,9 @@ A request is a msgpack map (or a UTF-8 JSON object, for hand-written clients), o
 all (a read of the current value). Every request is bounded (:mod:`rovnav.bounds`: 64 KiB, no
 duplicate or non-string keys, bounded nesting) and, when the RPC declares one, checked against
 its schema (:mod:`rovnav.requests`: each field's type and range) before the handler runs; an
-empty request (no payload or ``{}``) is a read and reaches the handler as it came. The reply is always a map with ``ok``: ``{"ok": true, ...}``
-or ``{"ok": false, "error": "why"}``; it is encoded like the request (JSON for JSON). A handler
+empty request (no payload or ``{}``) is a read: the handler gets None. The reply is always a map
+with ``ok``: ``{"ok": true, ...}`` or ``{"ok": false, "error": "why"}`` (a schema refusal also
+names the ``field``); it is encoded like the request (JSON for JSON). A handler
 raises :class:`rovnav.errors.RequestError` to refuse (its ``fields`` go into the error reply);
 any other exception becomes an ``internal error`` reply and is logged, so a caller never waits on
 silence.
@@ -69,7 +70,9 @@ def handle(handler: Handler, raw: bytes | None,
     is_json = raw is not None and raw[:1] == b"{"
     try:
         request, is_json = parse_request(raw)
-        if schema is not None and request:
+        if not request:
+            request = None  # ``{}`` is a read, like no payload: every handler reads on None
+        elif schema is not None:
             validate(schema, request)
         result = handler(request) or {}
         reply = {"ok": True, **result}

@@ -13,9 +13,9 @@ RPC handlers run in the shell's worker pool, so a handler may block (a calibrati
 seconds of samples) without holding up Zenoh's callback thread and the queries behind it.
 Malformed samples are counted per key in ``shell.dropped`` and logged (rate-limited), never
 raised into Zenoh's callback thread. Every sample is bounded before it is decoded
-(:mod:`rovnav.bounds`: size, duplicate and non-string keys). Every RPC request is checked against its declared schema
-(:mod:`rovnav.requests`) before the handler runs. A rovnav service may publish and serve only what
-:mod:`rovnav.registry` declares for it (ValueError otherwise).
+(:mod:`rovnav.bounds`: size, duplicate and non-string keys). Every RPC request is checked
+against its declared schema (:mod:`rovnav.requests`) before the handler runs. A rovnav service
+may publish and serve only what :mod:`rovnav.registry` declares for it (ValueError otherwise).
 """
 
 from __future__ import annotations
