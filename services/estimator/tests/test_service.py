@@ -117,6 +117,19 @@ def test_run_position_and_calibrate_rpcs(running, rest_samples):
     assert wait_for(lambda: len(states) == n + 5)
 
 
+def test_out_of_range_and_garbage_requests_change_nothing_over_the_wire(running):
+    client, _states, service = running
+    before = service.estimator.params_dict()
+    for key, request, field in (("params", {"q_diag": 1e308}, "q_diag"),
+                                ("position", {"x_m": 1e308, "y_m": 0.0}, "x_m"),
+                                ("calibrate", {"garbage": [1, 2]}, "garbage")):
+        reply = rpc.call(client, KEYS.rpc("estimator", key), request)
+        assert reply["ok"] is False and field in reply["error"], reply
+    assert service.estimator.params_dict() == before and service.feed.window is None
+    assert (service.estimator.position.x_m, service.estimator.position.y_m) == (0.0, 0.0)
+    assert rpc.call(client, KEYS.rpc("estimator", "params"), {})["params"] == before  # a read
+
+
 def test_aiding_keys_reach_the_navigation_filter(running, rest_samples):
     client, states, service = running
     params = {"position": "model", "nav_q_position_m2_s": 100.0}

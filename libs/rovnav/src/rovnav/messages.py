@@ -191,7 +191,7 @@ class EstimatorState:
     samples_dropped: int = 0  # inputs refused so far (non-finite, time not increasing, ...)
     thrusters_source: str = ""  # the surge thrusters came from: written | demand | held | none
     resets: int = 0  # re-alignments after a non-finite or diverged state (no restart needed)
-    reset_reason: str = ""  # why the latest re-alignment: non_finite | diverged ("" = none)
+    reset_reason: str = ""  # why the latest re-alignment: non_finite | diverged | filter_error
     publish_t: float = 0.0  # wall s when the estimator published it
     extra: dict = field(default_factory=dict)
 

@@ -29,7 +29,7 @@ from rovnav.protocol.pressure import depth_m
 from rovnav_estimator.attitude import EskfAttitude, make_attitude
 from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
 from rovnav_estimator.deadreckoning import PositionTracker
-from rovnav_estimator.health import unhealthy_reason
+from rovnav_estimator.health import MAX_YAW_RAD, sample_in_range, unhealthy_reason
 from rovnav_estimator.navfilter.tracker import ModelPositionTracker
 from rovnav_estimator.model import (GRAVITY_M_S2, input_matrix, measurement_matrix,
                                     rates_to_tangent, tilt_from_specific_force, transition_matrix)
@@ -61,7 +61,7 @@ class Estimator:
         self._eskf_euler = (0.0, 0.0, 0.0)  # the ESKF's (roll, pitch, yaw) of the latest step
         self._last_state: EstimatorState | None = None
         self.resets = 0  # re-alignments after a non-finite or diverged state
-        self.reset_reason = ""  # why the latest one happened: non_finite | diverged
+        self.reset_reason = ""  # why the latest one: non_finite | diverged | filter_error
 
     # --- inputs ------------------------------------------------------------------------------
     @property
@@ -93,27 +93,34 @@ class Estimator:
         t = float(sample.t)
         if not math.isfinite(t) or not sample_is_finite(sample):
             return self._refuse("non_finite", t)
+        if not sample_in_range(sample.gyro_body_rad_s, sample.accel_body_m_s2):
+            return self._refuse("out_of_range", t)
         if self._last_t is not None and t <= self._last_t:
             return self._refuse("time_not_increasing", t)
         dt_s = 0.0 if self._last_t is None else min(t - self._last_t, self.params.max_dt_s)
         self._last_t = t
 
-        self._roll_meas_rad, self._pitch_meas_rad = tilt_from_specific_force(sample.accel_body_m_s2)
-        self._update_depth(sample)
-        if not self.filter_ready:
-            self._align_step(sample, t)
-        else:
-            self._filter_step(sample, dt_s)
-        self._step_position(sample, t, dt_s)
-        previous, self._last_state = self._last_state, self._snapshot(t)
-        reason = unhealthy_reason(self._last_state)
+        previous = self._last_state
+        try:
+            self._roll_meas_rad, self._pitch_meas_rad = tilt_from_specific_force(sample.accel_body_m_s2)
+            self._update_depth(sample)
+            if not self.filter_ready:
+                self._align_step(sample, t)
+            else:
+                self._filter_step(sample, dt_s)
+            self._step_position(sample, t, dt_s)
+            self._last_state = self._snapshot(t)
+            reason = unhealthy_reason(self._last_state)
+        except (ArithmeticError, ValueError):  # numpy's LinAlgError is a ValueError
+            reason = "filter_error"
         if reason:
             self._realign(reason, t, previous)
             self._last_state = self._snapshot(t)
         return self._last_state
 
     def _realign(self, reason: str, t: float, previous: EstimatorState | None) -> None:
-        """Drop a filter whose state went non-finite or diverged and coarse-align again on the
+        """Drop a filter whose state went non-finite or diverged (or whose step raised on such
+        numbers) and coarse-align again on the
         next ``align_window_s`` of samples, as at start-up (``aligned`` and ``calibrated`` false
         until then). The position restarts at the last sound state's, as uncertain as it was."""
         self.resets += 1
@@ -126,8 +133,9 @@ class Estimator:
         self._eskf_yaw_rad, self._eskf_euler = 0.0, (0.0, 0.0, 0.0)
         self._compass_used = False
         for name in ("_yaw_unfiltered_rad", "_roll_meas_rad", "_pitch_meas_rad", "_depth_m"):
-            if not math.isfinite(getattr(self, name)):
-                setattr(self, name, 0.0)
+            value = getattr(self, name)
+            if not (math.isfinite(value) and abs(value) <= MAX_YAW_RAD):
+                setattr(self, name, 0.0)  # the next compass heading sets the yaw again
         x_m, y_m, sigma_m = 0.0, 0.0, 0.0
         if previous is not None and not unhealthy_reason(previous):
             x_m, y_m, sigma_m = previous.x_m, previous.y_m, previous.position_sigma_m

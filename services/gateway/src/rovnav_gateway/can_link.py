@@ -19,6 +19,7 @@ from rovnav.errors import ConfigError, LinkError
 from rovnav.messages import NavModuleAck, NavModuleSample
 
 from rovnav_gateway.navmodule_core import NavModuleDecoder
+from rovnav_gateway.slcan_bus import open_bus
 
 RECV_TIMEOUT_S = 0.2
 MAX_GARBLED_IN_A_ROW = 1000  # then the link is reopened: it carries nothing but garbage
@@ -113,7 +114,7 @@ class CanLink:
     def __init__(self, bus_kwargs: dict, decoder: NavModuleDecoder,
                  on_sample: Callable[[NavModuleSample], None], on_ack: Callable[[NavModuleAck], None],
                  *, clock: Callable[[], float] = time.time, retry_s: float = RETRY_S,
-                 bus_factory: Callable[..., can.BusABC] = can.Bus, log: logging.Logger | None = None):
+                 bus_factory: Callable[..., can.BusABC] = open_bus, log: logging.Logger | None = None):
         self.bus_kwargs = dict(bus_kwargs)
         self.decoder = decoder
         self.on_sample, self.on_ack = on_sample, on_ack
@@ -183,19 +184,23 @@ class CanLink:
     def _receive(self, bus: can.BusABC) -> None:
         feed, stop, clock = self.decoder.feed, self._stop, self.clock
         garbled_in_a_row = 0
+        skipped_seen = 0  # lines the bus itself counted and skipped (CountingSlcanBus)
         while not stop.is_set():
             try:
                 msg = bus.recv(RECV_TIMEOUT_S)
-            except ValueError:
+            except (ValueError, IndexError):
                 # python-can's slcan parser raises on a garbled line; the link itself is fine,
                 # so count it and read on (a link that yields nothing but garbage is reopened)
-                self.frames_garbled += 1
-                self.decoder.count_garbled()
+                self._count_garbled(1)
                 garbled_in_a_row += 1
                 if garbled_in_a_row >= MAX_GARBLED_IN_A_ROW:
                     raise
                 continue
             garbled_in_a_row = 0
+            skipped = getattr(bus, "lines_garbled", 0)
+            if skipped != skipped_seen:
+                self._count_garbled(skipped - skipped_seen)
+                skipped_seen = skipped
             if msg is None:
                 continue
             self.frames_received += 1
@@ -214,6 +219,10 @@ class CanLink:
                     self.on_ack(out)
             except Exception:  # noqa: BLE001 - a publish failure must not stop reception
                 self.log.exception("publishing a navmodule result failed")
+
+    def _count_garbled(self, n: int) -> None:
+        self.frames_garbled += n
+        self.decoder.count_garbled(n)
 
     def _fail(self, err: Exception) -> None:
         self.failures += 1

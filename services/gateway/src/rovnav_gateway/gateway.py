@@ -23,6 +23,7 @@ from rovnav_gateway.can_link import AckWaiter, CanLink
 from rovnav_gateway.gateway_rpc import ACK_TIMEOUT_S, GatewayRpc
 from rovnav_gateway.icb_link import IcbLink
 from rovnav_gateway.navmodule_core import NavModuleDecoder
+from rovnav_gateway.slcan_bus import open_bus
 from rovnav_gateway.thrust_link import STALE_AFTER_S, ThrustLink
 from rovnav_gateway.thrust_map import ThrustMap
 
@@ -35,7 +36,7 @@ class Gateway:
     def __init__(self, shell: ServiceShell, bus_kwargs: dict | None, serial_url: str | None, *,
                  stale_after_s: float = STALE_AFTER_S, ack_timeout_s: float = ACK_TIMEOUT_S,
                  can_retry_s: float = 1.0, serial_retry_s: float = 1.0,
-                 bus_factory: Callable[..., can.BusABC] = can.Bus, vehicle: Vehicle | None = None):
+                 bus_factory: Callable[..., can.BusABC] = open_bus, vehicle: Vehicle | None = None):
         """``vehicle`` (``rovnav.vehicle``) maps force demands to the wire; default: the
         default vehicle file."""
         self.shell = shell

@@ -46,9 +46,9 @@ class NavModuleDecoder:
         self.frames_unknown += 1
         return None
 
-    def count_garbled(self) -> None:
-        """A frame the adapter's driver could not parse (counted among ``frames_corrupt``)."""
-        self.frames_garbled += 1
+    def count_garbled(self, n: int = 1) -> None:
+        """``n`` frames the adapter's driver could not parse (counted among ``frames_corrupt``)."""
+        self.frames_garbled += n
 
     def _sample(self, raw: nm.RawTriplet, t: float) -> NavModuleSample | None:
         try:

@@ -161,7 +161,11 @@ class FakeSlcan(LoopbackDevice):
 
     def send_frames(self, frames: list[tuple[int, bytes]]) -> None:
         """Put ``(frame_id, data)`` frames on the host's bus in one TCP write (a burst)."""
-        lines = b"".join(f"t{fid:03X}{len(d)}{bytes(d).hex().upper()}\r".encode() for fid, d in frames)
+        self.send_raw(b"".join(f"t{fid:03X}{len(d)}{bytes(d).hex().upper()}\r".encode()
+                               for fid, d in frames))
+
+    def send_raw(self, lines: bytes) -> None:
+        """Write bytes to the host as they are (line noise, for fault tests)."""
         with self._lock:
             if self._conn is None:
                 raise OSError("no host connected")
