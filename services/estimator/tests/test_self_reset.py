@@ -105,7 +105,7 @@ def test_a_far_future_sample_time_is_refused_and_counted_not_poisoning(sample_ma
     make_sample = sample_maker
     service.on_navmodule(make_sample(1e308))
     assert est.dropped["clock_offset"] == 1 and published == []
-    for i in range(50):
+    for _ in range(50):
         wall[0] += 0.01
         service.on_navmodule(make_sample(wall[0]))
     assert len(published) == 50 and published[-1].aligned

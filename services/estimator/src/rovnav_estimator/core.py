@@ -109,14 +109,15 @@ class Estimator:
             else:
                 self._filter_step(sample, dt_s)
             self._step_position(sample, t, dt_s)
-            self._last_state = self._snapshot(t)
-            reason = unhealthy_reason(self._last_state)
+            state = self._snapshot(t)
+            reason = unhealthy_reason(state)
         except (ArithmeticError, ValueError):  # numpy's LinAlgError is a ValueError
             reason = "filter_error"
         if reason:
             self._realign(reason, t, previous)
-            self._last_state = self._snapshot(t)
-        return self._last_state
+            state = self._snapshot(t)
+        self._last_state = state
+        return state
 
     def _realign(self, reason: str, t: float, previous: EstimatorState | None) -> None:
         """Drop a filter whose state went non-finite or diverged (or whose step raised on such
