@@ -173,7 +173,8 @@ def test_rpc_replies_carry_only_declared_fields(rest_samples_for_calibration):
     _check_reply("pilot", "gains", rpcs.gains({"yaw_kp": 0.5}))
     _check_reply("pilot", "manual", rpcs.manual({"surge": 0.0, "yaw": 0.0, "heave": 0.0}))
 
-    svc = EstimatorService(Estimator(EstimatorParams()), lambda state: None)
+    svc = EstimatorService(Estimator(EstimatorParams()), lambda state: None,
+                           max_clock_offset_s=None)  # synthetic sample times
     _check_reply("estimator", "params", svc.handle_params(None))
     _check_reply("estimator", "run", svc.handle_run({"running": True}))
     _check_reply("estimator", "position", svc.handle_position(None))

@@ -111,3 +111,24 @@ def test_garbage_on_both_links_is_counted_and_survived(chain, session_factory):
         f"\n{logs(tmp_path)}"
     for name, proc in procs.items():
         assert proc.alive(), f"{name} died\n{logs(tmp_path)}"
+
+
+def test_every_garbage_can_line_is_counted_by_the_gateway(chain, session_factory):
+    procs, tmp_path = chain
+    client = session_factory()
+    watch = Watch(client, [KEYS.estimator_state])
+    assert wait_for(lambda: watch.rate_hz(KEYS.estimator_state, 1.0) > 0, 30), logs(tmp_path)
+    status = KEYS.rpc("gateway", "status")
+    before = rpc.call(client, status)["can"]
+    reply = rpc.call(client, KEYS.rpc("sim", "fault"), {"can_garbage_lines": 2000})
+    assert reply["ok"] and reply["receivers"]["can_adapters"] >= 1, reply
+
+    def counted() -> int:
+        return rpc.call(client, status)["can"]["frames_garbled"] - before["frames_garbled"]
+
+    assert wait_for(lambda: counted() >= 2000, 10), f"{counted()} of 2000 counted\n{logs(tmp_path)}"
+    after = rpc.call(client, status)["can"]
+    assert counted() == 2000 and after["opens"] == before["opens"], (before, after)
+    assert wait_for(lambda: watch.rate_hz(KEYS.estimator_state, 1.0) > 0, 10), logs(tmp_path)
+    for name, proc in procs.items():
+        assert proc.alive(), f"{name} died\n{logs(tmp_path)}"

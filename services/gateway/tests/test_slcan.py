@@ -79,7 +79,7 @@ def garbage_lines(n: int, seed: int = 7) -> bytes:
     (no frame letter first, often not UTF-8), an id that is not hex, a bad DLC, data not hex."""
     rng = random.Random(seed)
     noise = bytes(b for b in range(256) if b not in (0x07, 0x0A, 0x0D))
-    first = bytes(b for b in noise if b not in b"tTrRdDbBzZVvNF")  # no frame, no reply
+    first = bytes(b for b in noise if b not in b"tTzZ")  # as the simulator: no frame, no ack
     out = []
     for _ in range(n):
         kind = rng.randrange(4)
@@ -122,7 +122,7 @@ def test_every_garbage_line_is_counted_and_the_link_stays_open(zenoh_router, ses
     ("z\r", True), ("V1013\r", True), ("d1018" + "00" * 8 + "\r", True),
     ("t\r", False), ("t10\r", False), ("t101\r", False), ("t1G30000\r", False),
     ("t1036GHIJKLMNOPQR\r", False), ("t10160001\r", False), ("t1019" + "00" * 9 + "\r", False),
-    ("#junk\r", False), ("V\x01\r", False),
+    ("#junk\r", False), ("V\x01\r", False), ("Vzz\r", False), ("F0A\r", True), ("N12ab\r", True),
 ])
 def test_slcan_line_check(line, valid):
     from rovnav_gateway.slcan_bus import line_is_valid

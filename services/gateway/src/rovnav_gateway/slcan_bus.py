@@ -7,7 +7,7 @@ later read fails on it until the bus is reopened: a gap of seconds); a truncated
 subclass checks every line :meth:`_read` returns before python-can parses it: a frame line
 (``t``/``T``/``r``/``R``) must have a hexadecimal id, a DLC digit and its data bytes; any other
 line must be one of the adapter's replies (empty = OK, ``z``/``Z`` transmit acknowledgements,
-``V``/``v`` version, ``N`` serial number, ``F`` status flags). Everything else is counted in
+``Vhhhh``/``vhhhh`` version, ``Nxxxx`` serial number, ``Fhh`` status flags). Everything else is counted in
 :attr:`lines_garbled` and skipped, and reading goes on with the next line. FD lines
 (``d``/``D``/``b``/``B``) are left to python-can (its ValueError is counted by the gateway).
 
@@ -31,7 +31,8 @@ _FRAME = {
 }
 _HEX = re.compile(r"[0-9A-Fa-f]*")
 _FD = frozenset("dDbB")
-_REPLIES = frozenset("zZVvNF")
+# the adapter's replies other than frames: transmit acks, version, serial number, status flags
+_REPLY = re.compile(r"[zZ]|[Vv][0-9A-Fa-f]{4}|N[0-9A-Za-z]{4}|F[0-9A-Fa-f]{2}")
 _TIMESTAMP_CHARS = 4  # an adapter with timestamps on (Z1) adds 4 hex digits after the data
 
 
@@ -43,7 +44,7 @@ def line_is_valid(line: str) -> bool:
     kind = body[0]
     pattern = _FRAME.get(kind)
     if pattern is None:
-        return kind in _REPLIES and body.isascii() and body.isprintable()
+        return _REPLY.fullmatch(body) is not None
     m = pattern.match(body)
     if m is None:
         return False

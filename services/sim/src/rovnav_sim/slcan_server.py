@@ -29,13 +29,15 @@ from rovnav_sim.tcp import MultiClientServer
 MODULE_FRAME_LENGTHS = {0x101: 6, 0x102: 6, 0x103: 6, 0x020: 5, 0x021: 4}
 _HEX = b"0123456789ABCDEF"
 _NOISE = bytes(b for b in range(256) if b not in (0x07, 0x0A, 0x0D))
-_NOISE_FIRST = bytes(b for b in _NOISE if b not in b"tT")
+_NOISE_FIRST = bytes(b for b in _NOISE if b not in b"tTzZ")  # never a frame nor a transmit ack
 
 
 def garbage_line(rng: random.Random) -> bytes:
     """One line of noise ending in CR: random bytes, or a ``t`` line that does not parse."""
     kind = rng.randrange(4)
     if kind == 0:  # raw noise: one line (no CR/BEL/LF inside), never a frame (no t/T first)
+        # nor a bare transmit ack (z/Z); random bytes that read as an adapter reply (V1013) are
+        # vanishingly rare, so every line is garbage to the gateway, which counts each
         body = bytes([rng.choice(_NOISE_FIRST)]) + bytes(rng.choice(_NOISE)
                                                          for _ in range(rng.randint(0, 29)))
     elif kind == 1:  # id that is not hexadecimal
