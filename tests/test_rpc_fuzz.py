@@ -206,13 +206,29 @@ def test_malformed_requests_are_refused_and_change_nothing(service):
 
 # --- the individual failures, reproduced ---------------------------------------------------
 
+def ready_pilot():
+    """A pilot that would go to AUTO at once: a mission and a fresh estimator state."""
+    from rovnav.messages import EstimatorState
+    from rovnav_pilot.pilot import Pilot
+    from rovnav_pilot.rpcs import PilotRpcs
+    pilot = Pilot()
+    rpcs = PilotRpcs(pilot, threading.Lock(), lambda: 100.0)
+    rpcs.mission(VALID[("pilot", "mission")])
+    assert pilot.on_state(EstimatorState(t=100.0, seq=0, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0,
+                                         x_m=0.0, y_m=0.0, z_m=1.0, calibrated=True), 100.0)
+    return pilot, rpcs
+
+
 def test_a_duplicate_key_does_not_switch_the_pilot_to_auto():
-    handlers, snapshot, _ = pilot_core()
     schema = schema_of("pilot", "mode")
-    for raw in (b'{"mode":"idle","mode":"auto"}', dup_msgpack("mode", "auto")):
-        reply, _ = rpc.handle(handlers["mode"], raw, schema)
+    pilot, rpcs = ready_pilot()
+    assert rpc.handle(rpcs.mode, pack({"mode": "auto"}), schema)[0]["ok"]  # it would go
+    for raw in (b'{"mode":"idle","mode":"auto"}', dup_msgpack("mode", "auto"),
+                b"\x82" + pack("mode") + pack("idle") + pack("mode") + pack("auto")):
+        pilot, rpcs = ready_pilot()
+        reply, _ = rpc.handle(rpcs.mode, raw, schema)
         assert reply["ok"] is False and "duplicate key 'mode'" in reply["error"]
-        assert snapshot()[0] == "idle"
+        assert pilot.mode == "idle"
 
 
 def test_sim_reset_and_estimator_position_refuse_1e308():
