@@ -123,3 +123,44 @@ def test_clock_gate_refuses_far_and_non_numeric_times():
 def test_samples_decode_unchanged():
     raw = pack({"t": 1.0, "nested": {"a": [1, 2]}})
     assert unpack_bounded(raw) == unpack(raw)
+
+
+def test_samples_with_repeated_or_non_string_keys_or_oversized_are_refused():
+    from rovnav.bounds import unpack_sample
+    good = pack({"t": 1.0, "seq": 0, "x": {"a": [1, 2]}})
+    assert unpack_sample(good) == unpack(good)
+    for bad, why in ((b"\x82" + pack("t") + pack(1.0) + pack("t") + pack(1e308), "repeats a key"),
+                     (pack({"t": 1.0, 3: 1}), "map key"), (pack({"x": {3: 1}}), "map key"),
+                     (pack({"t": "x" * 70_000}), "limit of 65536")):
+        with pytest.raises(MessageError, match=why):
+            unpack_sample(bad)
+
+
+def test_the_shell_drops_and_counts_samples_that_repeat_a_key(session_factory, zenoh_router):
+    import time
+
+    from rovnav.messages import EstimatorState, encode
+    from rovnav.service import ServiceShell
+    from rovnav.session import SessionOptions
+
+    other = session_factory()
+    got: list = []
+    with ServiceShell("pilot", SessionOptions(mode="client", connect=[zenoh_router])) as shell:
+        key = shell.keys.estimator_state
+        shell.subscribe(key, EstimatorState, lambda m, k: got.append(m))
+        time.sleep(0.3)
+        state = EstimatorState(t=1.0, seq=0, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0, x_m=1.0,
+                               y_m=2.0, z_m=3.0)
+        raw = encode(state)
+        # the same map with x_m given twice: the second one would win in a plain decoder
+        assert raw[0] == 0xDE  # a map16: its 2-byte count goes up by one for the extra entry
+        count = int.from_bytes(raw[1:3], "big") + 1
+        forged = b"\xde" + count.to_bytes(2, "big") + raw[3:] + pack("x_m") + pack(1e308)
+        assert msgpack.unpackb(forged)["x_m"] == 1e308  # what a plain decoder makes of it
+        other.put(key, forged)
+        other.put(key, raw)
+        deadline = time.time() + 3
+        while not got and time.time() < deadline:
+            time.sleep(0.05)
+        time.sleep(0.2)
+        assert [m.x_m for m in got] == [1.0] and shell.dropped[key] == 1

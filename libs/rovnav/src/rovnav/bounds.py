@@ -84,6 +84,36 @@ def unpack_bounded(raw: bytes | bytearray | memoryview, max_bytes: int = MAX_PAY
     return value
 
 
+def _map_header_count(raw: bytes) -> int | None:
+    """The entry count in the header of a top-level msgpack map, None if it is not a map."""
+    first = raw[0]
+    if 0x80 <= first <= 0x8F:
+        return first & 0x0F
+    if first == 0xDE and len(raw) >= 3:
+        return int.from_bytes(raw[1:3], "big")
+    if first == 0xDF and len(raw) >= 5:
+        return int.from_bytes(raw[1:5], "big")
+    return None
+
+
+def unpack_sample(raw: bytes | bytearray | memoryview, max_bytes: int = MAX_PAYLOAD_BYTES) -> Any:
+    """Decode one sample: :func:`unpack_bounded`'s limits at the cost of the C decoder alone
+    (samples arrive at up to 905/s). Keys must be strings at every level and the top-level map
+    must not repeat one (its header's count against the decoded map); nesting is bounded by
+    msgpack's own stack limit and the size."""
+    _check_size(raw, max_bytes)
+    data = bytes(raw)
+    try:
+        value = msgpack.unpackb(data, raw=False, strict_map_key=True,
+                                max_array_len=MAX_ITEMS, max_map_len=MAX_ITEMS)
+    except (msgpack.ExtraData, msgpack.FormatError, msgpack.StackError, ValueError,
+            TypeError, RecursionError) as err:
+        raise MessageError(f"payload is not valid msgpack: {err}") from err
+    if isinstance(value, dict) and _map_header_count(data) != len(value):
+        raise MessageError("payload repeats a key")
+    return value
+
+
 def check_structure(value: Any, max_depth: int = MAX_DEPTH, max_items: int = MAX_ITEMS) -> None:
     """MessageError unless ``value`` nests at most ``max_depth`` containers deep, has at most
     ``max_items`` entries per container and string map keys only (walked without recursion)."""

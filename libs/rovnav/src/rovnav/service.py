@@ -13,7 +13,7 @@ RPC handlers run in the shell's worker pool, so a handler may block (a calibrati
 seconds of samples) without holding up Zenoh's callback thread and the queries behind it.
 Malformed samples are counted per key in ``shell.dropped`` and logged (rate-limited), never
 raised into Zenoh's callback thread. Every sample is bounded before it is decoded
-(:mod:`rovnav.bounds`: size, duplicate and non-string keys). Every RPC request is checked
+(:mod:`rovnav.bounds`: size, repeated and non-string keys). Every RPC request is checked
 against its declared schema (:mod:`rovnav.requests`) before the handler runs. A rovnav service
 may publish and serve only what :mod:`rovnav.registry` declares for it (ValueError otherwise).
 """
@@ -30,7 +30,7 @@ from typing import Any, Callable, TypeVar
 import zenoh
 
 from rovnav import registry, requests, rpc
-from rovnav.bounds import MAX_PAYLOAD_BYTES, unpack_bounded
+from rovnav.bounds import MAX_PAYLOAD_BYTES, unpack_sample
 from rovnav.errors import MessageError
 from rovnav.keys import VehicleKeys
 from rovnav.messages import VideoFrame, encode, from_dict
@@ -122,7 +122,7 @@ class ServiceShell:
                 if cls is None:
                     msg: Any = raw
                 else:
-                    msg = from_dict(cls, unpack_bounded(raw, max_bytes))
+                    msg = from_dict(cls, unpack_sample(raw, max_bytes))
             except MessageError as err:
                 self._count_drop(key_str, err)
                 return
