@@ -23,9 +23,10 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from rovnav.errors import RequestError
+from rovnav.protocol.pressure import MAX_DEPTH_M  # the pressure sensor's range, ~58.5 m
 
 MAX_POSITION_M = 10_000.0  # |x|, |y| in the T frame: a tethered vehicle works within its tether
-MAX_DEPTH_M = 200.0  # deeper than the VideoRay Pro 3 is rated (152 m)
+MAX_RADIUS_M = 50.0  # a waypoint's acceptance radius
 MAX_WAYPOINTS = 1000
 MAX_TEXT = 128  # characters of a free-text field (a mission name)
 
@@ -87,7 +88,7 @@ def _xy() -> dict[str, Spec]:
 
 
 _DEPTH = Num(0.0, MAX_DEPTH_M, "m")
-_RADIUS = Num(0.0, 100.0, "m", exclusive_min=True)
+_RADIUS = Num(0.0, MAX_RADIUS_M, "m", exclusive_min=True)
 _LENGTH = Num(0.0, 2 * MAX_POSITION_M, "m", exclusive_min=True)
 _WAYPOINT = Record({**_xy(), "z_m": _DEPTH, "radius_m": _RADIUS}, ("x_m", "y_m", "z_m", "radius_m"))
 _LIMITS: dict[str, Spec] = {"max_position_sigma_m": Num(0.0, 1e4, "m", exclusive_min=True),
@@ -128,7 +129,7 @@ REQUESTS: dict[tuple[str, str], Record] = {
     ("sim", "environment"): Record({"current_north_m_s": Num(-2.0, 2.0, "m/s"),
                                     "current_east_m_s": Num(-2.0, 2.0, "m/s"),
                                     "tether_length_m": Num(0.0, 76.2, "m"), "tether_enabled": Flag()}),
-    ("sim", "reset"): Record({**_xy(), "z_m": Num(0.0, 58.5, "m"),
+    ("sim", "reset"): Record({**_xy(), "z_m": _DEPTH,
                               "yaw_rad": Num(-4 * math.pi, 4 * math.pi, "rad")}),
     ("sim", "fault"): Record({"can_garbage_lines": _COUNT, "can_bad_frames": _COUNT,
                               "icb_garbage_bytes": _COUNT}),
