@@ -4,12 +4,12 @@ A request is a msgpack map (or a UTF-8 JSON object, for hand-written clients), o
 all (a read of the current value). Every request is bounded (:mod:`rovnav.bounds`: 64 KiB, no
 duplicate or non-string keys, bounded nesting) and, when the RPC declares one, checked against
 its schema (:mod:`rovnav.requests`: each field's type and range) before the handler runs; an
-empty request (no payload or ``{}``) is a read: the handler gets None. The reply is always a map
-with ``ok``: ``{"ok": true, ...}`` or ``{"ok": false, "error": "why"}`` (a schema refusal also
-names the ``field``); it is encoded like the request (JSON for JSON). A handler
-raises :class:`rovnav.errors.RequestError` to refuse (its ``fields`` go into the error reply);
-any other exception becomes an ``internal error`` reply and is logged, so a caller never waits on
-silence.
+empty map ``{}`` is the same request as no payload: the handler gets None (a read, where the
+RPC has one). The reply is always a map with ``ok``: ``{"ok": true, ...}`` or ``{"ok": false,
+"error": "why"}`` (a schema refusal also names the ``field``); it is encoded like the request
+(JSON for JSON). A handler raises :class:`rovnav.errors.RequestError` to refuse (its ``fields``
+go into the error reply); any other exception becomes an ``internal error`` reply and is logged,
+so a caller never waits on silence.
 
 Handlers may block (wait for a MSG_ACK, collect seconds of samples): :func:`serve` with a
 ``pool`` runs them there, and Zenoh's callback thread only hands the query over. Zenoh calls one
