@@ -236,7 +236,7 @@ def test_sim_reset_and_estimator_position_refuse_1e308():
     try:
         before = snapshot()
         reply, _ = rpc.handle(handlers["reset"], pack({"x_m": 1e308}), schema_of("sim", "reset"))
-        assert reply["ok"] is False and reply["field"] == "x_m" and snapshot() == before
+        assert reply["ok"] is False and reply["error"].startswith("x_m ") and snapshot() == before
     finally:
         close()
     handlers, snapshot, _ = estimator_core()

@@ -84,7 +84,7 @@ def test_schema_names_the_field_and_the_range():
     schema = requests.REQUESTS[("estimator", "position")]
     with pytest.raises(RequestError, match=r"x_m must be in \[-10000, 10000\] m, got 1e\+308") as err:
         requests.validate(schema, {"x_m": 1e308, "y_m": 0.0})
-    assert err.value.fields == {"field": "x_m"}
+    assert str(err.value).startswith("x_m ")
     with pytest.raises(RequestError, match="unknown field bogus"):
         requests.validate(requests.REQUESTS[("estimator", "calibrate")], {"bogus": 1})
     with pytest.raises(RequestError, match=r"waypoints\[1\]\.radius_m"):
@@ -107,7 +107,8 @@ def test_handle_checks_the_schema_but_lets_reads_through():
         return {}
 
     reply, _ = rpc.handle(handler, pack({"x_m": 1e308, "y_m": 0.0}), schema)
-    assert reply == {"field": "x_m", "ok": False, "error": reply["error"]} and calls == []
+    assert reply == {"ok": False, "error": reply["error"]} and calls == []
+    assert reply["error"].startswith("x_m must be in")
     assert rpc.handle(handler, None, schema)[0]["ok"] and rpc.handle(handler, pack({}), schema)[0]["ok"]
     assert calls == [None, None]  # {} is a read, as no payload
 

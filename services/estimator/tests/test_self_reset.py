@@ -30,7 +30,8 @@ def test_q_diag_1e308_is_refused_and_changes_nothing():
     service = EstimatorService(est, publish=lambda s: None)
     schema = requests.schema_for("estimator", "params", EstimatorParams)
     reply, _ = rpc.handle(service.handle_params, pack({"q_diag": 1e308}), schema)
-    assert reply["ok"] is False and reply["field"] == "q_diag" and est.params_dict() == before
+    assert reply["ok"] is False and reply["error"].startswith("q_diag ")
+    assert est.params_dict() == before
 
 
 def test_a_sample_the_module_cannot_produce_is_refused_and_counted(rest_samples):

@@ -64,7 +64,7 @@ def test_refused_mission_replies_error_and_keeps_current(client):
     call(client, "mission", {"name": "keep", "waypoints": [WP]})
     reply = call(client, "mission", {"name": "bad", "waypoints": [WP, {**WP, "z_m": 99.0}]})
     assert reply["ok"] is False and set(reply) == {"ok", "error"}
-    assert "waypoint 1" in reply["error"] and "z_m" in reply["error"]
+    assert "waypoints[1].z_m" in reply["error"]
     assert call(client, "mission")["name"] == "keep"
 
 

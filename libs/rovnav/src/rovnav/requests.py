@@ -4,7 +4,8 @@
 :func:`rovnav.rpc.handle` checks every request against it before the handler runs (the
 :class:`rovnav.service.ServiceShell` looks the schema up for every RPC it serves), so a request
 with an unknown field, a wrong type, a value out of range or too many waypoints gets
-``{"ok": false, "error": ...}`` naming the field and changes nothing. An empty request (no
+``{"ok": false, "error": ...}`` whose text starts with the field (``waypoints[3].z_m must be in
+[0, 58.5] m, got 99``) and changes nothing. An empty request (no
 payload or ``{}``) is a read and is not checked. The handlers keep their own checks of
 cross-field rules (a pattern's type decides which lengths it needs).
 
@@ -182,11 +183,10 @@ def _check(spec: Any, value: Any, where: str) -> None:
         unknown = sorted(str(k) for k in value if k not in spec.fields)
         if unknown:
             known = ", ".join(spec.fields) or "none"
-            raise RequestError(f"unknown field {prefix}{unknown[0]} (known: {known})",
-                               {"field": f"{prefix}{unknown[0]}"})
+            raise RequestError(f"unknown field {prefix}{unknown[0]} (known: {known})")
         missing = [k for k in spec.required if k not in value]
         if missing:
-            raise RequestError(f"missing field {prefix}{missing[0]}", {"field": f"{prefix}{missing[0]}"})
+            raise RequestError(f"missing field {prefix}{missing[0]}")
         for key, item in value.items():
             _check(spec.fields[key], item, f"{prefix}{key}")
     elif isinstance(spec, Num):
@@ -235,7 +235,7 @@ def _refuse(where: str, what: str, value: Any) -> typing.NoReturn:
     shown = repr(value)
     if len(shown) > 60:
         shown = shown[:57] + "..."
-    raise RequestError(f"{_name(where)} {what}, got {shown}", {"field": _name(where)})
+    raise RequestError(f"{_name(where)} {what}, got {shown}")
 
 
 def schema_for(service: str, name: str, config: type | None = None) -> Record | None:

@@ -6,7 +6,7 @@ duplicate or non-string keys, bounded nesting) and, when the RPC declares one, c
 its schema (:mod:`rovnav.requests`: each field's type and range) before the handler runs; an
 empty map ``{}`` is the same request as no payload: the handler gets None (a read, where the
 RPC has one). The reply is always a map with ``ok``: ``{"ok": true, ...}`` or ``{"ok": false,
-"error": "why"}`` (a schema refusal also names the ``field``); it is encoded like the request
+"error": "why"}`` (a schema refusal names the field first); it is encoded like the request
 (JSON for JSON). A handler raises :class:`rovnav.errors.RequestError` to refuse (its ``fields``
 go into the error reply); any other exception becomes an ``internal error`` reply and is logged,
 so a caller never waits on silence.
