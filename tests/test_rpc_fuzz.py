@@ -68,6 +68,7 @@ VALID: dict[tuple[str, str], dict] = {
     ("video", "settings"): {"quality": 50},
     ("tracker", "calibration"): {},
     ("mavlink", "status"): {},
+    ("recorder", "recording"): {"recording": False},
 }
 
 
@@ -182,7 +183,7 @@ def recording_core(service: str):
 CORES: dict[str, Callable[[], tuple]] = {
     "estimator": estimator_core, "pilot": pilot_core, "sim": sim_core, "gateway": gateway_core,
     "video": lambda: recording_core("video"), "tracker": lambda: recording_core("tracker"),
-    "mavlink": lambda: recording_core("mavlink"),
+    "mavlink": lambda: recording_core("mavlink"), "recorder": lambda: recording_core("recorder"),
 }
 
 
@@ -195,7 +196,7 @@ def test_malformed_requests_are_refused_and_change_nothing(service):
             rng = random.Random(f"{service}/{r.name}")
             before = snapshot()
             for i in range(PER_RPC):
-                raw = malformed(schema, VALID[(service, r.name)], rng)
+                raw = malformed(schema, VALID.get((service, r.name), {}), rng)
                 reply, _ = rpc.handle(handlers[r.name], raw, schema)
                 assert reply["ok"] is False, (r.name, i, raw[:80], reply)
                 assert not reply["error"].startswith("internal error"), (r.name, raw[:80], reply)

@@ -138,6 +138,7 @@ REQUESTS: dict[tuple[str, str], Record] = {
                                    "rate_hz": Num(0.5, 25.0, "Hz")}),
     ("tracker", "calibration"): Record(),
     ("mavlink", "status"): Record(),
+    ("recorder", "recording"): Record({"recording": Flag()}, ("recording",)),
 }
 
 
