@@ -15,11 +15,11 @@ def test_default_gains_are_the_thesis_ones():
 
 
 @pytest.fixture
-def auto_pilot(make_mission, make_state):
+def auto_pilot(armed_pilot, make_mission, make_state):
     """A pilot in AUTO towards one waypoint, with a fresh state at t = 0."""
 
     def build(yaw_rad=0.0, z_m=1.0, target=(10.0, 0.0), wp_z=1.0, gains=None):
-        p = Pilot(gains)
+        p = armed_pilot(gains=gains)
         p.set_mission(make_mission(target, z_m=wp_z))
         p.on_state(make_state(yaw_rad=yaw_rad, z_m=z_m), 0.0)
         p.set_mode("auto", 0.0)
@@ -99,8 +99,8 @@ def test_pilot_yaw_integrator_stays_bounded_in_a_long_tether_pull(auto_pilot, ma
     assert -1.0 <= demand.starboard <= demand.port <= 1.0
 
 
-def test_set_gains_is_all_or_nothing_and_refuses_nan():
-    p = Pilot()
+def test_set_gains_is_all_or_nothing_and_refuses_nan(armed_pilot):
+    p = armed_pilot()
     new = p.set_gains({"yaw_kp": 0.5, "depth_kp": 2.0})
     assert new.yaw_kp == 0.5 and p.gains.depth_kp == 2.0
     for bad in ({"yaw_kp": float("nan")}, {"yaw_kp": 0.1, "depth_ki": -1.0},

@@ -107,10 +107,10 @@ def test_bad_tuning_is_refused(lookahead, kappa):
         LosGuidance(north_leg(), lookahead_m=lookahead, kappa=kappa)
 
 
-def test_pilot_flies_the_chosen_law_and_reports_cross_track(make_mission, make_state):
+def test_pilot_flies_the_chosen_law_and_reports_cross_track(armed_pilot, make_mission, make_state):
     from rovnav_pilot.pilot import Pilot
 
-    p = Pilot()
+    p = armed_pilot()
     p.set_gains({"guidance": "los", "los_lookahead_m": 2.0})
     p.set_mission(make_mission((20.0, 0.0), (20.0, 20.0)))
     p.on_state(make_state(x_m=0.0, y_m=0.0), 0.0)

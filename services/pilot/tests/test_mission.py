@@ -40,8 +40,8 @@ def test_good_request_round_trips():
     ({"name": "", "waypoints": [wp()]}, "name"),
     ("not a map", "map"),
 ])
-def test_bad_missions_refused_and_old_mission_kept(request_, match):
-    p = Pilot()
+def test_bad_missions_refused_and_old_mission_kept(armed_pilot, request_, match):
+    p = armed_pilot()
     old = mission_from_request({"name": "old", "waypoints": [wp()]})
     p.set_mission(old)
     with pytest.raises(RequestError, match=match):

@@ -12,8 +12,8 @@ from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
 
 
-def test_runs_one_thruster_alone_then_returns_to_idle(make_state):
-    p = Pilot()
+def test_runs_one_thruster_alone_then_returns_to_idle(armed_pilot, make_state):
+    p = armed_pilot()
     p.on_state(make_state(), 0.0)
     p.start_motor_test(request_from({"thruster": "starboard", "thrust": -0.3, "seconds": 1.0}), 0.0)
     t = 0.0
@@ -33,8 +33,8 @@ def test_runs_one_thruster_alone_then_returns_to_idle(make_state):
 
 
 @pytest.mark.parametrize("thruster, index", [("port", 0), ("starboard", 1), ("vertical", 2)])
-def test_each_thruster_alone(make_state, thruster, index):
-    p = Pilot()
+def test_each_thruster_alone(armed_pilot, make_state, thruster, index):
+    p = armed_pilot()
     p.on_state(make_state(), 0.0)
     p.start_motor_test(request_from({"thruster": thruster, "thrust": 0.2, "seconds": 2}), 0.0)
     demand, _ = p.step(0.1)
@@ -63,9 +63,9 @@ def test_bounds_are_inclusive():
     assert request_from({"thruster": "port", "thrust": -THRUST_LIMIT, "seconds": MAX_SECONDS}).seconds == 5.0
 
 
-def test_refused_unless_idle_and_with_a_fresh_state(make_state, make_mission):
+def test_refused_unless_idle_and_with_a_fresh_state(armed_pilot, make_state, make_mission):
     req = request_from({"thruster": "port", "thrust": 0.2, "seconds": 1})
-    p = Pilot()
+    p = armed_pilot()
     with pytest.raises(RequestError, match="fresh estimator state"):
         p.start_motor_test(req, 0.0)
     p.on_state(make_state(), 0.0)
@@ -78,11 +78,11 @@ def test_refused_unless_idle_and_with_a_fresh_state(make_state, make_mission):
     with pytest.raises(RequestError, match="it is in motor_test"):
         p.start_motor_test(req, 0.2)  # one at a time
     with pytest.raises(RequestError, match="motor_test RPC"):
-        Pilot().set_mode("motor_test", 0.0)
+        armed_pilot().set_mode("motor_test", 0.0)
 
 
-def test_a_mode_change_aborts_it(make_state):
-    p = Pilot()
+def test_a_mode_change_aborts_it(armed_pilot, make_state):
+    p = armed_pilot()
     p.on_state(make_state(), 0.0)
     p.start_motor_test(request_from({"thruster": "vertical", "thrust": 0.4, "seconds": 5}), 0.0)
     assert p.step(0.5)[0].vertical == 0.4
@@ -92,8 +92,8 @@ def test_a_mode_change_aborts_it(make_state):
     assert status.motor_test["outcome"] == "aborted: mode changed to idle"
 
 
-def test_a_stale_state_aborts_it(make_state):
-    p = Pilot()
+def test_a_stale_state_aborts_it(armed_pilot, make_state):
+    p = armed_pilot()
     p.on_state(make_state(), 0.0)
     p.start_motor_test(request_from({"thruster": "port", "thrust": 0.4, "seconds": 5}), 0.0)
     assert p.step(0.4)[0].port == 0.4
@@ -102,8 +102,8 @@ def test_a_stale_state_aborts_it(make_state):
     assert status.motor_test["outcome"] == "aborted: state stale"
 
 
-def test_rpc_replies_and_refusals(make_state):
-    p = Pilot()
+def test_rpc_replies_and_refusals(armed_pilot, make_state):
+    p = armed_pilot()
     clock = [0.0]
     rpcs = PilotRpcs(p, threading.Lock(), lambda: clock[0])
     assert rpcs.motor_test(None) == {"mode": "idle", "motor_test": None}

@@ -12,15 +12,15 @@ def neutral(demand):
     return demand.port == 0.0 and demand.starboard == 0.0 and demand.vertical == 0.0
 
 
-def test_starts_idle_and_neutral_with_stale_state():
-    demand, status = Pilot().step(0.0)
+def test_starts_idle_and_neutral_with_stale_state(armed_pilot):
+    demand, status = armed_pilot().step(0.0)
     assert neutral(demand) and demand.mode == "idle"
     assert status.mode == "idle" and status.state_stale and math.isinf(status.state_age_s)
     assert status.waypoints_total == 0 and status.mission_name == ""
 
 
-def test_auto_refused_without_mission_or_with_stale_state(make_mission, make_state):
-    p = Pilot()
+def test_auto_refused_without_mission_or_with_stale_state(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.on_state(make_state(), 0.0)
     with pytest.raises(RequestError, match="mission"):
         p.set_mode("auto", 0.1)
@@ -33,16 +33,16 @@ def test_auto_refused_without_mission_or_with_stale_state(make_mission, make_sta
     assert p.mode == "auto"
 
 
-def test_unknown_mode_refused_and_nothing_changes():
-    p = Pilot()
+def test_unknown_mode_refused_and_nothing_changes(armed_pilot):
+    p = armed_pilot()
     for bad in ("AUTO", "", None, 3):
         with pytest.raises(RequestError):
             p.set_mode(bad, 0.0)
     assert p.mode == "idle"
 
 
-def test_stale_state_goes_neutral_within_one_step_and_auto_resumes(make_mission, make_state):
-    p = Pilot()
+def test_stale_state_goes_neutral_within_one_step_and_auto_resumes(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.set_mission(make_mission((10.0, 0.0), z_m=2.0))
     p.on_state(make_state(z_m=0.0), 0.0)
     p.set_mode("auto", 0.0)
@@ -58,8 +58,8 @@ def test_stale_state_goes_neutral_within_one_step_and_auto_resumes(make_mission,
     assert not status.state_stale and demand.vertical > 0 and demand.mode == "auto"
 
 
-def test_staleness_uses_receipt_time_not_sender_time(make_mission, make_state):
-    p = Pilot()
+def test_staleness_uses_receipt_time_not_sender_time(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.set_mission(make_mission((10.0, 0.0)))
     frozen = make_state(t=123.0)  # a sender whose clock is stuck
     p.on_state(frozen, 0.0)
@@ -68,8 +68,8 @@ def test_staleness_uses_receipt_time_not_sender_time(make_mission, make_state):
     assert status.state_stale and status.state_age_s == pytest.approx(1.0)
 
 
-def test_nan_state_is_counted_and_does_not_refresh(make_mission, make_state):
-    p = Pilot()
+def test_nan_state_is_counted_and_does_not_refresh(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.on_state(make_state(), 0.0)
     assert not p.on_state(make_state(x_m=float("nan")), 0.4)
     assert not p.on_state("garbage", 0.4)
@@ -77,8 +77,8 @@ def test_nan_state_is_counted_and_does_not_refresh(make_mission, make_state):
     assert p.state_age_s(0.6) == pytest.approx(0.6)
 
 
-def test_manual_mixes_and_times_out():
-    p = Pilot()
+def test_manual_mixes_and_times_out(armed_pilot):
+    p = armed_pilot()
     p.set_mode("manual", 0.0)
     p.manual_input(0.5, 0.2, -0.3, 0.0, lights=0.7)
     demand, status = p.step(0.1)
@@ -90,8 +90,8 @@ def test_manual_mixes_and_times_out():
     assert demand.lights == pytest.approx(0.7)  # lights are not thrust: they stay on
 
 
-def test_manual_saturates_and_works_without_estimator():
-    p = Pilot()
+def test_manual_saturates_and_works_without_estimator(armed_pilot):
+    p = armed_pilot()
     p.set_mode("manual", 0.0)
     p.manual_input(1.0, 1.0, 1.0, 0.0)
     demand, status = p.step(0.0)
@@ -99,8 +99,8 @@ def test_manual_saturates_and_works_without_estimator():
     assert status.state_stale  # reported, but the operator still flies
 
 
-def test_manual_input_refused_out_of_range_or_nan():
-    p = Pilot()
+def test_manual_input_refused_out_of_range_or_nan(armed_pilot):
+    p = armed_pilot()
     p.manual_input(0.1, 0.0, 0.0, 0.0)
     for bad in ((1.5, 0, 0), (0, float("nan"), 0), (0, 0, "up"), (0, 0, True)):
         with pytest.raises(RequestError):
@@ -112,15 +112,15 @@ def test_manual_input_refused_out_of_range_or_nan():
     assert p.step(0.2)[0].port == pytest.approx(0.1)
 
 
-def test_old_joystick_input_does_not_move_vehicle_on_entering_manual():
-    p = Pilot()
+def test_old_joystick_input_does_not_move_vehicle_on_entering_manual(armed_pilot):
+    p = armed_pilot()
     p.manual_input(1.0, 0.0, 0.0, 0.0)
     p.set_mode("manual", 0.1)
     assert neutral(p.step(0.1)[0])
 
 
-def test_hold_keeps_depth_and_heading_with_zero_surge(make_state):
-    p = Pilot()
+def test_hold_keeps_depth_and_heading_with_zero_surge(armed_pilot, make_state):
+    p = armed_pilot()
     p.on_state(make_state(z_m=2.0, yaw_rad=1.0), 0.0)
     p.set_mode("hold", 0.0)
     demand, status = p.step(0.0)
@@ -132,8 +132,8 @@ def test_hold_keeps_depth_and_heading_with_zero_surge(make_state):
     assert demand.port == pytest.approx(-demand.starboard)  # pure turn, no surge
 
 
-def test_auto_flies_to_completion_then_holds(make_mission, make_state):
-    p = Pilot()
+def test_auto_flies_to_completion_then_holds(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.set_mission(make_mission((2.0, 0.0), (2.0, 2.0), z_m=1.0, radius_m=0.4))
     p.on_state(make_state(z_m=1.0, yaw_rad=0.0), 0.0)
     p.set_mode("auto", 0.0)
@@ -158,8 +158,8 @@ def test_auto_flies_to_completion_then_holds(make_mission, make_state):
     assert status.waypoint_index == 0 and not status.mission_complete
 
 
-def test_new_mission_in_auto_restarts_at_first_waypoint(make_mission, make_state):
-    p = Pilot()
+def test_new_mission_in_auto_restarts_at_first_waypoint(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.set_mission(make_mission((1.0, 0.0), (5.0, 0.0)))
     p.on_state(make_state(x_m=0.9), 0.0)
     p.set_mode("auto", 0.0)
@@ -169,8 +169,8 @@ def test_new_mission_in_auto_restarts_at_first_waypoint(make_mission, make_state
     assert status.mission_name == "other" and status.waypoint_index == 0 and status.mode == "auto"
 
 
-def test_idle_is_neutral_whatever_came_before(make_mission, make_state):
-    p = Pilot()
+def test_idle_is_neutral_whatever_came_before(armed_pilot, make_mission, make_state):
+    p = armed_pilot()
     p.set_mission(make_mission((10.0, 0.0), z_m=5.0))
     p.on_state(make_state(), 0.0)
     p.set_mode("auto", 0.0)
@@ -179,14 +179,14 @@ def test_idle_is_neutral_whatever_came_before(make_mission, make_state):
     assert neutral(p.step(DT)[0])
 
 
-def test_closed_loop_flies_the_thesis_square(make_state):
+def test_closed_loop_flies_the_thesis_square(armed_pilot, make_state):
     """A kinematic vehicle (surge 0.5 m/s per unit, yaw rate 1 rad/s per unit differential)
     flies the chapter-7 square and comes home: guidance, gate and signs together."""
     from pathlib import Path
     from rovnav_pilot.mission import load_mission_file
 
     repo = Path(__file__).resolve().parents[3]
-    p = Pilot()
+    p = armed_pilot()
     p.set_mission(load_mission_file(repo / "examples/missions/thesis-square.toml"))
     x = y = z = yaw = 0.0
     t = 0.0

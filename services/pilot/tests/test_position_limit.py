@@ -6,6 +6,7 @@ import dataclasses
 import pytest
 
 from rovnav.messages import EstimatorState
+from rovnav_pilot.arming import Arming
 from rovnav_pilot.mission import Mission, Waypoint
 from rovnav_pilot.pilot import Pilot
 
@@ -20,7 +21,8 @@ def state(sigma_m: float, z_m: float = 2.0, yaw_rad: float = 0.0) -> EstimatorSt
 def flying(action: str = "hold") -> Pilot:
     mission = Mission("far", (Waypoint(20.0, 0.0, 2.0, 1.0),), max_position_sigma_m=5.0,
                       position_lost_action=action)
-    p = Pilot()
+    p = Pilot(arming=Arming(0.0, checks=()))  # armed, no pre-arm checks: test_arming's
+    p.arm(0.0)
     p.set_mission(mission)
     p.on_state(state(1.0), 0.0)
     p.set_mode("auto", 0.0)

@@ -23,10 +23,10 @@ WP = {"x_m": 5.0, "y_m": 0.0, "z_m": 1.0, "radius_m": 0.5}
 
 
 @pytest.fixture
-def pilot_node(zenoh_router, session_factory):
+def pilot_node(armed_pilot, zenoh_router, session_factory):
     """A PilotNode running its 20 Hz loop on a thread, on its own client session."""
     shell = ServiceShell("pilot", SessionOptions(connect=[zenoh_router]), session=session_factory())
-    node = PilotNode(shell, Pilot())
+    node = PilotNode(shell, armed_pilot())
     thread = threading.Thread(target=node.run, daemon=True)
     thread.start()
     yield node
@@ -211,3 +211,87 @@ def test_status_and_thruster_rates(client):
     ssub.undeclare()
     assert 15 <= tq.qsize() <= 25
     assert 3 <= sq.qsize() <= 7
+
+
+def test_arm_over_the_wire_checks_the_gateway_and_disarms_on_heartbeat_loss(
+        zenoh_router, session_factory):
+    """A pilot with its real pre-arm checks: refused naming ``icb_link`` while no gateway
+    answers; armed once a gateway status (link ok, triplets arriving) is polled; disarmed when
+    the operator heartbeat stops for the configured timeout; ``disarm`` always answers."""
+    from rovnav.messages import OperatorHeartbeat
+    from rovnav_pilot.arming import Arming
+
+    shell = ServiceShell("pilot", SessionOptions(connect=[zenoh_router]), session=session_factory())
+    pilot = Pilot(arming=Arming(1.0))
+    node = PilotNode(shell, pilot)
+    thread = threading.Thread(target=node.run, daemon=True)
+    thread.start()
+    other = session_factory()
+    try:
+        stop = threading.Event()
+        state_pub = other.declare_publisher(KEYS.estimator_state)
+        beat_pub = other.declare_publisher(KEYS.operator_heartbeat)
+
+        def feed():
+            while not stop.is_set():
+                state_pub.put(encode(EstimatorState(t=time.time(), seq=0, roll_rad=0.0, pitch_rad=0.0,
+                                                    yaw_rad=0.0, x_m=0.0, y_m=0.0, z_m=0.0,
+                                                    aligned=True)))
+                stop.wait(0.05)
+
+        feeder = threading.Thread(target=feed, daemon=True)
+        feeder.start()
+        assert _wait(lambda: call(other, "mode")["ok"], 5)
+        reply = call(other, "arm", {})
+        assert reply["ok"] is False and reply["check"] == "icb_link" and "icb_link" in reply["error"]
+        assert reply["armed"] is False
+
+        triplets = iter(range(0, 10**6, 500))
+        gateway = other.declare_queryable(KEYS.rpc("gateway", "status"), lambda q: q.reply(
+            q.key_expr, rpc.encode_reply({"ok": True, "can": {"completed": next(triplets),
+                                                              "triplets_dropped": 0},
+                                          "icb": {"link_ok": True}}, False)))
+        assert _wait(lambda: call(other, "arm", {"operator": "tester"})["ok"], 5)
+        status = _wait(lambda: _latest_status(other, lambda s: s.armed), 3)
+        assert status.arming_reason == "armed by tester"
+        for _ in range(15):  # 1.5 s of heartbeats keeps it armed past the 1 s timeout
+            beat_pub.put(encode(OperatorHeartbeat(t=time.time(), seq=0, operator="tester")))
+            time.sleep(0.1)
+        assert _latest_status(other, lambda s: s.armed)
+        assert call(other, "disarm")["armed"] is False
+        assert call(other, "arm", {})["ok"]  # then no heartbeat at all
+        status = _wait(lambda: _latest_status(other, lambda s: not s.armed), 4)
+        assert "operator heartbeat lost" in status.arming_reason
+        assert call(other, "disarm") == {"ok": True, "armed": False,
+                                         "reason": status.arming_reason}
+        stop.set()
+        gateway.undeclare()
+    finally:
+        shell.stop_event.set()
+        thread.join(timeout=5)
+        shell.close()
+        other.close()
+
+
+def _wait(predicate, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    while time.monotonic() < deadline:
+        value = predicate()
+        if value:
+            return value
+        time.sleep(0.05)
+    return predicate()
+
+
+def _latest_status(session, condition):
+    """The next pilot/status (within 1 s) if it meets ``condition``, else None."""
+    got: queue.Queue = queue.Queue()
+    sub = session.declare_subscriber(KEYS.pilot_status,
+                                     lambda s: got.put(decode(PilotStatus, s.payload.to_bytes())))
+    try:
+        status = got.get(timeout=1.0)
+    except queue.Empty:
+        return None
+    finally:
+        sub.undeclare()
+    return status if condition(status) else None

@@ -19,20 +19,20 @@ def drive(ticker, until_s, dt_s=0.001, t0=0.0):
     return steps
 
 
-def test_steps_on_a_fixed_grid_at_the_rate():
-    steps = drive(PilotTicker(Pilot(), rate_hz=20.0), 0.999)
+def test_steps_on_a_fixed_grid_at_the_rate(armed_pilot):
+    steps = drive(PilotTicker(armed_pilot(), rate_hz=20.0), 0.999)
     assert len(steps) == 20  # 0.00, 0.05, ..., 0.95 (each on the first poll at or after)
     assert all(0.049 <= b - a <= 0.051 for a, b in zip(steps, steps[1:]))
     # a late step does not shift the grid: the next one is still on it
-    ticker = PilotTicker(Pilot(), rate_hz=20.0)
+    ticker = PilotTicker(armed_pilot(), rate_hz=20.0)
     ticker.start(0.0)
     ticker.tick(0.0)
     ticker.tick(0.07)  # 20 ms late
     assert ticker.delay_s(0.07) == pytest.approx(0.03)
 
 
-def test_after_a_stall_the_grid_restarts_instead_of_bursting():
-    ticker = PilotTicker(Pilot(), rate_hz=20.0)
+def test_after_a_stall_the_grid_restarts_instead_of_bursting(armed_pilot):
+    ticker = PilotTicker(armed_pilot(), rate_hz=20.0)
     ticker.start(0.0)
     ticker.tick(0.0)
     # paused 1 s: one step at once, then the period again, never a burst of 20
@@ -45,15 +45,15 @@ def test_after_a_stall_the_grid_restarts_instead_of_bursting():
     assert ticker.delay_s(1.09) == pytest.approx(0.01) and ticker.steps_skipped == 19
 
 
-def test_status_is_published_every_nth_step_and_the_demand_every_step():
-    ticker = PilotTicker(Pilot(), rate_hz=20.0, status_rate_hz=5.0)
+def test_status_is_published_every_nth_step_and_the_demand_every_step(armed_pilot):
+    ticker = PilotTicker(armed_pilot(), rate_hz=20.0, status_rate_hz=5.0)
     ticks = [ticker.tick(i * 0.05) for i in range(9)]
     assert [t.publish_status for t in ticks] == [True, False, False, False] * 2 + [True]
     assert all(t.demand is not None and t.status is not None for t in ticks)
 
 
-def test_stop_leaves_the_pilot_idle_with_a_neutral_demand(make_mission, make_state):
-    pilot = Pilot()
+def test_stop_leaves_the_pilot_idle_with_a_neutral_demand(armed_pilot, make_mission, make_state):
+    pilot = armed_pilot()
     pilot.set_mission(make_mission((10.0, 0.0)))
     pilot.on_state(make_state(), 0.0)
     pilot.set_mode("auto", 0.0)
@@ -67,6 +67,6 @@ def test_stop_leaves_the_pilot_idle_with_a_neutral_demand(make_mission, make_sta
 
 @pytest.mark.parametrize("rate_hz, status_hz", [(0.0, 0.1), (float("nan"), 1.0), (20.0, 40.0),
                                                 (True, 1.0)])
-def test_bad_rates_are_refused(rate_hz, status_hz):
+def test_bad_rates_are_refused(armed_pilot, rate_hz, status_hz):
     with pytest.raises(ValueError):
-        PilotTicker(Pilot(), rate_hz=rate_hz, status_rate_hz=status_hz)
+        PilotTicker(armed_pilot(), rate_hz=rate_hz, status_rate_hz=status_hz)

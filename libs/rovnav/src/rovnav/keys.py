@@ -71,6 +71,10 @@ class VehicleKeys:
         return f"{self.prefix}/pilot/thrusters"
 
     @property
+    def operator_heartbeat(self) -> str:
+        return f"{self.prefix}/operator/heartbeat"
+
+    @property
     def sim_truth(self) -> str:
         return f"{self.prefix}/sim/truth"
 

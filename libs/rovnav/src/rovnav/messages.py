@@ -126,6 +126,7 @@ class ThrusterDemand:
     vertical: float
     lights: float = 0.0
     mode: str = "idle"
+    armed: bool = False  # the gateway writes neutral unless the demand is armed
     extra: dict = field(default_factory=dict)
 
 
@@ -224,6 +225,20 @@ class PilotStatus:
     position_sigma_m: float = 0.0  # the state's position sigma the mission's limit is checked on
     position_lost: bool = False  # AUTO paused: position sigma beyond max_position_sigma_m
     motor_test: dict = field(default_factory=dict)  # the running or last motor test; {} if none
+    armed: bool = False
+    arming_reason: str = ""  # e.g. "armed by console", "disarmed: operator heartbeat lost (...)"
+    extra: dict = field(default_factory=dict)
+
+
+@dataclass
+class OperatorHeartbeat:
+    """An operator's "I am here", 1/s while they command (the console while someone is logged
+    in, the MAVLink bridge while its ground station's heartbeats arrive, CLI commands). The
+    pilot disarms when none came for its operator timeout (ArduSub's FS_GCS)."""
+
+    t: float
+    seq: int
+    operator: str  # who: console user, mavlink system id, cli
     extra: dict = field(default_factory=dict)
 
 
@@ -395,6 +410,7 @@ SCHEMAS = (
     ThrustersWritten,
     EstimatorState,
     PilotStatus,
+    OperatorHeartbeat,
     SimTruth,
     DvlVelocity,
     UsblFix,

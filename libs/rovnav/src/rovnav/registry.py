@@ -18,6 +18,8 @@ from rovnav.keys import ROOT, SERVICES
 SIM, GATEWAY, ESTIMATOR, PILOT = "sim", "gateway", "estimator", "pilot"
 VIDEO, CONSOLE, RECORDER, DVL, USBL = "video", "console", "recorder", "dvl", "usbl"
 MAVLINK, TRACKER = "mavlink", "tracker"
+OPERATOR = "operator"  # a role, not a service: whoever commands (console, mavlink, the CLI)
+OPERATOR_SERVICES = (CONSOLE, MAVLINK)  # the rovnav services that put operator samples
 
 _CHUNK = "<camera>"  # the one variable chunk a key suffix may have
 
@@ -72,6 +74,7 @@ TOPICS: tuple[Topic, ...] = (
     Topic("estimator/state", m.EstimatorState, ESTIMATOR, (PILOT, MAVLINK, *_ALL_READERS)),
     Topic("pilot/thrusters", m.ThrusterDemand, PILOT, (GATEWAY, ESTIMATOR, *_ALL_READERS)),
     Topic("pilot/status", m.PilotStatus, PILOT, (MAVLINK, *_ALL_READERS)),
+    Topic("operator/heartbeat", m.OperatorHeartbeat, OPERATOR, (PILOT, *_ALL_READERS)),
     Topic("sim/truth", m.SimTruth, SIM, _ALL_READERS),
     Topic("dvl/velocity", m.DvlVelocity, DVL, (ESTIMATOR, *_ALL_READERS)),
     Topic("usbl/fix", m.UsblFix, USBL, (ESTIMATOR, *_ALL_READERS)),
@@ -92,6 +95,8 @@ RPCS: tuple[Rpc, ...] = (
                            "name", "side_m", "length_m", "width_m", "spacing_m", "legs", "upload"),
         ("name", "waypoints", *_WAYPOINT, "uploaded")),
     Rpc(PILOT, "mode", ("mode",), ("mode",), read=True),
+    Rpc(PILOT, "arm", ("operator",), ("armed", "check", "reason")),
+    Rpc(PILOT, "disarm", (), ("armed", "reason")),
     Rpc(PILOT, "gains", ("yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_deg",
                          "integral_limit", "guidance", "los_lookahead_m", "ilos_kappa"),
         ("gains",), read=True),
@@ -160,6 +165,8 @@ def check_publisher(service: str, key: str) -> None:
     if service not in SERVICES:
         return
     topic = topic_for(key)
+    if topic is not None and topic.publisher == OPERATOR and service in OPERATOR_SERVICES:
+        return
     if topic is None or topic.publisher != service:
         raise ValueError(f"{service} does not publish {key} in rovnav.registry; declare it there "
                          f"(and in docs/api.md) first")

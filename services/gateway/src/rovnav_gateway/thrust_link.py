@@ -6,6 +6,11 @@ on the wire (``rovnav.protocol.rovcom`` terms).
 
 Times are the gateway's own monotonic clock (seconds) at *receipt*, never the sender's ``t``,
 so a publisher with a wrong clock cannot keep the thrusters running.
+
+Arming (ArduSub's rule): a demand moves the thrusters only if it says ``armed``; any other
+demand, whatever thrust it asks for, is written as zero thrust (its lights kept) with reason
+``disarmed``. So neither a pilot that is disarmed nor a sample forged without the pilot's arming
+can turn a propeller.
 """
 
 from __future__ import annotations
@@ -20,13 +25,13 @@ from rovnav.vehicle import load_vehicle
 from rovnav_gateway.thrust_map import ThrustMap
 
 STALE_AFTER_S = 0.5
-REASONS = ("demand", "stale", "startup", "shutdown")
+REASONS = ("demand", "disarmed", "stale", "startup", "shutdown")
 
 
 @dataclass(frozen=True)
 class Decision:
     command: rovcom.Command  # direction-bit terms, ready for rovcom.encode_command
-    reason: str  # demand | stale | startup | shutdown
+    reason: str  # demand | disarmed | stale | startup | shutdown
     demand_age_s: float  # since the last good demand arrived; inf before the first
 
 
@@ -48,6 +53,7 @@ class ThrustLink:
         self.demands_refused = 0
         self._command: rovcom.Command | None = None
         self._received_s: float | None = None
+        self._armed = False
         self._shutdown = False
 
     def on_demand(self, demand: ThrusterDemand, now_s: float) -> bool:
@@ -58,8 +64,10 @@ class ThrustLink:
         if not ok:
             self.demands_refused += 1
             return False
-        self._command = self.thrust_map.to_wire(float(demand.port), float(demand.starboard),
-                                                float(demand.vertical), float(demand.lights))
+        self._armed = getattr(demand, "armed", False) is True
+        thrust = (float(demand.port), float(demand.starboard), float(demand.vertical)) \
+            if self._armed else (0.0, 0.0, 0.0)
+        self._command = self.thrust_map.to_wire(*thrust, float(demand.lights))
         self._received_s = now_s
         self.demands_accepted += 1
         return True
@@ -77,7 +85,7 @@ class ThrustLink:
             return Decision(rovcom.NEUTRAL, "startup", age)
         if age > self.stale_after_s:
             return Decision(rovcom.NEUTRAL, "stale", age)
-        return Decision(self._command, "demand", age)
+        return Decision(self._command, "demand" if self._armed else "disarmed", age)
 
     def counters(self) -> dict:
         return {"demands_accepted": self.demands_accepted, "demands_refused": self.demands_refused,

@@ -13,6 +13,10 @@ camera, e.g. to recover the vehicle when the estimator is down): its safety is t
 timeout. ``motor_test`` runs one thruster alone (:mod:`rovnav_pilot.motor_test`): entered only
 from IDLE with a fresh state through :meth:`Pilot.start_motor_test`, it returns to IDLE when its
 time is up, and a mode change or a stale state aborts it (neutral at once).
+
+Arming (:mod:`rovnav_pilot.arming`): the pilot starts disarmed and every demand it makes while
+disarmed is neutral with ``armed`` false (the gateway writes neutral for any demand that is not
+armed). Modes may change while disarmed, as in ArduSub; a motor test needs the vehicle armed.
 """
 
 from __future__ import annotations
@@ -23,6 +27,7 @@ from typing import Any, Mapping
 from rovnav import config
 from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import MODES, EstimatorState, PilotStatus, ThrusterDemand
+from rovnav_pilot.arming import Arming
 from rovnav_pilot.control import PI, Gains, clamp, mix, yaw_headroom
 from rovnav_pilot.guidance import Guidance, wrap_pi
 from rovnav_pilot.los import LosGuidance
@@ -50,8 +55,9 @@ def _finite_in(name: str, value: Any, low: float, high: float) -> float:
 class Pilot:
     """Maps estimator states, operator requests and time to thruster demands and a status."""
 
-    def __init__(self, gains: Gains | None = None):
+    def __init__(self, gains: Gains | None = None, arming: Arming | None = None):
         self.gains = gains if gains is not None else Gains()
+        self.arming = arming if arming is not None else Arming()
         self.mode = "idle"
         self.mission: Mission | None = None
         self._guidance: Guidance | None = None
@@ -126,9 +132,34 @@ class Pilot:
             self._manual_rx_s = -math.inf  # old joystick input must not move the vehicle
         self.mode = mode
 
+    def arm(self, now_s: float, operator: str = "") -> None:
+        """Arm after the pre-arm checks (:class:`~rovnav_pilot.arming.ArmingRefused` names the
+        failing one). AUTO and HOLD pick up from where the vehicle is now."""
+        was_armed = self.arming.armed
+        self.arming.arm(self._state, self.state_age_s(now_s), STATE_TIMEOUT_S, now_s, operator)
+        if not was_armed:
+            self._yaw_pi.reset()
+            self._depth_pi.reset()
+            self._hold = None
+            if self.mode == "auto" and self._guidance is not None and self._state is not None:
+                self._guidance.regate((self._state.x_m, self._state.y_m))
+
+    def disarm(self, reason: str, now_s: float) -> None:
+        """Disarm (idempotent); a running motor test ends."""
+        self.arming.disarm(reason)
+        self._on_disarmed(now_s)
+
+    def _on_disarmed(self, now_s: float) -> None:
+        if not self.arming.armed and self.mode == "motor_test":
+            self._end_motor_test(now_s, "aborted: disarmed")
+            self.mode = "idle"
+
     def start_motor_test(self, request: MotorTestRequest, now_s: float) -> MotorTestRun:
         """Run one thruster alone (request checked by ``motor_test.request_from``); RequestError
-        (nothing changed) unless IDLE with a fresh estimator state."""
+        (nothing changed) unless armed and IDLE with a fresh estimator state."""
+        if not self.arming.armed:
+            raise RequestError("motor test needs the vehicle armed: arm first",
+                               {"result": "disarmed"})
         if self.mode != "idle":
             raise RequestError(f"motor test needs the pilot in idle, it is in {self.mode}",
                                {"result": "not_idle"})
@@ -176,8 +207,12 @@ class Pilot:
         if not isinstance(state, EstimatorState) or not all(
                 isinstance(v, (int, float)) and math.isfinite(v) for v in pose):
             self.states_rejected += 1
+            self.arming.on_state_rejected(now_s)
+            self._on_disarmed(now_s)
             return False
         self._state, self._state_rx_s = state, now_s
+        self.arming.on_state(state)
+        self._on_disarmed(now_s)
         return True
 
     def state_age_s(self, now_s: float) -> float:
@@ -192,7 +227,13 @@ class Pilot:
         stale = age > STATE_TIMEOUT_S
         report: dict[str, Any] = {"reason": self.mode}
         thrust = (0.0, 0.0, 0.0)
-        if self.mode == "manual":
+        self.arming.step(now_s)
+        self._on_disarmed(now_s)
+        if not self.arming.armed:
+            self._yaw_pi.reset()
+            self._depth_pi.reset()
+            report["reason"] = f"{self.arming.reason}: neutral"
+        elif self.mode == "manual":
             if now_s - self._manual_rx_s > MANUAL_TIMEOUT_S:
                 report["reason"] = "no joystick input: neutral"
             else:
@@ -301,7 +342,7 @@ class Pilot:
                  report: dict) -> tuple[ThrusterDemand, PilotStatus]:
         port, starboard, vertical = thrust
         demand = ThrusterDemand(t=now_s, seq=0, port=port, starboard=starboard, vertical=vertical,
-                                lights=self.lights, mode=self.mode)
+                                lights=self.lights, mode=self.mode, armed=self.arming.armed)
         g = self._guidance
         status = PilotStatus(
             t=now_s, seq=0, mode=self.mode,
@@ -322,5 +363,6 @@ class Pilot:
             guidance=self.gains.guidance, los_integral_m=getattr(g, "y_int_m", 0.0),
             position_sigma_m=report.get("position_sigma_m", 0.0), position_lost=self.position_lost,
             motor_test=self.motor_test.as_dict(now_s) if self.motor_test else {},
+            armed=self.arming.armed, arming_reason=self.arming.reason,
         )
         return demand, status

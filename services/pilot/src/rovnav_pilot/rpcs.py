@@ -27,7 +27,24 @@ class PilotRpcs:
 
     def handlers(self) -> dict[str, Callable[[dict | None], dict]]:
         return {"mission": self.mission, "pattern": self.pattern, "mode": self.mode,
-                "gains": self.gains, "manual": self.manual, "motor_test": self.motor_test}
+                "gains": self.gains, "manual": self.manual, "motor_test": self.motor_test,
+                "arm": self.arm, "disarm": self.disarm}
+
+    def arm(self, request: dict | None) -> dict:
+        """Arm after the pre-arm checks; a refusal names the failing ``check``. An empty
+        request (or none) arms too: arming is always a command, never a read."""
+        operator = (request or {}).get("operator", "")
+        if not isinstance(operator, str) or len(operator) > 100:
+            raise RequestError(f"operator must be a text of at most 100 characters, got {operator!r}")
+        with self.lock:
+            self.pilot.arm(self.clock(), operator)
+            return {"armed": self.pilot.arming.armed, "reason": self.pilot.arming.reason}
+
+    def disarm(self, _request: dict | None) -> dict:
+        """Disarm at once (always accepted, whatever the body)."""
+        with self.lock:
+            self.pilot.disarm("operator command", self.clock())
+            return {"armed": self.pilot.arming.armed, "reason": self.pilot.arming.reason}
 
     def mission(self, request: dict | None) -> dict:
         with self.lock:

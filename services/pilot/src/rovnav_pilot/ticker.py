@@ -8,7 +8,7 @@ same :class:`PilotTicker`, so both fly the pilot at the same rate with the same 
 - after a stall longer than one period (a paused process, a loaded machine) the grid restarts
   at the present instead of bursting to catch up: the missed steps are dropped, not replayed;
 - every step's demand is published; the status only every ``status_every``-th step;
-- stopping switches the pilot to ``idle`` and yields one last, neutral demand.
+- stopping disarms, switches the pilot to ``idle`` and yields one last, neutral demand.
 
 ``now_s`` is the pilot's monotonic clock (receipt clock live, simulation time in lockstep).
 """
@@ -85,6 +85,7 @@ class PilotTicker:
         """Switch the pilot to ``idle`` and return its last (neutral) demand and status, both to
         be published: subscribers see the stop rather than a silence."""
         self.pilot.set_mode("idle", now_s)
+        self.pilot.disarm("pilot stopping", now_s)
         demand, status = self.pilot.step(now_s)
         self.steps += 1
         return Tick(demand, status, True)
