@@ -30,6 +30,7 @@ class ApiClient:
         self.history: dict[str, list] = {}
         self._lock = threading.Lock()
         self._subs = []
+        self._beating: threading.Event | None = None
 
     def watch(self, *suffixes: str, keep: int = 0) -> None:
         """Keep the latest sample of each ``rov/<v>/<suffix>`` (and ``keep`` past ones)."""
@@ -66,11 +67,49 @@ class ApiClient:
                 return msgpack.unpackb(reply.ok.payload.to_bytes(), raw=False)
         raise TimeoutError(f"no reply from {service}/{name}")
 
+    def heartbeat(self, operator: str = "apiclient", period_s: float = 1.0) -> None:
+        """Put ``operator/heartbeat`` every ``period_s`` from now on (an operator at the
+        controls: the pilot disarms when they stop)."""
+        if self._beating is not None:
+            return
+        self._beating = stop = threading.Event()
+        pub = self.session.declare_publisher(f"{self.prefix}/operator/heartbeat")
+
+        def beat():
+            seq = 0
+            while not stop.is_set():
+                pub.put(msgpack.packb({"t": time.time(), "seq": seq, "operator": operator}))
+                seq += 1
+                stop.wait(period_s)
+            pub.undeclare()
+
+        threading.Thread(target=beat, name="operator-heartbeat", daemon=True).start()
+
+    def stop_heartbeat(self) -> None:
+        if self._beating is not None:
+            self._beating.set()
+            self._beating = None
+
+    def arm(self, timeout_s: float = 30.0, operator: str = "apiclient") -> dict:
+        """Heartbeats on, then ``pilot/arm`` until the pre-arm checks pass (the pilot reads
+        the gateway's status once a second); the last reply (``ok`` false if they never did)."""
+        self.heartbeat(operator)
+        deadline = time.monotonic() + timeout_s
+        while True:
+            try:
+                reply = self.rpc("pilot", "arm", {"operator": operator}, timeout_s=2.0)
+            except TimeoutError as err:
+                reply = {"ok": False, "error": str(err)}
+            if reply.get("ok") or time.monotonic() > deadline:
+                return reply
+            time.sleep(0.2)
+
     def alive(self) -> set[str]:
         return {str(r.ok.key_expr).rsplit("/", 1)[-1]
                 for r in self.session.liveliness().get(f"{self.prefix}/@alive/*", timeout=2.0) if r.ok}
 
     def close(self) -> None:
+        self.stop_heartbeat()
         for s in self._subs:
             s.undeclare()
         self.session.close()

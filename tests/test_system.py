@@ -29,6 +29,7 @@ def system():
                      "gateway/navmodule")
         assert wait_for(lambda: SERVICES <= client.alive(), 60), sysm.log()
         assert wait_for(lambda: client.age_s("estimator/state") < 0.5, 30), sysm.log()
+        assert client.arm()["ok"], (client.arm(timeout_s=0), sysm.log())
         yield sysm, client
     finally:
         if client is not None:
@@ -148,6 +149,11 @@ def test_killing_the_estimator_stops_the_thrusters_and_a_restart_resumes(system)
     assert after["rovnav_estimator"] != killed
     for module in ("rovnav_sim", "rovnav_gateway", "rovnav_pilot"):
         assert after[module] == pids[module], module
+    # a restarted estimator re-aligns: its first states say so, and the pilot disarmed on them
+    # (ArduSub's EKF failsafe); the operator arms again once the pre-arm checks pass
+    assert wait_for(lambda: not client.get("pilot/status")["armed"], 10)
+    assert "estimator unhealthy" in client.get("pilot/status")["arming_reason"]
+    assert client.arm()["ok"], sysm.log()
     assert wait_for(moving, 10), "AUTO did not resume with fresh states"
     assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]
     del status
@@ -160,8 +166,26 @@ def test_every_service_can_be_killed_and_the_system_recovers(system, module):
     # the previous case's restart may still leave the pilot a state older than 0.5 s for a
     # moment: AUTO must be accepted as soon as the states are fresh again
     assert wait_for(lambda: client.rpc("pilot", "mode", {"mode": "auto"})["ok"], 10), sysm.log()
+    assert client.arm()["ok"], sysm.log()  # after the previous case's restart
+    if module == "rovnav_gateway":
+        assert wait_for(lambda: any(abs(v) > 0.05 for v in client.get("sim/truth")["thrusters"].values()),
+                        20), client.get("pilot/status")
     pids = sysm.service_pids()
+    killed_at = time.time()
     os.kill(pids[module], signal.SIGKILL)
+    if module == "rovnav_gateway":
+        # the ICB keeps the last command: only the next gateway can stop the thrusters, and it
+        # writes neutral before anything else, restarted at once by the launcher. The sim says
+        # when each command completed on its simulated line (icb_command_t, wall clock).
+        def neutral_written():
+            truth = client.get("sim/truth")
+            return (truth["icb_command_t"] > killed_at and not any(truth["icb_currents"])
+                    and truth["icb_command_t"])
+
+        written_t = wait_for(neutral_written, 10.0, period_s=0.01)
+        assert written_t, (client.get("sim/truth"), sysm.log())
+        print(f"gateway kill -9 -> first neutral on the ICB wire after {written_t - killed_at:.2f} s")
+        assert written_t - killed_at < 1.0, sysm.log()
     if module == "rovnav_pilot":
         # no demand for 0.5 s: the gateway writes neutral, and the sim's ICB receives it
         def neutral():
@@ -180,4 +204,5 @@ def test_every_service_can_be_killed_and_the_system_recovers(system, module):
     if module == "rovnav_pilot":
         mode = wait_for(lambda: _mode_or_none(client), 10)
         assert mode == "idle"  # a restarted pilot starts safe, not in AUTO
+        assert client.get("pilot/status")["armed"] is False  # and disarmed
     assert client.rpc("pilot", "mode", {"mode": "idle"})["ok"]

@@ -16,7 +16,7 @@ REPLY = rovcom.encode_reply(rovcom.Reply(orientation_raw=0, depth_raw=1000))
 
 
 def demand(port: float) -> ThrusterDemand:
-    return ThrusterDemand(t=0.0, seq=0, port=port, starboard=0.0, vertical=0.0, lights=0.0)
+    return ThrusterDemand(t=0.0, seq=0, port=port, starboard=0.0, vertical=0.0, lights=0.0, armed=True)
 
 
 def wire(port: float) -> bytes:

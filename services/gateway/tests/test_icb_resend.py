@@ -64,7 +64,8 @@ def test_each_resend_after_a_timeout_follows_a_flush_of_both_buffers_and_is_the_
         for i in range(1, 11):  # the demand changes every 20 ms
             with lock:
                 thrust.on_demand(ThrusterDemand(t=0.0, seq=0, port=i / 20, starboard=0.0,
-                                                vertical=0.0, lights=0.0), time.monotonic())
+                                                vertical=0.0, lights=0.0, armed=True),
+                                 time.monotonic())
             time.sleep(0.02)
         assert wait_for(lambda: sum(c[0] == "write" for c in ports[0].calls) >= 4)
     finally:

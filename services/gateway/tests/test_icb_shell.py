@@ -52,8 +52,10 @@ def rig(zenoh_router, session_factory, icb):
 
 
 def put_demand(pub, **kw):
-    d = dict(t=0.0, seq=0, port=0.0, starboard=0.0, vertical=0.0, lights=0.0, mode="auto")
+    d = dict(t=0.0, seq=0, port=0.0, starboard=0.0, vertical=0.0, lights=0.0, mode="auto", armed=True)
     d.update(kw)
+    if d["armed"] is None:
+        del d["armed"]  # a sample from before arming existed: not armed
     pub.put(msgpack.packb(d))
 
 
@@ -129,3 +131,19 @@ def test_reconnects_when_the_port_goes_away(rig, icb):
     n = len(icb.commands)
     assert wait_for(lambda: len(icb.commands) > n + 5)
     assert gw.icb.opens == 2 and gw.icb.failures >= 1
+
+
+def test_disarmed_vehicle_writes_neutral_even_when_a_thrusters_sample_asks_for_thrust(rig, icb):
+    """A ``pilot/thrusters`` sample at full thrust without ``armed`` (a disarmed pilot, or
+    anyone else on the network) never reaches the wire; an armed one does."""
+    pub = rig["pub"]
+    assert wait_for(lambda: len(icb.commands) > 5)
+    for armed in (False, None):
+        t_end = time.monotonic() + 0.4
+        while time.monotonic() < t_end:
+            put_demand(pub, port=1.0, starboard=1.0, vertical=1.0, armed=armed)
+            time.sleep(0.05)
+    assert wait_for(lambda: any(w.reason == "disarmed" for w in rig["written"]))
+    assert all(c.port == 0.0 and c.starboard == 0.0 and c.vertical == 0.0 for _, c in icb.commands)
+    put_demand(pub, port=1.0, armed=True)
+    assert wait_for(lambda: icb.commands[-1][1].port == -1.0)  # armed: on the wire

@@ -13,7 +13,8 @@ from rovnav_gateway.thrust_link import ThrustLink
 
 
 def demand(port=0.5, starboard=-0.25, vertical=0.1, lights=0.5, t=0.0) -> ThrusterDemand:
-    return ThrusterDemand(t=t, seq=0, port=port, starboard=starboard, vertical=vertical, lights=lights)
+    return ThrusterDemand(t=t, seq=0, port=port, starboard=starboard, vertical=vertical, lights=lights,
+                          armed=True)
 
 
 def test_startup_is_neutral_until_the_first_demand():
@@ -68,3 +69,20 @@ def test_shutdown_wins():
 def test_bad_stale_time_refused():
     with pytest.raises(ValueError):
         ThrustLink(stale_after_s=0.0)
+
+
+@pytest.mark.parametrize("armed", [False, None, 1, "yes"])
+def test_a_demand_that_is_not_armed_is_written_as_neutral_whatever_it_asks(armed):
+    link = ThrustLink()
+    forged = ThrusterDemand(t=0.0, seq=0, port=1.0, starboard=1.0, vertical=-1.0, lights=0.5)
+    if armed is not None:
+        forged.armed = armed
+    assert link.on_demand(forged, now_s=10.0)  # fresh, so not "stale": "disarmed"
+    d = link.decide(10.1)
+    assert d.reason == "disarmed" and d.demand_age_s == pytest.approx(0.1)
+    assert (d.command.port, d.command.starboard, d.command.vertical) == (0.0, 0.0, 0.0)
+    assert d.command.lights == pytest.approx(0.5, abs=0.01)  # lights are not thrust
+    assert link.on_demand(demand(port=1.0), now_s=10.2)  # the pilot, armed
+    assert link.decide(10.3).reason == "demand" and link.decide(10.3).command.port != 0.0
+    assert link.on_demand(forged, now_s=10.4)  # disarm again: neutral at once
+    assert link.decide(10.4).command.port == 0.0

@@ -28,7 +28,7 @@ def bytes_for(port: float, starboard: float, vertical: float = 0.0) -> bytes:
     """What the gateway's policy puts on the wire for a force demand (as ``IcbLink`` does)."""
     link = ThrustLink()
     link.on_demand(ThrusterDemand(t=0.0, seq=0, port=port, starboard=starboard,
-                                  vertical=vertical), now_s=0.0)
+                                  vertical=vertical, armed=True), now_s=0.0)
     return rovcom.encode_command(link.decide(0.1).command)
 
 

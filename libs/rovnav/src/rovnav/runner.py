@@ -36,7 +36,7 @@ from typing import Any, Callable
 from rovnav.errors import ConfigError, LinkError, RovnavError
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, options_from
-from rovnav.signals import set_on_stop_signals
+from rovnav.signals import die_with_parent, set_on_stop_signals
 
 EXIT_OK = 0
 EXIT_FAILURE = 1
@@ -75,7 +75,8 @@ def run_program(prog: str, parser: argparse.ArgumentParser,
                 argv: list[str] | None = None) -> int:
     """Parse ``argv``, set up logging and run ``body(args)``, mapping how it ends to the exit
     codes above (ConfigError 2; other rovnav errors and OSError 1). ``body`` may return an exit
-    code itself (None is 0)."""
+    code itself (None is 0). A child of ``rovnav up`` dies with it (:func:`die_with_parent`)."""
+    die_with_parent()
     try:
         args = parser.parse_args(argv)
     except SystemExit as exc:  # argparse: 2 for bad usage, 0 for --help

@@ -19,8 +19,10 @@ would kill the process with SIGINT instead of letting it exit 0.
 from __future__ import annotations
 
 import atexit
+import ctypes
 import os
 import signal
+import sys
 import threading
 import weakref
 
@@ -72,4 +74,27 @@ def set_on_stop_signals(event: threading.Event, signals=STOP_SIGNALS) -> bool:
         _events.add(event)
     for sig in signals:
         signal.signal(sig, _on_signal)
+    return True
+
+
+PARENT_ENV = "ROVNAV_PARENT_PID"
+_PR_SET_PDEATHSIG = 1  # linux/prctl.h
+
+
+def die_with_parent(sig: int = signal.SIGTERM) -> bool:
+    """If started by ``rovnav up`` (``$ROVNAV_PARENT_PID`` set), get ``sig`` when the launcher
+    dies, however it dies (kill -9 too): Linux's ``PR_SET_PDEATHSIG`` through ctypes, so a
+    killed launcher leaves no orphans to join the next system. A launcher that died before
+    this call (the child was still importing) is caught by comparing the parent's pid. The
+    variable is removed so this process's own children do not inherit the rule. Returns
+    whether the rule is in place (False: not started by the launcher, or not Linux)."""
+    parent = os.environ.pop(PARENT_ENV, "")
+    if not parent.isdigit() or not sys.platform.startswith("linux"):
+        return False
+    libc = ctypes.CDLL(None, use_errno=True)
+    if libc.prctl(_PR_SET_PDEATHSIG, int(sig), 0, 0, 0) != 0:
+        err = ctypes.get_errno()
+        raise OSError(err, f"prctl(PR_SET_PDEATHSIG): {os.strerror(err)}")
+    if os.getppid() != int(parent):
+        os.kill(os.getpid(), sig)  # the launcher is already gone
     return True

@@ -1,5 +1,5 @@
 import sys
 
-from rovnav_gateway.main import main
+from rovnav_gateway.first_neutral import run
 
-sys.exit(main())
+sys.exit(run())

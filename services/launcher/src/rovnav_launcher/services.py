@@ -26,6 +26,7 @@ UGPS_PORT = 7604
 OVERHEAD_PORT = 7605
 HTTP_PORT = 8080
 FOXGLOVE_PORT = 8765
+GATEWAY_RESTARTS_AT_ONCE = 5
 
 
 @dataclass(frozen=True)
@@ -35,6 +36,9 @@ class ServiceSpec:
     ``ports`` are the TCP ports it listens on (placeholder names, resolved by the target);
     ``published`` the ones a user reaches from outside compose. ``depends_on`` must be started
     (and their ports accepting) before this one. ``optional`` services run only when asked.
+    ``restart_at_once``: that many consecutive crashes are restarted with no delay before the
+    backoff begins (the gateway: the ICB keeps the last command, so a dead gateway may leave
+    the thrusters running until the next one writes neutral).
     """
 
     name: str
@@ -46,6 +50,7 @@ class ServiceSpec:
     depends_on: tuple[str, ...] = ()
     optional: bool = False
     devices: tuple[tuple[str, str], ...] = ()  # (host-override env var, device path template)
+    restart_at_once: int = 0
 
 
 @dataclass
@@ -106,6 +111,7 @@ _GATEWAY_SIM = ServiceSpec(
     args=("--serial", "socket://{sim_host}:{icb_port}", "--can-option", "sleep_after_open=0"),
     env=_CAN_ENV_SIM,
     depends_on=("sim",),
+    restart_at_once=GATEWAY_RESTARTS_AT_ONCE,
 )
 
 # On the vehicle the CAN adapter is chosen by python-can's own variables (pcan, kvaser,
@@ -118,6 +124,7 @@ _GATEWAY_HW = ServiceSpec(
          ("CAN_CHANNEL", "{can_channel}"),
          ("CAN_BITRATE", "{can_bitrate}")),
     devices=(("ROVNAV_SERIAL_DEVICE", "{serial_device}"), ("ROVNAV_CAN_DEVICE", "{can_device}")),
+    restart_at_once=GATEWAY_RESTARTS_AT_ONCE,
 )
 
 _ESTIMATOR = ServiceSpec(name="estimator", module="rovnav_estimator",
@@ -194,6 +201,7 @@ class Launch:
     env: tuple[tuple[str, str], ...]
     ports: tuple[int, ...]
     depends_on: tuple[str, ...]
+    restart_at_once: int = 0
 
     def argv(self, python: str = sys.executable) -> list[str]:
         return [python, "-m", self.module, *self.args]
@@ -208,6 +216,7 @@ def resolve(spec: ServiceSpec, target: Target) -> Launch:
         env=tuple((k, target.fill(v)) for k, v in spec.env),
         ports=tuple(int(target.fill(p)) for p in spec.ports),
         depends_on=spec.depends_on,
+        restart_at_once=spec.restart_at_once,
     )
 
 

@@ -16,6 +16,7 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, TextIO, cast
 
+from rovnav.signals import PARENT_ENV
 from rovnav_launcher.backoff import Backoff
 from rovnav_launcher.services import Launch
 
@@ -70,6 +71,8 @@ class Supervisor:
                  backoff: Callable[[], Backoff] = Backoff,
                  clock: Callable[[], float] = time.monotonic):
         self.children = [Child(launch, backoff=backoff()) for launch in launches]
+        for child in self.children:
+            child.backoff.at_once = child.launch.restart_at_once
         self.session_args = list(session_args)
         self.log = log
         self.python = python
@@ -85,6 +88,7 @@ class Supervisor:
         env = dict(os.environ)
         env.update(dict(launch.env))
         env["PYTHONUNBUFFERED"] = "1"  # children's lines reach the prefixed log at once
+        env[PARENT_ENV] = str(os.getpid())  # children die with the launcher (PR_SET_PDEATHSIG)
         return env
 
     def _spawn(self, child: Child) -> None:
@@ -141,6 +145,9 @@ class Supervisor:
             child.restart_at = now + delay
             self.log.line("rovnav", f"{child.launch.name} exited with code {proc.returncode}; "
                           f"restarting in {delay:.1f} s")
+            if delay == 0.0:  # at once, not at the next poll
+                child.restarts += 1
+                self._spawn(child)
 
     # --- stop --------------------------------------------------------------------------------
     def stop_all(self, timeout_s: float = 5.0) -> None:

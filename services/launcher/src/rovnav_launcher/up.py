@@ -13,10 +13,12 @@ from pathlib import Path
 from typing import TextIO
 
 from rovnav.errors import ConfigError, LinkError
+from rovnav.keys import DEFAULT_VEHICLE
 from rovnav.signals import set_on_stop_signals
 from rovnav_launcher import router as router_cmd
 from rovnav_launcher import services as table
 from rovnav_launcher import zenoh_config as zc
+from rovnav_launcher.already import alive_in, alive_services, refusal
 from rovnav_launcher.supervisor import PrefixedLog, Supervisor
 
 DEFAULT_LISTEN = f"tcp/127.0.0.1:{table.ROUTER_PORT}"
@@ -136,6 +138,15 @@ def with_identities(launches: list[table.Launch], pki_dir: str, connect: str,
     return out, issued
 
 
+def _probe_config(launches: list[table.Launch]) -> str | None:
+    """A zenoh config to ask an mTLS router who is alive: a child's own (``--zenoh-config``,
+    written by :func:`with_identities`); None for a plain router."""
+    for launch in launches:
+        if "--zenoh-config" in launch.args:
+            return launch.args[launch.args.index("--zenoh-config") + 1]
+    return None
+
+
 def installed(module: str) -> bool:
     """Whether ``python -m module`` can run here (children share our interpreter and path)."""
     try:
@@ -191,12 +202,23 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
 
     stop = threading.Event()
     set_on_stop_signals(stop)
+    vehicle, endpoint = args.vehicle or DEFAULT_VEHICLE, session_args[1]
+    running = alive_services(endpoint, vehicle, zenoh_config_file=_probe_config(launches))
+    if running:
+        print(refusal(vehicle, endpoint, running), file=sys.stderr)
+        return 1
     router = None
     if not getattr(args, "no_router", False):
         try:
             router = router_cmd.open_router(listen, pki_dir)
         except (LinkError, ConfigError) as err:
             print(f"rovnav up: {err}", file=sys.stderr)
+            return 1
+        # services that found this router at once (orphans of a system whose router was elsewhere)
+        running = alive_in(router, vehicle, timeout_s=0.3)
+        if running:
+            router.close()
+            print(refusal(vehicle, endpoint, running), file=sys.stderr)
             return 1
         mode = "mTLS + access control" if pki_dir else "plain"
         log.line("rovnav", f"router listening on {', '.join(listen)} ({mode})")

@@ -9,6 +9,7 @@ from rovnav.config import load, parse_set_args
 from rovnav.errors import ConfigError, LinkError
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, options_from
+from rovnav.signals import die_with_parent
 
 from rovnav_mavlink.config import MavlinkConfig, parse_endpoints
 from rovnav_mavlink.link import load_signing_key, open_links
@@ -50,6 +51,7 @@ def config_from(args: argparse.Namespace) -> MavlinkConfig:
 
 
 def main(argv: list[str] | None = None) -> int:
+    die_with_parent()
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(),
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")

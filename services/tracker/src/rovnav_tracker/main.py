@@ -12,6 +12,7 @@ from rovnav.config import load, parse_set_args
 from rovnav.errors import ConfigError, LinkError
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, options_from
+from rovnav.signals import die_with_parent
 
 from rovnav_tracker.calibration import load_calibration
 from rovnav_tracker.config import TrackerConfig, split_overrides
@@ -53,6 +54,7 @@ def configs_from(args: argparse.Namespace) -> tuple[TrackerConfig, DetectorConfi
 
 
 def main(argv: list[str] | None = None) -> int:
+    die_with_parent()
     args = build_parser().parse_args(argv)
     logging.basicConfig(level=args.log_level.upper(),
                         format="%(asctime)s %(name)s %(levelname)s %(message)s")
