@@ -30,10 +30,12 @@ STANDIN = textwrap.dedent('''
     import argparse, os, socket, sys, time
     from rovnav.service import ServiceShell
     from rovnav.session import add_session_args, options_from
+    from rovnav.signals import die_with_parent
 
     NAME = {name!r}
 
     def main():
+        die_with_parent()  # as every service's runner does
         p = argparse.ArgumentParser()
         add_session_args(p)
         for flag in ("--can-port", "--icb-port", "--camera-port"):
@@ -201,6 +203,80 @@ def test_up_only_subset_and_sigterm(standins):
         kill_group(proc)
 
 
+def children_of(pid: int) -> list[int]:
+    """PIDs whose parent is ``pid`` (from /proc)."""
+    out = []
+    for entry in os.listdir("/proc"):
+        if entry.isdigit():
+            try:
+                stat = Path(f"/proc/{entry}/stat").read_text()
+            except OSError:
+                continue
+            if int(stat.rsplit(")", 1)[1].split()[1]) == pid:
+                out.append(int(entry))
+    return out
+
+
+def running(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state != "Z"
+
+
+@pytest.mark.timeout(90)
+def test_kill_9_of_up_takes_every_child_with_it_within_2_s(standins):
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    proc = launch(["up", "--listen", endpoint, "--only", "sim,gateway,estimator,pilot",
+                   *up_ports()], standins)
+    try:
+        out = Output(proc)
+        for name in ("sim", "gateway", "estimator", "pilot"):
+            out.wait_for(f"standin {name} up", 30)
+        kids = children_of(proc.pid)
+        assert len(kids) == 4, kids
+        os.kill(proc.pid, signal.SIGKILL)  # the launcher alone, not its process group
+        killed_at = time.monotonic()
+        proc.wait(5)
+        while any(running(k) for k in kids) and time.monotonic() - killed_at < 10:
+            time.sleep(0.02)
+        gone_after_s = time.monotonic() - killed_at
+        print(f"kill -9 of rovnav up -> all {len(kids)} children gone after {gone_after_s:.2f} s")
+        assert not any(running(k) for k in kids)
+        assert gone_after_s < 2.0
+    finally:
+        kill_group(proc)
+
+
+@pytest.mark.timeout(90)
+def test_a_second_up_for_a_vehicle_with_live_services_refuses_naming_them(standins):
+    port = free_port()
+    endpoint = f"tcp/127.0.0.1:{port}"
+    first = launch(["up", "--listen", endpoint, "--only", "sim,pilot", *up_ports()], standins)
+    try:
+        out = Output(first)
+        out.wait_for("standin sim up", 30)
+        out.wait_for("standin pilot up", 30)
+        second = subprocess.run([sys.executable, "-m", "rovnav_launcher", "up", "--listen",
+                                 endpoint, "--only", "sim,pilot", *up_ports()], env=standins,
+                                capture_output=True, text=True, timeout=60)
+        assert second.returncode == 1, second.stdout + second.stderr
+        assert "already has services alive" in second.stderr
+        assert "pilot" in second.stderr and "sim" in second.stderr
+        assert "standin" not in second.stdout  # it started nothing
+        # another vehicle id is another system: not refused by the check (its router port is
+        # taken, so it stops there)
+        other = subprocess.run([sys.executable, "-m", "rovnav_launcher", "up", "--listen",
+                                endpoint, "--vehicle", "br2", "--only", "sim", *up_ports()],
+                               env=standins, capture_output=True, text=True, timeout=60)
+        assert other.returncode == 1 and "already has services" not in other.stderr
+        assert first.poll() is None  # the first system runs on
+    finally:
+        kill_group(first)
+
+
 def test_up_fails_clearly_when_the_router_port_is_taken(standins):
     import socket
 
@@ -312,6 +388,15 @@ def test_delegation_imports_lazily_and_explains_a_missing_package(monkeypatch, t
 
 
 # --- the pure parts -------------------------------------------------------------------------------
+def test_backoff_restarts_at_once_first_then_doubles():
+    b = Backoff(base_s=0.5, max_s=4.0, stable_s=10.0, at_once=2)
+    assert [b.next_delay_s(1.0) for _ in range(5)] == [0.0, 0.0, 0.5, 1.0, 2.0]
+    assert b.next_delay_s(60.0) == 0.0  # a stable run forgives, at once again
+    gateway = table.lookup("gateway")
+    assert gateway.restart_at_once >= 3 and table.lookup("gateway", hardware=True).restart_at_once >= 3
+    assert table.lookup("estimator").restart_at_once == 0
+
+
 def test_backoff_doubles_caps_and_forgives_a_stable_run():
     b = Backoff(base_s=0.5, max_s=4.0, stable_s=10.0)
     assert [b.next_delay_s(1.0) for _ in range(5)] == [0.5, 1.0, 2.0, 4.0, 4.0]
