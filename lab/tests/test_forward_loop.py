@@ -12,6 +12,7 @@ from rovnav.protocol import rovcom
 from rovnav.vehicle import load_vehicle
 from rovnav_gateway.thrust_link import ThrustLink
 from rovnav_gateway.thrust_map import ThrustMap
+from rovnav_pilot.arming import Arming
 from rovnav_pilot.pilot import Pilot
 from rovnav_sim.config import SimConfig
 from rovnav_sim.world import World
@@ -19,7 +20,9 @@ from rovnav_sim.world import World
 
 def fly_manual(surge: float, yaw: float, seconds: float, thrust_map: ThrustMap | None = None) -> dict:
     world = World(SimConfig(tether_enabled=False, seed=3))
-    pilot, link = Pilot(), ThrustLink(thrust_map=thrust_map)
+    # MANUAL needs no estimator; armed with no pre-arm checks (ArduSub's ARMING_CHECK = 0)
+    pilot, link = Pilot(arming=Arming(0.0, checks=())), ThrustLink(thrust_map=thrust_map)
+    pilot.arm(0.0, "test")
     pilot.set_mode("manual", 0.0)
     next_pilot = next_exchange = 0.0
     while world.t < seconds:

@@ -36,6 +36,7 @@ from rovnav_gateway.thrust_link import ThrustLink
 from rovnav_gateway.thrust_map import ForceCommand
 from rovnav_pilot.mission import Mission
 from rovnav_pilot.pilot import Pilot
+from rovnav_pilot.arming import Arming, GatewayReading
 from rovnav_pilot.rpcs import PilotRpcs
 from rovnav_pilot.ticker import CONTROL_RATE_HZ, STATUS_RATE_HZ, PilotTicker
 from rovnav_sim.aiding import as_message
@@ -197,7 +198,11 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
     shadow_rows: dict[str, list[tuple]] = {name: [] for name in shadows}
     shadow_state: dict = {}
     poll_aiding = _aiding_source(world, opts)
-    pilot = Pilot()
+    # The pre-arm checks run on the rig's own gateway cores, read once a simulated second as the
+    # live pilot polls the gateway's status; no operator sits at a lockstep run, so the
+    # heartbeat failsafe is off (FS_GCS_ENABLE = 0).
+    pilot = Pilot(arming=Arming(0.0))
+    next_gateway_read_s = 0.0
     if opts.gains:
         pilot.set_gains(opts.gains)
     pilot.set_mission(mission)
@@ -244,7 +249,12 @@ def run_mission(mission: Mission, options: RunOptions | None = None) -> RunResul
                 f.finish_calibration()
             feed.finish_calibration()
             pilot_rpcs.mode({"mode": "auto"})
+            pilot_rpcs.arm({"operator": "lab"})
             auto_t = t
+        if t >= next_gateway_read_s:
+            pilot.arming.on_gateway(GatewayReading.from_status(
+                {"can": decoder.counters(), "icb": icb.counters(t)}, t))
+            next_gateway_read_s = t + 1.0
         if ticker.due(t):
             tick = ticker.tick(t)
             status = tick.status  # the run's observer reads every step's, published or not
