@@ -24,9 +24,10 @@ def state(x=0.0, y=0.0, z=0.0, yaw=0.0, sigma=0.0):
                           position_sigma_m=sigma, speed_m_s=0.3)
 
 
-def status(mode="idle", index=0, total=0, reason="", name="m", complete=False):
+def status(mode="idle", index=0, total=0, reason="", name="m", complete=False, armed=False):
     return PilotStatus(t=0.0, seq=0, mode=mode, mission_name=name, waypoint_index=index,
-                       waypoints_total=total, mission_complete=complete, reason=reason, state_stale=False)
+                       waypoints_total=total, mission_complete=complete, reason=reason, state_stale=False,
+                       armed=armed)
 
 
 def sent(bridge, now_s):
@@ -42,7 +43,7 @@ def test_telemetry_of_a_state(pilot):
     bridge = Bridge(CFG, pilot, 0.0)
     # one arc-minute of latitude north at 45 deg is 1852.3 m on WGS-84 (the nautical mile's origin)
     bridge.on_state(state(x=1852.3, y=0.0, z=2.5, yaw=3 * math.pi, sigma=1.25), 0.0)
-    bridge.on_status(status("hold"), 0.0)
+    bridge.on_status(status("hold", armed=True), 0.0)
     out = sent(bridge, 0.0)
     (pos,) = of_type(out, "GLOBAL_POSITION_INT")
     assert (pos.lat / 1e7 - 45.0) * 60 == pytest.approx(1.0, abs=2e-4)
@@ -155,11 +156,42 @@ def test_set_mode_message(pilot):
     assert pilot.pilot.mode == "manual"
 
 
-def test_arming_is_unsupported(pilot):
+def test_arm_disarm_is_the_pilots_arm_and_disarm(pilot):
     bridge = Bridge(CFG, pilot, 0.0)
-    for arm in (1, 0):
-        out = bridge.on_message(command(mav.MAV_CMD_COMPONENT_ARM_DISARM, arm), LINK, 0.0)
-        assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_UNSUPPORTED
+    # the pilot's real pre-arm checks: no estimator state yet
+    out = bridge.on_message(command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1), LINK, 0.0)
+    assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_FAILED
+    assert of_type(out, "STATUSTEXT")[0].text.startswith("PreArm: estimator_state")
+    assert not pilot.pilot.arming.armed
+    pilot.pilot.arming.checks = ()  # ArduSub's ARMING_CHECK = 0
+    out = bridge.on_message(command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1), LINK, 0.0)
+    assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_ACCEPTED
+    assert pilot.pilot.arming.armed and pilot.pilot.arming.operator == f"mavlink:{GCS_SYSTEM}"
+    out = bridge.on_message(command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 0), LINK, 0.0)
+    assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_ACCEPTED
+    assert not pilot.pilot.arming.armed
+
+
+def test_the_heartbeat_armed_flag_is_the_pilots(pilot):
+    bridge = Bridge(CFG, pilot, 0.0)
+    bridge.on_status(status("auto", armed=False), 0.0)
+    (hb,) = of_type(sent(bridge, 0.0), "HEARTBEAT")
+    assert not hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED and hb.custom_mode == mav.SUB_MODE_AUTO
+    bridge.on_status(status("idle", armed=True), 1.0)
+    (hb,) = of_type(sent(bridge, 1.0), "HEARTBEAT")
+    assert hb.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_operator_heartbeat_while_gcs_heartbeats_arrive(pilot):
+    bridge = Bridge(CFG, pilot, 0.0)
+    assert bridge.operator_heartbeat(0.0) is None  # no ground station yet
+    gcs_hb = wire(mav.MAVLink_heartbeat_message(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0, 3))
+    bridge.on_message(gcs_hb, LINK, 1.0)
+    assert bridge.operator_heartbeat(1.0) == f"mavlink:{GCS_SYSTEM}"
+    assert bridge.operator_heartbeat(1.5) is None  # once a second
+    assert bridge.operator_heartbeat(2.0) == f"mavlink:{GCS_SYSTEM}"
+    assert bridge.operator_heartbeat(3.4) is not None  # 2.4 s after the GCS's last
+    assert bridge.operator_heartbeat(4.5) is None  # the GCS went quiet: no more vouching
 
 
 def test_unknown_commands_are_acknowledged_unsupported(pilot):
@@ -189,10 +221,10 @@ def test_motor_test_maps_onto_the_pilot_rpc():
 
 
 def test_motor_test_refused_or_missing_is_failed(pilot):
-    bridge = Bridge(CFG, pilot, 0.0)  # the pilot refuses: it has no estimator state yet
+    bridge = Bridge(CFG, pilot, 0.0)  # the pilot refuses: it is not armed
     out = bridge.on_message(command(mav.MAV_CMD_DO_MOTOR_TEST, 1, 0, 60, 1), LINK, 0.0)
     assert of_type(out, "COMMAND_ACK")[0].result == mav.MAV_RESULT_FAILED
-    assert "pilot: motor test needs a fresh estimator state" in of_type(out, "STATUSTEXT")[0].text
+    assert "pilot: motor test needs the vehicle armed" in of_type(out, "STATUSTEXT")[0].text
     older = PilotBackend()
     older.handlers.pop("motor_test")  # an older pilot: the RPC times out
     out = Bridge(CFG, older, 0.0).on_message(command(mav.MAV_CMD_DO_MOTOR_TEST, 1, 0, 60, 1), LINK, 0.0)
@@ -208,6 +240,8 @@ def _manual(x=0, y=0, z=500, r=0):
 
 def test_sticks_fly_manual_as_ardusub_maps_them(pilot):
     bridge = Bridge(CFG, pilot, 0.0)
+    pilot.pilot.arming.checks = ()  # MANUAL needs no estimator: arm with no pre-arm checks
+    bridge.on_message(command(mav.MAV_CMD_COMPONENT_ARM_DISARM, 1), LINK, 0.0)
     bridge.on_message(command(mav.MAV_CMD_DO_SET_MODE, 1, mav.SUB_MODE_MANUAL), LINK, 0.0)
     bridge.on_status(status("manual"), 0.0)
     bridge.on_message(_manual(x=500, z=1000, r=-250), LINK, 0.0)

@@ -23,6 +23,7 @@ from rovnav.session import SessionOptions
 from rovnav_mavlink.config import MavlinkConfig
 from rovnav_mavlink.link import load_signing_key, open_links
 from rovnav_mavlink.service import MavlinkService
+from rovnav_pilot.arming import Arming
 from rovnav_pilot.node import PilotNode
 from rovnav_pilot.pilot import Pilot
 
@@ -34,6 +35,8 @@ def free_udp_port() -> int:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
 
+ESTIMATOR_CHECKS = ("estimator_state", "estimator_finite", "estimator_aligned")
+
 
 class Vehicle:
     """Pilot node + bridge on one Zenoh router, each on its own thread."""
@@ -41,7 +44,8 @@ class Vehicle:
     def __init__(self, router: str, endpoints: str, **settings):
         opts = SessionOptions(mode="client", connect=[router])
         self.pilot_shell = ServiceShell("pilot", opts)
-        self.pilot = Pilot()
+        # no gateway in this rig: the pre-arm checks are the estimator's only
+        self.pilot = Pilot(arming=Arming(checks=ESTIMATOR_CHECKS))
         self.node = PilotNode(self.pilot_shell, self.pilot)
         self.cfg = build(MavlinkConfig, {"endpoints": endpoints, "origin_lat_deg": LAT0,
                                          "origin_lon_deg": LON0, **settings})
@@ -59,7 +63,16 @@ class Vehicle:
 
     def publish_state(self, x=0.0, y=0.0, z=0.0):
         self.state_pub.put(EstimatorState(t=time.time(), seq=0, roll_rad=0.0, pitch_rad=0.0, yaw_rad=0.0,
-                                          x_m=x, y_m=y, z_m=z))
+                                          x_m=x, y_m=y, z_m=z, aligned=True))
+
+    def arm(self, gcs):
+        """Arm as a ground station does: its HEARTBEAT, then COMPONENT_ARM_DISARM 1, with a
+        fresh state for the pre-arm checks; the vehicle's HEARTBEAT then says armed."""
+        gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        self.publish_state()
+        gcs.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+        assert wait_msg(gcs, "COMMAND_ACK").result == mav.MAV_RESULT_ACCEPTED
+        wait_msg(gcs, "HEARTBEAT", condition=lambda m: m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
 
     def close(self):
         self.shell.stop_event.set()
@@ -132,6 +145,7 @@ def test_upload_fly_and_download_over_udp(udp_vehicle):
     waypoints = vehicle.pilot.mission.as_dict()["waypoints"]
     assert len(waypoints) == 2 and waypoints[1]["z_m"] == pytest.approx(2.0)
 
+    vehicle.arm(gcs)
     vehicle.publish_state()
     gcs.mav.command_long_send(1, 1, mav.MAV_CMD_MISSION_START, 0, 0, 0, 0, 0, 0, 0, 0)
     ack = wait_msg(gcs, "COMMAND_ACK")
@@ -140,6 +154,7 @@ def test_upload_fly_and_download_over_udp(udp_vehicle):
     assert hb.base_mode & mav.MAV_MODE_FLAG_AUTO_ENABLED
     reached = []
     for wp in waypoints:  # the vehicle "arrives": the pilot decides what is reached
+        gcs.mav.heartbeat_send(mav.MAV_TYPE_GCS, mav.MAV_AUTOPILOT_INVALID, 0, 0, 0)
         for _ in range(10):
             vehicle.publish_state(wp["x_m"], wp["y_m"], wp["z_m"])
             time.sleep(0.05)
@@ -163,6 +178,7 @@ def test_upload_fly_and_download_over_udp(udp_vehicle):
 def test_sticks_over_udp_reach_the_thrusters(udp_vehicle):
     vehicle, gcs = udp_vehicle
     wait_msg(gcs, "HEARTBEAT")
+    vehicle.arm(gcs)
     gcs.mav.command_long_send(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, 1, mav.SUB_MODE_MANUAL, 0, 0, 0, 0, 0)
     assert wait_msg(gcs, "COMMAND_ACK").result == mav.MAV_RESULT_ACCEPTED
     wait_msg(gcs, "HEARTBEAT", condition=lambda m: m.custom_mode == mav.SUB_MODE_MANUAL)
@@ -208,8 +224,8 @@ def test_tcp_server_link(zenoh_router, port):
     try:
         hb = wait_msg(gcs, "HEARTBEAT")
         assert hb.type == mav.MAV_TYPE_SUBMARINE
-        gcs.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
-        assert wait_msg(gcs, "COMMAND_ACK").result == mav.MAV_RESULT_UNSUPPORTED
+        gcs.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
+        assert wait_msg(gcs, "COMMAND_ACK").result == mav.MAV_RESULT_ACCEPTED  # disarm: always
     finally:
         gcs.close()
         vehicle.close()

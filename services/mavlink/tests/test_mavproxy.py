@@ -37,7 +37,7 @@ class MavProxy:
             [sys.executable, MAVPROXY, f"--master={master}", f"--out={out}", "--mav20",
              "--source-system=255",
              f"--state-basedir={workdir}", f"--logfile={workdir / 'mav.tlog'}",
-             "--default-modules=wp,mode,cmdlong,log,link,signing"],
+             "--default-modules=wp,mode,cmdlong,log,link,signing,arm"],
             stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
             cwd=workdir)
         threading.Thread(target=self._pump, daemon=True).start()
@@ -115,6 +115,9 @@ def test_mavproxy_uploads_flies_and_downloads(zenoh_router, tmp_path):
         feeder = threading.Thread(target=estimator, daemon=True)
         feeder.start()
         mark = len(proxy.lines)
+        proxy.send("arm throttle")  # MAVProxy's COMPONENT_ARM_DISARM; its heartbeats keep it armed
+        proxy.wait_for("ARMED", start=mark)
+        assert vehicle.pilot.arming.armed
         proxy.send("mode AUTO")
         proxy.wait_for("Mode AUTO", start=mark)
         for n, point in enumerate(points, start=1):

@@ -23,6 +23,10 @@ from rovnav_mavlink.modes import heartbeat
 log = logging.getLogger("rovnav.mavlink")
 
 STALE_S = 1.0  # no state or status for this long: not sent / reported unhealthy
+# A GCS heartbeats at 1 Hz: one seen within this long is an operator at the controls, whom the
+# bridge vouches for on operator/heartbeat once a second (the pilot's own failsafe does the rest)
+GCS_PRESENT_S = 2.5
+OPERATOR_PERIOD_S = 1.0
 # capabilities a GCS reads from AUTOPILOT_VERSION: QGC asks for MISSION_REQUEST_INT by these
 CAPABILITIES = (mav.MAV_PROTOCOL_CAPABILITY_MISSION_INT | mav.MAV_PROTOCOL_CAPABILITY_COMMAND_INT
                 | mav.MAV_PROTOCOL_CAPABILITY_MAVLINK2)
@@ -49,6 +53,8 @@ class Bridge:
         self._reason = ""
         self._progress: tuple[str, int, int] | None = None  # mission name, total, index
         self.gcs_heartbeat_t: float | None = None
+        self.gcs_system = 0
+        self._next_operator_s = -1e9
         self.owned_mode: str | None = None  # the mode the bridge set and the failsafe guards
         self.owned_since = 0.0
         self.failsafes = 0
@@ -82,6 +88,7 @@ class Bridge:
         if kind == "HEARTBEAT":
             if msg.type == mav.MAV_TYPE_GCS:
                 self.gcs_heartbeat_t = now_s
+                self.gcs_system = msg.get_srcSystem()
             return []
         target = getattr(msg, "target_system", None)
         if target is not None and target not in (0, self.cfg.system_id):
@@ -141,13 +148,24 @@ class Bridge:
             sends += [(None, m) for m in telemetry.state_messages(self.state, self.origin, boot_s)]
         if self._is_due("slow", now_s):
             mode = self.status.mode if self.status is not None and status_fresh else "idle"
-            sends.append((None, heartbeat(mode, status_fresh)))
+            armed = bool(getattr(self.status, "armed", False)) and status_fresh
+            sends.append((None, heartbeat(mode, status_fresh, armed)))
             sends.append((None, telemetry.sys_status(state_fresh, status_fresh, self.status)))
             if self.status is not None and status_fresh:
                 sends.append((None, telemetry.mission_current(self.status)))
         if self._is_due("origin", now_s):
             sends += [(None, m) for m in telemetry.origin_messages(self.origin, int(boot_s * 1e6))]
         return sends
+
+    def operator_heartbeat(self, now_s: float) -> str | None:
+        """The operator name to put on ``operator/heartbeat`` now (once a second while a
+        ground station's HEARTBEATs arrive, as ArduSub counts a GCS present), else None."""
+        if self.gcs_heartbeat_t is None or now_s - self.gcs_heartbeat_t > GCS_PRESENT_S:
+            return None
+        if now_s < self._next_operator_s:
+            return None
+        self._next_operator_s = now_s + OPERATOR_PERIOD_S
+        return f"mavlink:{self.gcs_system}"
 
     def _is_due(self, name: str, now_s: float) -> bool:
         if now_s < self._due[name]:

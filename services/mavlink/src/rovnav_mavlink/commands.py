@@ -2,8 +2,9 @@
 
 Every command gets a COMMAND_ACK. A pilot refusal is MAV_RESULT_FAILED with a STATUSTEXT in the
 pilot's words; a parameter the bridge cannot map is MAV_RESULT_DENIED; a command rovnav does not
-have is MAV_RESULT_UNSUPPORTED (arming among them: there is no arming in rovnav yet, and saying
-"accepted" to a disarm that stops nothing would be a lie).
+have is MAV_RESULT_UNSUPPORTED. MAV_CMD_COMPONENT_ARM_DISARM is the pilot's ``arm`` (param1 1;
+a failed pre-arm check comes back as ``PreArm: ...`` STATUSTEXT, as ArduPilot words it, and
+MAV_RESULT_FAILED) and ``disarm`` (param1 0).
 """
 
 from __future__ import annotations
@@ -92,8 +93,7 @@ class Commands:
         if c == mav.MAV_CMD_MISSION_START:
             return self.set_mode(cmd, "auto")
         if c == mav.MAV_CMD_COMPONENT_ARM_DISARM:
-            return Result([*statustext("no arming in rovnav: set IDLE to stop the thrusters"),
-                           self._ack(cmd, mav.MAV_RESULT_UNSUPPORTED)])
+            return self._arm_disarm(cmd)
         if c == mav.MAV_CMD_DO_MOTOR_TEST:
             return self._motor_test(cmd)
         if c in (mav.MAV_CMD_REQUEST_MESSAGE, mav.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES,
@@ -106,6 +106,21 @@ class Commands:
                 return Result([self._ack(cmd, mav.MAV_RESULT_UNSUPPORTED)])
             return Result([self._ack(cmd, mav.MAV_RESULT_ACCEPTED), *messages])
         return Result([self._ack(cmd, mav.MAV_RESULT_UNSUPPORTED)])
+
+    def _arm_disarm(self, cmd: Command) -> Result:
+        wanted = _whole(cmd.params[0])
+        if wanted not in (0, 1):
+            return Result([*statustext("arm: param1 1 arms, 0 disarms"),
+                           self._ack(cmd, mav.MAV_RESULT_DENIED)])
+        if wanted == 0:
+            reply = self._rpc("disarm", {})
+        else:
+            reply = self._rpc("arm", {"operator": f"mavlink:{cmd.src[0]}"})
+        if reply.get("ok"):
+            return Result([self._ack(cmd, mav.MAV_RESULT_ACCEPTED)])
+        error = str(reply.get("error", "refused"))
+        text = f"PreArm: {error.removeprefix('pre-arm check ')}" if reply.get("check") else f"pilot: {error}"
+        return Result([*statustext(text), self._ack(cmd, mav.MAV_RESULT_FAILED)])
 
     def _motor_test(self, cmd: Command) -> Result:
         instance, throttle_type, value, seconds = cmd.params[:4]

@@ -6,7 +6,7 @@ with item 0 as home) and Cockpit treats it as the ArduSub vehicle it is built fo
 MAV_AUTOPILOT_GENERIC QGC knows no custom mode names and flies missions the PX4 way. Modes use
 ArduSub's numbers where the behaviour matches: MANUAL 19 (joystick), AUTO 3 (mission), HOLD as
 ALT_HOLD 2 (the pilot holds depth and heading, not position). IDLE (thrusters neutral) has no
-ArduSub counterpart: custom mode 100, shown with the armed flag clear.
+ArduSub counterpart: custom mode 100. The armed flag is the pilot's ``armed``.
 """
 
 from __future__ import annotations
@@ -29,16 +29,17 @@ def pilot_mode(custom_mode: int) -> str:
         raise ValueError(f"no custom mode {custom_mode!r}; known: {names}") from err
 
 
-def heartbeat(mode: str, alive: bool) -> Any:
+def heartbeat(mode: str, alive: bool, armed: bool = False) -> Any:
     """HEARTBEAT for pilot ``mode``; ``alive`` false (no pilot status) is MAV_STATE_CRITICAL.
 
-    MAV_MODE_FLAG_SAFETY_ARMED reports whether the pilot drives the thrusters at all: set in
-    MANUAL, AUTO and HOLD, clear in IDLE. There is no arming in rovnav to command (see
-    COMPONENT_ARM_DISARM in the README); the flag only tells a GCS what the thrusters may do.
+    MAV_MODE_FLAG_SAFETY_ARMED is the pilot's ``armed`` (pilot/status): thrust reaches the
+    thrusters only while it is set; MAV_CMD_COMPONENT_ARM_DISARM sets and clears it.
     """
     base = mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
+    if armed and alive:
+        base |= mav.MAV_MODE_FLAG_SAFETY_ARMED
     if mode != "idle":
-        base |= mav.MAV_MODE_FLAG_SAFETY_ARMED | mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
+        base |= mav.MAV_MODE_FLAG_MANUAL_INPUT_ENABLED
     if mode in ("auto", "hold"):
         base |= mav.MAV_MODE_FLAG_STABILIZE_ENABLED | mav.MAV_MODE_FLAG_GUIDED_ENABLED
     if mode == "auto":

@@ -9,7 +9,7 @@ import time
 from typing import Callable
 
 from rovnav import rpc
-from rovnav.messages import EstimatorState, PilotStatus
+from rovnav.messages import EstimatorState, OperatorHeartbeat, PilotStatus
 from rovnav.service import ServiceShell
 
 from rovnav_mavlink.bridge import Bridge
@@ -31,6 +31,7 @@ class MavlinkService:
         shell.subscribe(shell.keys.estimator_state, EstimatorState, self._on_state)
         shell.subscribe(shell.keys.pilot_status, PilotStatus, self._on_status)
         shell.rpc("status", self.handle_status)
+        self._operator = shell.publisher(shell.keys.operator_heartbeat)
         self._reconnect_t = 0.0
 
     def _call_pilot(self, name: str, request: dict | None) -> dict:
@@ -77,6 +78,9 @@ class MavlinkService:
                     link.send(reply)
         with self._lock:
             sends = self.bridge.tick(self.clock())
+            operator = self.bridge.operator_heartbeat(self.clock())
+        if operator is not None:
+            self._operator.put(OperatorHeartbeat(t=time.time(), seq=0, operator=operator))
         for url, msg in sends:
             for link in self.links:
                 if url is None or link.url == url:
