@@ -71,6 +71,12 @@ def test_a_ground_station_flies_a_geodetic_mission_on_the_simulator():
             gcs.mav.send(items[msg.seq])
         assert msg.type == mav.MAV_MISSION_ACCEPTED, sysm.log()
 
+        def armed():  # as QGC's Arm slider: COMPONENT_ARM_DISARM until the pre-arm checks pass
+            gcs.mav.command_long_send(1, 1, mav.MAV_CMD_COMPONENT_ARM_DISARM, 0, 1, 0, 0, 0, 0, 0, 0)
+            return recv(gcs, "COMMAND_ACK").result == mav.MAV_RESULT_ACCEPTED
+
+        assert wait(armed, 30), sysm.log()
+        recv(gcs, "HEARTBEAT", condition=lambda m: m.base_mode & mav.MAV_MODE_FLAG_SAFETY_ARMED)
         gcs.mav.command_long_send(1, 1, mav.MAV_CMD_DO_SET_MODE, 0, mav.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
                                   mav.SUB_MODE_AUTO, 0, 0, 0, 0, 0)
         assert recv(gcs, "COMMAND_ACK").result == mav.MAV_RESULT_ACCEPTED

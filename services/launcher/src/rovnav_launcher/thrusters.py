@@ -1,7 +1,9 @@
 """``rovnav thrusters test port|starboard|vertical --thrust 0.2 --seconds 2``: a motor test.
 
-Calls the pilot's ``motor_test`` RPC (refused unless the pilot is idle; thrust in [-0.5, 0.5],
-seconds in (0, 5]), watches ``pilot/status`` until the test ends, and reports what happened:
+Arms the vehicle first (the pilot's ``arm``, waiting up to ``--arm-wait`` s for the pre-arm
+checks; an operator heartbeat runs for the whole test) and disarms again after it if it was
+not armed before; then calls the pilot's ``motor_test`` RPC (refused unless the pilot is idle;
+thrust in [-0.5, 0.5], seconds in (0, 5]), watches ``pilot/status`` until the test ends, and reports what happened:
 the bytes the gateway wrote (``gateway/thrusters``), the heading change the estimator saw
 (``estimator/state``) and, on the simulator (``sim/truth``), the force each thruster made and
 the motion that resulted. It says whether the motion is the one the demand asks for (port
@@ -25,6 +27,7 @@ from rovnav import rpc
 from rovnav.errors import ConfigError, LinkError, MessageError
 from rovnav.keys import VehicleKeys
 from rovnav.messages import unpack
+from rovnav.operator import Heartbeat, arm, disarm
 from rovnav.session import add_session_args, open_session, options_from
 
 RPC_TIMEOUT_S = 3.0
@@ -44,6 +47,8 @@ def build_parser() -> argparse.ArgumentParser:
                       help="normalized force, +forward (+down for vertical), in [-0.5, 0.5]; default 0.2")
     test.add_argument("--seconds", type=float, default=2.0, help="duration, (0, 5] s; default 2")
     test.add_argument("--json", action="store_true", help="print the report as JSON")
+    test.add_argument("--arm-wait", type=float, default=10.0, metavar="S",
+                      help="how long to retry arming while a pre-arm check fails (default 10 s)")
     return p
 
 
@@ -187,6 +192,30 @@ def run_test(session, keys: VehicleKeys, thruster: str, thrust: float, seconds: 
             sub.undeclare()
 
 
+OPERATOR = "cli"
+
+
+def _armed(session, keys: VehicleKeys) -> bool:
+    """Whether the pilot says it is armed (its next status within a second)."""
+    seen: list[dict] = []
+    sub = session.declare_subscriber(keys.pilot_status, lambda s: seen.append(_map(s)))
+    try:
+        deadline = time.monotonic() + 1.0
+        while not seen and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        sub.undeclare()
+    return bool(seen and seen[0].get("armed"))
+
+
+def _map(sample) -> dict:
+    try:
+        value = unpack(sample.payload.to_bytes())
+    except MessageError:
+        return {}
+    return value if isinstance(value, dict) else {}
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
@@ -195,8 +224,20 @@ def main(argv: list[str] | None = None) -> int:
     except (ConfigError, LinkError) as err:
         print(f"rovnav thrusters: {err}", file=sys.stderr)
         return 2
+    keys = VehicleKeys(opts.vehicle)
     try:
-        code, report = run_test(session, VehicleKeys(opts.vehicle), args.thruster, args.thrust, args.seconds)
+        with Heartbeat(session, keys, OPERATOR):
+            was_armed = _armed(session, keys)
+            armed = arm(session, keys, OPERATOR, wait_s=max(0.0, args.arm_wait))
+            if not armed.get("ok"):
+                code, report = 1, {"thruster": args.thruster, "thrust": args.thrust,
+                                   "outcome": "refused", "error": f"arm: {armed.get('error', '')}"}
+            else:
+                try:
+                    code, report = run_test(session, keys, args.thruster, args.thrust, args.seconds)
+                finally:
+                    if not was_armed:
+                        disarm(session, keys)
     except LinkError as err:
         print(f"rovnav thrusters: {err} (is the pilot running?)", file=sys.stderr)
         return 2
