@@ -34,6 +34,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - gateway
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     devices:
     - ${ROVNAV_SERIAL_DEVICE:-/dev/ttyUSB0}:/dev/ttyUSB0
     - ${ROVNAV_CAN_DEVICE:-/dev/ttyACM0}:/dev/ttyACM0
@@ -56,6 +66,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - estimator
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   pilot:
     image: rovnav:latest
     build: .
@@ -72,6 +92,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - pilot
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   video:
     image: rovnav:latest
     build: .
@@ -89,6 +119,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - video
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     devices:
     - ${ROVNAV_VIDEO_DEVICE:-/dev/video0}:/dev/video0
     group_add:
@@ -113,6 +153,17 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - python
+      - -c
+      - import urllib.request; urllib.request.urlopen('http://127.0.0.1:8080/api/info',
+        timeout=3)
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     ports:
     - 127.0.0.1:8080:8080
   mavlink:
@@ -133,6 +184,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - mavlink
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     extra_hosts:
     - host.docker.internal:host-gateway
   recorder:
@@ -151,7 +212,17 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
-    - ./recordings:/data
+    - recordings:/data
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - recorder
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     profiles:
     - recorder
   foxglove:
@@ -173,7 +244,19 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - foxglove
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     ports:
     - 127.0.0.1:8765:8765
     profiles:
     - foxglove
+volumes:
+  recordings: {}

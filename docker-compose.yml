@@ -43,6 +43,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - sim
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   gateway:
     image: rovnav:latest
     build: .
@@ -66,6 +76,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - gateway
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   estimator:
     image: rovnav:latest
     build: .
@@ -82,6 +102,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - estimator
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   pilot:
     image: rovnav:latest
     build: .
@@ -98,6 +128,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - pilot
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   video:
     image: rovnav:latest
     build: .
@@ -116,6 +156,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - video
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
   console:
     image: rovnav:latest
     build: .
@@ -135,6 +185,17 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - python
+      - -c
+      - import urllib.request; urllib.request.urlopen('http://127.0.0.1:8080/api/info',
+        timeout=3)
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     ports:
     - 127.0.0.1:8080:8080
   mavlink:
@@ -155,6 +216,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - mavlink
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     extra_hosts:
     - host.docker.internal:host-gateway
   recorder:
@@ -173,7 +244,17 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
-    - ./recordings:/data
+    - recordings:/data
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - recorder
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     profiles:
     - recorder
   dvl:
@@ -196,6 +277,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - dvl
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     profiles:
     - dvl
   usbl:
@@ -216,6 +307,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - usbl
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     profiles:
     - usbl
   tracker:
@@ -238,6 +339,16 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - tracker
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     profiles:
     - tracker
   foxglove:
@@ -259,7 +370,19 @@ services:
     restart: unless-stopped
     volumes:
     - ./pki:/pki:ro
+    healthcheck:
+      test:
+      - CMD
+      - rovnav
+      - health
+      - foxglove
+      interval: 10s
+      timeout: 5s
+      retries: 3
+      start_period: 30s
     ports:
     - 127.0.0.1:8765:8765
     profiles:
     - foxglove
+volumes:
+  recordings: {}

@@ -134,3 +134,48 @@ def test_compose_command_checks_a_file(tmp_path, capsys):
     drifted.write_text(yaml.safe_dump(doc))
     assert cli.main(["compose", "--check", str(drifted)]) == 1
     assert "sim: command" in capsys.readouterr().out
+
+
+# The Compose Specification's own JSON schema (compose-spec/compose-spec, schema/compose-spec.json
+# at a08f8d51631b7127ddac3d2c65537db429d0f1d0), vendored: what `docker compose config` checks.
+COMPOSE_SCHEMA = REPO / "tests" / "data" / "compose-spec.json"
+
+
+@pytest.mark.parametrize("hardware", [False, True])
+def test_compose_files_validate_against_the_compose_specification(hardware):
+    import json
+
+    import jsonschema
+
+    schema = json.loads(COMPOSE_SCHEMA.read_text(encoding="utf-8"))
+    jsonschema.Draft7Validator.check_schema(schema)
+    errors = sorted(jsonschema.Draft7Validator(schema).iter_errors(load(hardware)), key=str)
+    assert not errors, "\n".join(f"{list(e.path)}: {e.message}" for e in errors)
+    broken = load(hardware)
+    broken["services"]["pilot"]["restart"] = ["always"]  # the validator does reject
+    assert list(jsonschema.Draft7Validator(schema).iter_errors(broken))
+
+
+def test_hardware_file_stands_alone_without_a_simulator():
+    doc = load(True)
+    assert doc["name"] == "rovnav-hardware"  # its own project, not merged onto the sim's
+    assert "sim" not in doc["services"]
+    for name, svc in doc["services"].items():
+        text = yaml.safe_dump(svc)
+        assert "sim:" not in text and "socket://" not in text, name
+        assert "sim" not in (svc.get("depends_on") or []), name
+
+
+@pytest.mark.parametrize("hardware", [False, True])
+def test_every_service_has_a_healthcheck_and_recordings_a_named_volume(hardware):
+    doc = load(hardware)
+    for name, svc in doc["services"].items():
+        if name == "zenoh":
+            continue  # the router image has no shell; its clients' health shows it
+        test = svc["healthcheck"]["test"]
+        if name == "console":
+            assert "/api/info" in test[-1]
+        else:
+            assert test == ["CMD", "rovnav", "health", name]
+    assert doc["services"]["recorder"]["volumes"] == ["recordings:/data"]
+    assert "recordings" in doc["volumes"]

@@ -134,6 +134,10 @@ def test_motor_test_from_the_console_moves_the_simulated_vehicle(page, system):
     page.fill("#password", PASSWORD)
     page.click("#login-form button")
     page.wait_for_selector("#motor-test:not([hidden])")
+    _arm(page, client)
+    # the logged-in page's heartbeat keeps it armed past the pilot's 5 s operator timeout
+    time.sleep(6.0)
+    assert client.get("pilot/status")["armed"], client.get("pilot/status")
     page.select_option("#mt-thruster", "starboard")
     page.fill("#mt-thrust", "0.3")
     page.fill("#mt-seconds", "2")
@@ -145,8 +149,22 @@ def test_motor_test_from_the_console_moves_the_simulated_vehicle(page, system):
     assert "bytes written: 23 31 00 42 00 00 00 20" in result, result  # D5 = 1: forward
     assert "anticlockwise and forward (as expected)" in result, result
     assert wait_for(lambda: client.get("pilot/status")["mode"] == "idle", 5)
+    page.click("#btn-disarm")
+    assert wait_for(lambda: not client.get("pilot/status")["armed"], 5)
+    _wait_text(page, "#armed-state", "disarmed")
     page.click("#logout")  # the next test starts logged out
     page.wait_for_selector("#login-form:not([hidden])")
+
+
+def _arm(page, client) -> None:
+    """Press ARM until the pre-arm checks pass (the pilot reads the gateway once a second)."""
+    def armed() -> bool:
+        page.click("#btn-arm")
+        time.sleep(0.5)
+        return bool(client.get("pilot/status")["armed"])
+
+    assert wait_for(armed, 30, period_s=0.5), client.get("pilot/status")
+    _wait_text(page, "#armed-state", "ARMED")
 
 
 def _click_world(page, x_m: float, y_m: float, depth_m: str, radius_m: str) -> None:
@@ -192,6 +210,7 @@ def test_mission_from_map_clicks_is_refused_then_flown(page, system):
     for wp, (x, y) in zip(sent, targets):
         assert math.hypot(wp["x_m"] - x, wp["y_m"] - y) < 0.2, (sent, targets)
         assert wp["z_m"] == pytest.approx(0.3) and wp["radius_m"] == pytest.approx(0.5)
+    _arm(page, client)
     page.click("button[data-mode=auto]")
     page.wait_for_function("document.getElementById('mode-pill').textContent.startsWith('AUTO')",
                            timeout=5000)

@@ -277,6 +277,34 @@ def test_a_second_up_for_a_vehicle_with_live_services_refuses_naming_them(standi
         kill_group(first)
 
 
+def test_health_is_liveliness(standins, zenoh_router):
+    run = lambda *names: subprocess.run(  # noqa: E731
+        [sys.executable, "-m", "rovnav_launcher", "health", *names, "--connect", zenoh_router],
+        env=standins, capture_output=True, text=True, timeout=60)
+    r = run("pilot")
+    assert r.returncode == 1 and "not alive on videoray: pilot" in r.stderr
+    proc = launch(["run", "pilot", "--connect", zenoh_router], standins)
+    try:
+        assert wait_for_rc(lambda: run("pilot"), 0, 30).returncode == 0
+        r = run("pilot", "gateway")
+        assert r.returncode == 1 and "gateway" in r.stderr and "alive: pilot" in r.stderr
+    finally:
+        kill_group(proc)
+    r = subprocess.run([sys.executable, "-m", "rovnav_launcher", "health", "pilot", "--connect",
+                        f"tcp/127.0.0.1:{free_port()}", "--timeout", "0.5"], env=standins,
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 2 and "no router" in r.stderr
+
+
+def wait_for_rc(run, rc, timeout_s):
+    deadline = time.monotonic() + timeout_s
+    while True:
+        result = run()
+        if result.returncode == rc or time.monotonic() > deadline:
+            return result
+        time.sleep(0.3)
+
+
 def test_up_fails_clearly_when_the_router_port_is_taken(standins):
     import socket
 
@@ -370,7 +398,7 @@ def test_help_lists_every_command(capsys):
     with pytest.raises(SystemExit):
         cli.main(["--help"])
     text = capsys.readouterr().out
-    for command in ("up", "run", "record", "replay", "mission", "navmodule", "compose"):
+    for command in ("up", "run", "record", "replay", "mission", "navmodule", "compose", "health"):
         assert f"    {command}" in text
 
 

@@ -30,14 +30,14 @@ class FakeSession:
 
     def __init__(self) -> None:
         self.subscribed: list[str] = []
-        self.puts: list[str] = []
-
-    def put(self, key, payload) -> None:
-        self.puts.append(key)
+        self.puts: list[tuple[str, bytes]] = []
 
     def declare_subscriber(self, key, callback):
         self.subscribed.append(key)
         return FakeSubscriber(self, key)
+
+    def put(self, key, payload):
+        self.puts.append((key, payload))
 
 
 class FakeBridge(Bridge):
@@ -198,3 +198,21 @@ def test_video_is_subscribed_only_while_a_browser_watches(client):
         assert wait_for(lambda: subscribed == ["rov/videoray/video/*/jpeg"])  # rov2's last one left
     assert wait_for(lambda: subscribed == [])
     assert bridge.video_subscriptions() == {}
+
+
+def test_a_logged_in_page_heartbeat_is_an_operator_heartbeat(client):
+    from rovnav.messages import OperatorHeartbeat, decode
+
+    puts = client.bridge.session.puts
+    assert client.post("/api/heartbeat", json={}).status_code == 401  # nobody logged in
+    assert puts == []
+    login(client)
+    assert client.post("/api/heartbeat", json={}).json() == {"ok": True}
+    assert client.post("/api/heartbeat", json={"vehicle": "rov2"}).status_code == 200
+    assert client.post("/api/heartbeat", json={"vehicle": "no/such"}).status_code == 400
+    assert [k for k, _ in puts] == ["rov/videoray/operator/heartbeat", "rov/rov2/operator/heartbeat"]
+    beat = decode(OperatorHeartbeat, puts[0][1])
+    assert beat.operator == "console" and beat.t > 0
+    client.post("/api/logout")
+    assert client.post("/api/heartbeat", json={}).status_code == 401
+    assert len(puts) == 2

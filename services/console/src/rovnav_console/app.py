@@ -193,6 +193,22 @@ def create_app(bridge: Bridge, auth: OperatorAuth, allowed_origins: Iterable[str
         snap = control.take(session, holder_name(request)) if take else control.release(session)
         return JSONResponse({"ok": True, **snap})
 
+    @app.post("/api/heartbeat")
+    async def heartbeat(request: Request, vehicle: str | None = None) -> Response:
+        """A logged-in page's "operator here", once a second: put on ``operator/heartbeat``
+        for the pilot's failsafe (rov/<v>/operator/heartbeat, docs/api.md)."""
+        body, err = await _json_body(request)
+        if err is not None:
+            return err
+        if not auth.check(_token(request)):
+            return _error(401, "operator login required")
+        target = body.get("vehicle") if isinstance(body, dict) else None
+        try:
+            bridge.operator_heartbeat(target if isinstance(target, str) and target else vehicle)
+        except RequestError as exc:
+            return _error(400, str(exc))
+        return JSONResponse({"ok": True})
+
     @app.post("/api/mission/parse")
     async def mission_parse(request: Request) -> Response:
         body, err = await _json_body(request)

@@ -26,7 +26,7 @@ import zenoh
 from rovnav import rpc
 from rovnav.errors import MessageError, RequestError
 from rovnav.keys import ALL_VEHICLES_ALIVE, VehicleKeys, check_chunk, parse_alive
-from rovnav.messages import unpack
+from rovnav.messages import OperatorHeartbeat, encode, unpack
 
 from rovnav_console.control_link import ControlLink
 from rovnav_console.fanout import Hub, Message, Outbox, Registry, is_video_topic
@@ -76,6 +76,7 @@ class Bridge:
         self.registry = Registry()
         self.dropped: Counter[str] = Counter()
         self.received = 0
+        self.heartbeats_sent = 0  # operator/heartbeat samples put for logged-in pages
         self.rpc_timeout_s = rpc_timeout_s
         self._wall_clock = wall_clock
         self._lock = threading.Lock()
@@ -222,6 +223,17 @@ class Bridge:
         with self._lock:
             return {"type": kind, "alive": self.registry.snapshot(),
                     "vehicles": self.registry.vehicles(), "vehicle": self.vehicle}
+
+    def operator_heartbeat(self, vehicle: str | None = None, operator: str = "console") -> None:
+        """Put one ``operator/heartbeat`` for ``vehicle`` (an operator's page is open and
+        logged in); RequestError for a bad vehicle id."""
+        try:
+            key = VehicleKeys(vehicle or self.vehicle).operator_heartbeat
+        except ValueError as err:
+            raise RequestError(str(err)) from err
+        self.heartbeats_sent += 1
+        self.session.put(key, encode(OperatorHeartbeat(t=time.time(), seq=self.heartbeats_sent,
+                                                       operator=operator)))
 
     def call(self, service: str, name: str, request: dict | None,
              vehicle: str | None = None, timeout_s: float | None = None) -> dict:

@@ -13,6 +13,7 @@
     rovnav compose [--hardware] [--check FILE]                         docker compose files
     rovnav pki init DIR | issue NAME --role R | services | list ...    CA and certificates
     rovnav router [--listen tls/HOST:PORT --pki DIR] [--insecure]      the Zenoh router alone
+    rovnav health SERVICE [SERVICE ...]                                 0 when all are alive
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ DELEGATED = {
     "thrusters": ("rovnav_launcher.thrusters", "main", "rovnav-launcher"),
     "pki": ("rovnav_launcher.pki_cli", "main", "rovnav-launcher"),
     "router": ("rovnav_launcher.router", "main", "rovnav-launcher"),
+    "health": ("rovnav_launcher.health", "main", "rovnav-launcher"),
 }
 HELP = {
     "up": "start a Zenoh router and every service, supervised (Ctrl-C stops all)",
@@ -58,6 +60,7 @@ HELP = {
     "compose": "print or check the docker compose file generated from the service table",
     "pki": "a CA and one certificate per service, operator and viewer (mTLS, access control)",
     "router": "run the Zenoh router alone (TLS and access control with --pki)",
+    "health": "exit 0 when the named services hold their liveliness tokens (container HEALTHCHECK)",
 }
 
 
@@ -192,7 +195,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
     for name in ("run", "record", "replay", "replay-can", "mission", "lab", "navmodule",
-                 "thrusters", "compose", "pki", "router"):
+                 "thrusters", "compose", "pki", "router", "health"):
         sub.add_parser(name, help=HELP[name], add_help=False)
     return parser
 

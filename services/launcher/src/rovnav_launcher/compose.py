@@ -35,6 +35,20 @@ def zenoh_image() -> str:
 
 
 GCS_HOST = "${ROVNAV_GCS_HOST:-host.docker.internal}"
+RECORDINGS_VOLUME = "recordings"  # named: Docker creates it owned as the image's /data (uid 1000)
+HEALTH_TIMING = {"interval": "10s", "timeout": "5s", "retries": 3, "start_period": "30s"}
+
+
+def healthcheck(spec: table.ServiceSpec, target: table.Target) -> dict[str, Any]:
+    """The console answers ``/api/info``; every other service is healthy while its liveliness
+    token is held (``rovnav health NAME``, through the router in ``ROVNAV_CONNECT``)."""
+    if spec.name == "console":
+        url = f"http://127.0.0.1:{target.fill('{http_port}')}/api/info"
+        test = ["CMD", "python", "-c",
+                f"import urllib.request; urllib.request.urlopen({url!r}, timeout=3)"]
+    else:
+        test = ["CMD", "rovnav", "health", spec.name]
+    return {"test": test, **HEALTH_TIMING}
 
 
 def compose_target(hardware: bool) -> table.Target:
@@ -80,6 +94,7 @@ def generate(hardware: bool = False) -> dict[str, Any]:
             "depends_on": [ROUTER_SERVICE] + [d for d in spec.depends_on if d in names],
             "restart": "unless-stopped",
             "volumes": [PKI_VOLUME],
+            "healthcheck": healthcheck(spec, target),
         }
         if spec.published:
             svc["ports"] = [f"{HTTP_BIND}:{p}:{p}" for p in (target.fill(x) for x in spec.published)]
@@ -94,9 +109,10 @@ def generate(hardware: bool = False) -> dict[str, Any]:
         if spec.name == "mavlink":
             svc["extra_hosts"] = ["host.docker.internal:host-gateway"]
         if spec.name == "recorder":
-            svc["volumes"].append("./recordings:/data")
+            svc["volumes"].append(f"{RECORDINGS_VOLUME}:/data")
         services[spec.name] = svc
-    return {"name": "rovnav-hardware" if hardware else "rovnav", "services": services}
+    return {"name": "rovnav-hardware" if hardware else "rovnav", "services": services,
+            "volumes": {RECORDINGS_VOLUME: {}}}
 
 
 def dump(hardware: bool = False) -> str:
@@ -149,4 +165,8 @@ def check(doc: Any, hardware: bool = False) -> list[str]:
             problems.append(f"{name}: depends_on lacks {sorted(missing_deps)}")
         if sorted(h.get("devices") or []) != sorted(w.get("devices") or []):
             problems.append(f"{name}: devices {h.get('devices')}, expected {w.get('devices')}")
+        if (h.get("healthcheck") or {}).get("test") != w["healthcheck"]["test"]:
+            problems.append(f"{name}: healthcheck {h.get('healthcheck')}, expected {w['healthcheck']}")
+    if RECORDINGS_VOLUME not in (doc.get("volumes") or {}):
+        problems.append(f"no top-level volume {RECORDINGS_VOLUME!r}")
     return problems

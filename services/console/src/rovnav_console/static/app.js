@@ -1,6 +1,6 @@
 // The console page: one WebSocket for samples, liveliness and video; views update from it.
 
-import { login, logout, notice, rpc } from "./api.js";
+import { login, logout, notice, postJson, rpc } from "./api.js";
 import { drawAttitude, drawCompass, drawDepth, StripChart } from "./gauges.js";
 import { bindForms } from "./forms.js";
 import { ManualFlight } from "./manual.js";
@@ -108,6 +108,10 @@ function onPilot(p) {
   pill.className = `pill ${p.state_stale ? "bad" : "ok"}`;
   pill.title = p.reason || "";
   for (const b of document.querySelectorAll("button[data-mode]")) b.classList.toggle("active", b.dataset.mode === p.mode);
+  const armed = $("armed-state");
+  armed.textContent = p.armed ? "ARMED" : "disarmed";
+  armed.className = p.armed ? "armed" : "dim";
+  armed.title = p.arming_reason || "";
   if (map.mission.length !== p.waypoints_total) editor.loadCurrent(true);
   renderProgress(p, state.latest["estimator/state"], map.mission);
   dirtyGauges = true;
@@ -244,6 +248,13 @@ for (const b of document.querySelectorAll("button[data-mode]")) {
   b.addEventListener("click", () => rpc("pilot", "mode", { mode: b.dataset.mode },
     { vehicle: vehicle(), label: `mode ${b.dataset.mode}` }).catch(() => {}));
 }
+act("btn-arm", () => rpc("pilot", "arm", {}, { vehicle: vehicle(), label: "arm" }));
+act("btn-disarm", () => rpc("pilot", "disarm", {}, { vehicle: vehicle(), label: "disarm" }));
+// While logged in, this page says "an operator is here" once a second: the pilot disarms when
+// it stops (page closed, browser or network gone), as ArduSub on a lost GCS heartbeat.
+setInterval(() => {
+  if (state.authenticated) postJson("/api/heartbeat", { vehicle: vehicle() }).catch(() => {});
+}, 1000);
 $("follow").addEventListener("change", (e) => { map.follow = e.target.checked; });
 $("btn-fit").addEventListener("click", () => map.fit());
 $("btn-trail-clear").addEventListener("click", () => map.clearTrail());
