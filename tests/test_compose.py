@@ -179,3 +179,51 @@ def test_every_service_has_a_healthcheck_and_recordings_a_named_volume(hardware)
             assert test == ["CMD", "rovnav", "health", name]
     assert doc["services"]["recorder"]["volumes"] == ["recordings:/data"]
     assert "recordings" in doc["volumes"]
+
+
+def _dockerfile_stages() -> list[list[str]]:
+    """The Dockerfile's instructions (continuation lines joined), one list per stage."""
+    text = (REPO / "Dockerfile").read_text(encoding="utf-8")
+    joined = [line for line in text.replace("\\\n", " ").splitlines()
+              if line.strip() and not line.lstrip().startswith("#")]
+    stages: list[list[str]] = []
+    for line in joined:
+        if line.startswith("FROM "):
+            stages.append([])
+        stages[-1].append(line)
+    return stages
+
+
+def test_image_is_multi_stage_and_its_runtime_stage_has_no_compiler():
+    build, runtime = _dockerfile_stages()
+    assert build[0].endswith("AS build") and runtime[0].endswith("AS runtime")
+    assert any("gcc" in line for line in build)
+    installs = " ".join(line for line in runtime if "apt-get install" in line or "apk add" in line)
+    assert "libglib2.0-0" in installs
+    for tool in ("gcc", "make", "libc6-dev", "build-essential", "g++", "clang"):
+        assert f" {tool} " not in f"{installs} ", tool
+    # and the image's own build fails if one slipped in through a base image or a package
+    assert any("command -v gcc" in line and "exit 1" in line for line in runtime)
+    assert "COPY ./lab" not in " ".join(runtime) and "lab/" not in " ".join(runtime)
+    assert any(line.startswith("HEALTHCHECK") and "rovnav\", \"health" in line for line in runtime)
+    cmd = next(line for line in runtime if line.startswith("CMD"))
+    assert '"rovnav", "up", "--hardware"' in cmd
+
+
+def test_image_carries_blueos_extension_metadata():
+    import json
+    import re
+
+    labels = {}
+    for line in _dockerfile_stages()[-1]:
+        if line.startswith("LABEL "):
+            for key, value in re.findall(r"([\w.]+)=('[^']*'|\"[^\"]*\")", line):
+                labels[key] = value[1:-1]
+    assert re.fullmatch(r"\d+\.\d+\.\d+", labels["version"])
+    permissions = json.loads(labels["permissions"])
+    assert permissions["HostConfig"]["NetworkMode"] == "host"
+    assert {d["PathInContainer"] for d in permissions["HostConfig"]["Devices"]} >= {"/dev/ttyUSB0"}
+    assert any(b.endswith(":/data:rw") for b in permissions["HostConfig"]["Binds"])
+    for key in ("authors", "company", "tags"):
+        json.loads(labels[key])
+    assert labels["type"] and labels["requirements"].startswith("core >=")
