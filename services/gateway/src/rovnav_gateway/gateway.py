@@ -74,6 +74,10 @@ class Gateway:
         if self.can is not None:
             self.can.stop()
 
+    def turning(self, within_s: float) -> bool:
+        """The ICB link thread (the one that writes the thrusters) is not hung."""
+        return self.icb is None or self.icb.turning(within_s)
+
     def counters(self) -> dict:
         can_c = self.can.counters() if self.can is not None else {"enabled": False, **self.decoder.counters()}
         icb_c = self.icb.counters() if self.icb is not None else {"enabled": False}

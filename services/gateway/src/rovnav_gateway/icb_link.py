@@ -81,6 +81,7 @@ class IcbLink:
         self.buffer_resets = 0
         self._port: IcbPort | None = None
         self._started_s = monotonic()
+        self.turned_s = self._started_s  # the link thread's last turn (an exchange step or a retry)
         self._next_publish_s = 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="gateway-icb", daemon=True)
@@ -104,6 +105,10 @@ class IcbLink:
         self._stop.set()
         if self._thread.is_alive():
             self._thread.join(timeout_s)
+
+    def turning(self, within_s: float) -> bool:
+        """The link thread runs and turned within ``within_s`` (not hung)."""
+        return self._thread.is_alive() and self.monotonic() - self.turned_s <= within_s
 
     def counters(self) -> dict:
         now = self.monotonic()
@@ -130,13 +135,15 @@ class IcbLink:
                 self._fail(err)
             self._close()
             if not self._stop.is_set():
-                self._publish(self.monotonic(), force=True)
+                self.turned_s = self.monotonic()
+                self._publish(self.turned_s, force=True)
                 self._stop.wait(self.retry_s)
+                self.turned_s = self.monotonic()
 
     def _exchange(self, port: IcbPort) -> None:
         rx = b""
         while not self._stop.is_set():
-            now = self.monotonic()
+            now = self.turned_s = self.monotonic()
             with self.thrust_lock:
                 step = self.exchange.step(now, rx)
             if step.write is not None:

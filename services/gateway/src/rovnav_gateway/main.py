@@ -15,6 +15,7 @@ from rovnav.vehicle import ENV_FILE, Vehicle, load_vehicle
 from rovnav_gateway.can_link import bus_overrides
 from rovnav_gateway.gateway import SERVICE as NAME
 from rovnav_gateway.gateway import Gateway
+from rovnav_gateway.sdnotify import notify, watchdog_period_s
 from rovnav_gateway.thrust_link import STALE_AFTER_S
 
 DEFAULT_SERIAL_URL = "socket://127.0.0.1:7601"  # the simulator's ICB device in `rovnav up`
@@ -68,7 +69,16 @@ def run(shell: ServiceShell, s: Settings) -> None:
              "off" if s.bus_kwargs is None else (s.bus_kwargs or "python-can config"),
              s.serial_url or "off")
     try:
-        shell.run_until_stopped()
+        shell.install_signal_handlers()
+        shell.announce()
+        notify("READY=1")
+        period_s = watchdog_period_s()
+        while not shell.stop_event.wait(period_s or 1.0):
+            # under systemd's watchdog: ping only while the ICB link thread turns (a hung
+            # gateway is restarted, and a new one writes neutral first)
+            if period_s is not None and gateway.turning(within_s=2 * period_s + 1.0):
+                notify("WATCHDOG=1")
+        notify("STOPPING=1")
     finally:
         gateway.stop()
 
