@@ -50,7 +50,8 @@ def test_units_pass_systemd_analyze_verify(tmp_path):
     bindir = str(Path(sys.executable).parent)
     for path in UNITS.iterdir():
         text = path.read_text().replace("/opt/rovnav/venv/bin", bindir)
-        (tmp_path / ("rovnav@estimator.service" if path.name == "rovnav@.service" else path.name)).write_text(text)
+        name = "rovnav@estimator.service" if path.name == "rovnav@.service" else path.name
+        (tmp_path / name).write_text(text)
     units = [str(p) for p in sorted(tmp_path.iterdir()) if p.suffix in (".service", ".target")]
     result = subprocess.run(["systemd-analyze", "verify", "--man=no", *units],
                             capture_output=True, text=True, timeout=60)

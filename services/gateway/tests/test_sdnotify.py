@@ -24,7 +24,7 @@ def _received(sock: socket.socket, until_s: float) -> list[str]:
     while time.monotonic() < until_s:
         try:
             got.append(sock.recv(256).decode())
-        except socket.timeout:
+        except TimeoutError:
             continue
     return got
 

@@ -4,7 +4,6 @@ import pytest
 
 from rovnav.errors import ConfigError
 from rovnav_pilot.control import PI, Gains, mix, yaw_headroom
-from rovnav_pilot.pilot import Pilot
 
 
 def test_default_gains_are_the_thesis_ones():

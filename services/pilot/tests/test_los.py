@@ -108,7 +108,6 @@ def test_bad_tuning_is_refused(lookahead, kappa):
 
 
 def test_pilot_flies_the_chosen_law_and_reports_cross_track(armed_pilot, make_mission, make_state):
-    from rovnav_pilot.pilot import Pilot
 
     p = armed_pilot()
     p.set_gains({"guidance": "los", "los_lookahead_m": 2.0})

@@ -5,7 +5,6 @@ import pytest
 
 from rovnav.errors import ConfigError, RequestError
 from rovnav_pilot.mission import load_mission_file, mission_from_request
-from rovnav_pilot.pilot import Pilot
 
 EXAMPLES = Path(__file__).resolve().parents[3] / "examples" / "missions"
 

@@ -8,7 +8,6 @@ import pytest
 
 from rovnav.errors import RequestError
 from rovnav_pilot.motor_test import MAX_SECONDS, THRUST_LIMIT, request_from
-from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.rpcs import PilotRpcs
 
 

@@ -3,7 +3,6 @@ import math
 import pytest
 
 from rovnav.errors import RequestError
-from rovnav_pilot.pilot import Pilot
 
 DT = 0.05
 

@@ -2,7 +2,6 @@
 
 import pytest
 
-from rovnav_pilot.pilot import Pilot
 from rovnav_pilot.ticker import PilotTicker
 
 

@@ -33,7 +33,8 @@ class Heartbeat:
 
     def __init__(self, session: zenoh.Session, keys: VehicleKeys, operator: str,
                  period_s: float = PERIOD_S):
-        self.session, self.key, self.operator, self.period_s = session, keys.operator_heartbeat, operator, period_s
+        self.session, self.key = session, keys.operator_heartbeat
+        self.operator, self.period_s = operator, period_s
         self.beats = 0
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None

@@ -2,12 +2,13 @@
 
 Arms the vehicle first (the pilot's ``arm``, waiting up to ``--arm-wait`` s for the pre-arm
 checks; an operator heartbeat runs for the whole test) and disarms again after it if it was
-not armed before; then calls the pilot's ``motor_test`` RPC (refused unless the pilot is idle;
-thrust in [-0.5, 0.5], seconds in (0, 5]), watches ``pilot/status`` until the test ends, and reports what happened:
-the bytes the gateway wrote (``gateway/thrusters``), the heading change the estimator saw
-(``estimator/state``) and, on the simulator (``sim/truth``), the force each thruster made and
-the motion that resulted. It says whether the motion is the one the demand asks for (port
-forward turns clockwise, starboard forward anticlockwise, vertical positive goes down).
+not armed before; then calls the pilot's ``motor_test`` RPC (refused unless the pilot is
+idle; thrust in [-0.5, 0.5], seconds in (0, 5]), watches ``pilot/status`` until the test
+ends, and reports what happened: the bytes the gateway wrote (``gateway/thrusters``), the
+heading change the estimator saw (``estimator/state``) and, on the simulator
+(``sim/truth``), the force each thruster made and the motion that resulted. It says whether
+the motion is the one the demand asks for (port forward turns clockwise, starboard forward
+anticlockwise, vertical positive goes down).
 
 Exit code 0 when the test ran to its end, 1 when it was refused or aborted, 2 when nobody
 answered or the arguments are wrong.

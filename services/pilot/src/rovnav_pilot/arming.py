@@ -62,8 +62,9 @@ class GatewayReading:
     def from_status(cls, status: Mapping[str, Any], rx_s: float) -> GatewayReading:
         """From the gateway ``status`` reply; missing parts (CAN or ICB disabled) read as
         failing (link not ok, no triplets)."""
-        icb = status.get("icb") if isinstance(status.get("icb"), Mapping) else {}
-        can = status.get("can") if isinstance(status.get("can"), Mapping) else {}
+        icb_part, can_part = status.get("icb"), status.get("can")
+        icb: Mapping[str, Any] = icb_part if isinstance(icb_part, Mapping) else {}
+        can: Mapping[str, Any] = can_part if isinstance(can_part, Mapping) else {}
 
         def count(value: Any) -> int:
             return int(value) if isinstance(value, int) and not isinstance(value, bool) else 0
