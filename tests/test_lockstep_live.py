@@ -87,6 +87,7 @@ def _fly_live(mission) -> tuple[Flight, dict]:
         idle_s = client.get("sim/truth")["sim_t_s"]
         reply = client.rpc("estimator", "calibrate", {"duration_s": CALIBRATE_S}, timeout_s=15)
         assert reply["ok"], reply
+        assert client.arm()["ok"], sysm.log()  # armed first: AUTO's first step then flies
         assert client.rpc("pilot", "mode", {"mode": "auto"})["mode"] == "auto"
         assert wait_for(lambda: (client.get("pilot/status") or {}).get("mission_complete"), 120), \
             (client.get("pilot/status"), sysm.log())
