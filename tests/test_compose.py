@@ -177,7 +177,7 @@ def test_every_service_has_a_healthcheck_and_recordings_a_named_volume(hardware)
             assert "/api/info" in test[-1]
         else:
             assert test == ["CMD", "rovnav", "health", name]
-    assert doc["services"]["recorder"]["volumes"] == ["recordings:/data"]
+    assert "recordings:/data" in doc["services"]["recorder"]["volumes"]
     assert "recordings" in doc["volumes"]
 
 

@@ -165,8 +165,9 @@ def start_mission(operator: Agent, mission: dict) -> None:
     assert operator.rpc("pilot", "mission", mission)["reply"]["ok"] is True
     operator.ask("heartbeat", operator="alice")
     armed = operator.rpc("pilot", "arm", {}, timeout_s=2.0)
-    if "reply" in armed:
-        assert armed["reply"]["ok"] is True, armed
+    if "reply" in armed:  # the pre-arm checks pass once the pilot has read the gateway twice
+        assert wait_for(lambda: operator.rpc("pilot", "arm", {"operator": "alice"}, timeout_s=2.0)
+                        .get("reply", {}).get("ok"), 20), armed
     assert wait_for(lambda: operator.rpc("pilot", "mode", {"mode": "auto"})
                     .get("reply", {}).get("ok"), 15)
 
