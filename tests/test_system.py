@@ -168,8 +168,9 @@ def test_every_service_can_be_killed_and_the_system_recovers(system, module):
     assert wait_for(lambda: client.rpc("pilot", "mode", {"mode": "auto"})["ok"], 10), sysm.log()
     assert client.arm()["ok"], sysm.log()  # after the previous case's restart
     if module == "rovnav_gateway":
-        assert wait_for(lambda: any(abs(v) > 0.05 for v in client.get("sim/truth")["thrusters"].values()),
-                        20), client.get("pilot/status")
+        # thrust on the wire (the ICB's currents), so a neutral after the kill is a new write
+        assert wait_for(lambda: any(client.get("sim/truth")["icb_currents"]), 20), \
+            client.get("pilot/status")
     pids = sysm.service_pids()
     killed_at = time.time()
     os.kill(pids[module], signal.SIGKILL)
