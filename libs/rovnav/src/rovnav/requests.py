@@ -112,6 +112,8 @@ REQUESTS: dict[tuple[str, str], Record] = {
         ("type",)),
     ("pilot", "mode"): Record({"mode": Text(("idle", "manual", "auto", "hold", "motor_test"))},
                               ("mode",)),
+    ("pilot", "arm"): Record({"operator": Text(max_len=100)}),
+    ("pilot", "disarm"): Record(),
     ("pilot", "manual"): Record({"surge": _UNIT, "yaw": _UNIT, "heave": _UNIT,
                                  "lights": Num(0.0, 1.0)}, ("surge", "yaw", "heave")),
     ("pilot", "motor_test"): Record({"thruster": Text(("port", "starboard", "vertical")),
