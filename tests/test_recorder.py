@@ -119,6 +119,28 @@ def test_replay_loops_and_stops_on_request(session_factory, tmp_path):
     assert count > 9  # looped at least three times in 0.25 s of 20 ms passes
 
 
+def test_replay_holds_the_replay_token_of_each_vehicle_while_it_publishes(session_factory, tmp_path):
+    """A console tells a recording from the vehicle by ``rov/<v>/@alive/replay``."""
+    path = tmp_path / "two.mcap"
+    writer = RecordingWriter(path)
+    for i in range(40):
+        writer.add(THRUST if i % 2 else "rov/rov2/pilot/thrusters", pack({"i": i}), 1_000_000_000 + i * 25_000_000)
+    writer.close()
+    watcher = session_factory()
+    stop = threading.Event()
+    runner = threading.Thread(target=replay, args=(session_factory(), path), kwargs={"loop": True, "stop": stop})
+    runner.start()
+    try:
+        def alive() -> set[str]:
+            return {str(r.ok.key_expr) for r in watcher.liveliness().get("rov/*/@alive/replay", timeout=1.0)
+                    if r.ok is not None}
+        assert wait_for(lambda: alive() == {"rov/videoray/@alive/replay", "rov/rov2/@alive/replay"}, 5)
+    finally:
+        stop.set()
+        runner.join(timeout=5)
+    assert wait_for(lambda: alive() == set(), 5)  # gone with the replay
+
+
 def test_bad_files_and_speeds_are_refused(tmp_path, session_factory):
     junk = tmp_path / "junk.mcap"
     junk.write_bytes(b"\x00garbage" * 10)

@@ -56,6 +56,12 @@ class FakeVehicle:
         self._motor_test: dict | None = None  # the running stand-in test, until it ends
         self.status_extra: dict = {}  # more pilot/status fields (reason, distance_to_waypoint_m)
         self.state_extra: dict = {}  # estimator/state fields to override (position_sigma_m)
+        # what a test fakes: the estimator silent, the ICB link or its command age, arming
+        self.publish_state = True
+        self.icb_link_ok = True
+        self.icb_command_age_s: float | None = 0.05
+        self.disarms = 0
+        self.written_override: dict | None = None  # fields of gateway/thrusters a test forces
         self._stop = threading.Event()
         self._declared = []
         self._thread = threading.Thread(target=self._run, daemon=True)
@@ -82,7 +88,13 @@ class FakeVehicle:
             raise RequestError("AUTO needs a mission")
         self.mode = mode
         self.modes.append(mode)
+        if mode == "idle" and self._motor_test is not None:  # idle ends a motor test at once
+            self._motor_test["outcome"], self._motor_test = "stopped", None
         return {"mode": mode}
+
+    def on_disarm(self, req):
+        self.disarms += 1
+        return {"armed": False}
 
     def on_gains(self, req):
         new = dict(self.gains)
@@ -152,7 +164,8 @@ class FakeVehicle:
             raw[slot] = round(abs(force[name]) * 220)
             raw[7] |= bit if sign * force[name] > 0 else 0
         yaw_rate = 0.3 * (force["port"] - force["starboard"])
-        return {"written": {"port": force["port"], "starboard": force["starboard"],
+        return {"demand": dict(force),
+                "written": {"port": force["port"], "starboard": force["starboard"],
                             "vertical": force["vertical"], "lights": 0.0, "raw": bytes(raw),
                             "reason": "demand" if test else "startup"},
                 "truth": {"thrusters": force, "r_rad_s": yaw_rate, "w_m_s": 0.2 * force["vertical"],
@@ -160,6 +173,10 @@ class FakeVehicle:
                           "thrust_n": {k: 5.64 * v * abs(v) for k, v in force.items()}}}
 
     # --- samples -------------------------------------------------------------------------
+    def serve_disarm(self) -> None:
+        """Serve ``pilot/disarm`` (branch arm's RPC) from now on."""
+        self._declared.append(rpc.serve(self.session, self.keys.rpc("pilot", "disarm"), self.on_disarm))
+
     def start(self) -> FakeVehicle:
         k, s = self.keys, self.session
         for name, fn in (("mission", self.on_mission), ("mode", self.on_mode), ("gains", self.on_gains),
@@ -189,18 +206,21 @@ class FakeVehicle:
         while not self._stop.is_set():
             t = time.time()
             a = 0.2 * (t - t0)
-            s.put(k.estimator_state, pack({
-                "t": t, "seq": i, "roll_rad": 0.05 * math.sin(3 * a), "pitch_rad": 0.03 * math.cos(2 * a),
-                "yaw_rad": a + math.pi / 2, "x_m": 4 * math.sin(a), "y_m": 4 - 4 * math.cos(a),
-                "z_m": 1.5 + 0.5 * math.sin(a), "roll_unfiltered_rad": 0.05 * math.sin(3 * a) + 0.01,
-                "pitch_unfiltered_rad": 0.03 * math.cos(2 * a) - 0.01, "yaw_unfiltered_rad": a + 1.6,
-                "position_sigma_m": 0.3 + 0.05 * (t - t0), "calibrated": True, **self.state_extra}))
+            if self.publish_state:
+                s.put(k.estimator_state, pack({
+                    "t": t, "seq": i, "roll_rad": 0.05 * math.sin(3 * a), "pitch_rad": 0.03 * math.cos(2 * a),
+                    "yaw_rad": a + math.pi / 2, "x_m": 4 * math.sin(a), "y_m": 4 - 4 * math.cos(a),
+                    "z_m": 1.5 + 0.5 * math.sin(a), "roll_unfiltered_rad": 0.05 * math.sin(3 * a) + 0.01,
+                    "pitch_unfiltered_rad": 0.03 * math.cos(2 * a) - 0.01, "yaw_unfiltered_rad": a + 1.6,
+                    "position_sigma_m": 0.3 + 0.05 * (t - t0), "calibrated": True, **self.state_extra}))
             thrusters = self._motor_test_samples(t)
             if i % 2 == 0:
                 s.put(k.sim_truth, pack({"t": t, "seq": i, "roll_rad": 0, "pitch_rad": 0, "yaw_rad": a + 1.57,
                                          "x_m": 4.2 * math.sin(a), "y_m": 4 - 4.2 * math.cos(a), "z_m": 1.5,
                                          **thrusters["truth"]}))
-                s.put(k.gateway_thrusters, pack({"t": t, "seq": i, **thrusters["written"]}))
+                s.put(k.gateway_thrusters, pack({"t": t, "seq": i, **thrusters["written"],
+                                                 **(self.written_override or {})}))
+                s.put(k.pilot_thrusters, pack({"t": t, "seq": i, **thrusters["demand"], "mode": self.mode}))
             if i % 10 == 0:
                 s.put(k.pilot_status, pack({
                     "t": t, "seq": i, "mode": self.mode, "mission_name": self.mission["name"],
@@ -210,7 +230,8 @@ class FakeVehicle:
                     **({"motor_test": {k: v for k, v in self.motor_tests[-1].items() if k != "end_s"}}
                        if self.motor_tests else {})}))
                 s.put(k.icb, pack({"t": t, "seq": i, "heading_deg": 90.0, "depth_raw": 100, "depth_m": 1.5,
-                                   "link_ok": True, "exchange_rate_hz": 10.0}))
+                                   "link_ok": self.icb_link_ok, "exchange_rate_hz": 10.0,
+                                   "command_age_s": self.icb_command_age_s}))
                 s.put(k.navmodule, pack({"t": t, "seq": i, "triplets_dropped": 3, "frames_corrupt": 1,
                                          "frames_orphaned": 0, "compass_valid": True}))
             if i % 5 == 0:

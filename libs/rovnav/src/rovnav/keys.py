@@ -18,6 +18,10 @@ ROOT = "rov"
 SERVICES = ("sim", "gateway", "estimator", "pilot", "video", "console", "recorder", "dvl",
             "usbl", "mavlink", "tracker", "foxglove")
 
+# Held by `rovnav replay` (not a service) for every vehicle whose recorded samples it publishes,
+# so a console can tell a recording from the live vehicle.
+REPLAY_TOKEN = "replay"
+
 _CHUNK = re.compile(r"^[A-Za-z0-9_\-]+$")
 
 

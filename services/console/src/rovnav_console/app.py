@@ -172,7 +172,7 @@ def create_app(bridge: Bridge, auth: OperatorAuth, allowed_origins: Iterable[str
         except RequestError as exc:
             return _error(400, str(exc))
         except LinkError as exc:
-            return _error(504, f"{exc} (is the {service} service running?)")
+            return _error(504, f"{exc} ({bridge.unreachable_hint(service)})")
         finally:
             anon_busy[0] -= anonymous
         return JSONResponse(wire.jsonable(reply))

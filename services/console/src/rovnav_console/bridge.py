@@ -30,6 +30,7 @@ from rovnav.messages import OperatorHeartbeat, encode, unpack
 
 from rovnav_console.control_link import ControlLink
 from rovnav_console.fanout import Hub, Message, Outbox, Registry, is_video_topic
+from rovnav_console.routerlink import RouterLink
 from rovnav_console.watchers import ALL_VEHICLES, WatchCounts, video_key
 
 log = logging.getLogger("rovnav.console.bridge")
@@ -69,7 +70,7 @@ class Bridge:
 
     def __init__(self, session: zenoh.Session, vehicle: str, hub: Hub | None = None,
                  wall_clock: Callable[[], float] = time.time, rpc_timeout_s: float = 3.0,
-                 console_id: str | None = None):
+                 console_id: str | None = None, router_poll_s: float = 0.5):
         self.session = session
         self.vehicle = check_chunk(vehicle, "vehicle")
         self.hub = hub if hub is not None else Hub()
@@ -90,6 +91,9 @@ class Bridge:
         self._video_all = False  # a '*' subscriber exists: the per-vehicle ones stay quiet
         # who holds control among the consoles of this vehicle (control.py)
         self.control = ControlLink(session, self.vehicle, self.hub.broadcast, console_id)
+        self.router = RouterLink()
+        self._router_poll_s = router_poll_s
+        self._closed = threading.Event()
 
     # --- lifetime ------------------------------------------------------------------------
     def start(self) -> Bridge:
@@ -97,9 +101,34 @@ class Bridge:
         self._declared.append(self.session.liveliness().declare_subscriber(
             ALL_VEHICLES_ALIVE, self._on_token, history=True))
         self.control.start()
+        self.poll_router()
+        threading.Thread(target=self._watch_router, name="console-router-watch", daemon=True).start()
         return self
 
+    def poll_router(self) -> None:
+        """Check the session's routers and peers; tell the browsers when that changed."""
+        try:
+            info = self.session.info
+            routers, peers = len(list(info.routers_zid())), len(list(info.peers_zid()))
+        except zenoh.ZError:  # a closing session
+            return
+        with self._lock:
+            changed = self.router.update(routers, peers, self._wall_clock())
+        if changed:
+            log.warning("Zenoh router %s", "reached" if self.router.connected else "LOST")
+            self.hub.broadcast(self.alive_message())
+
+    def _watch_router(self) -> None:
+        while not self._closed.wait(self._router_poll_s):
+            self.poll_router()
+
+    def unreachable_hint(self, service: str) -> str:
+        """Why ``service`` may not have answered: its absence, or the router's."""
+        with self._lock:
+            return self.router.unreachable_hint(service)
+
     def close(self) -> None:
+        self._closed.set()
         self.control.close()
         with self._watch_lock:
             items = [*self._video_subs.values(), *reversed(self._declared)]
@@ -222,7 +251,8 @@ class Bridge:
     def alive_message(self, kind: str = "alive") -> dict:
         with self._lock:
             return {"type": kind, "alive": self.registry.snapshot(),
-                    "vehicles": self.registry.vehicles(), "vehicle": self.vehicle}
+                    "vehicles": self.registry.vehicles(), "vehicle": self.vehicle,
+                    "router": self.router.snapshot()}
 
     def operator_heartbeat(self, vehicle: str | None = None, operator: str = "console") -> None:
         """Put one ``operator/heartbeat`` for ``vehicle`` (an operator's page is open and

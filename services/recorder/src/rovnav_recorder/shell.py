@@ -7,9 +7,11 @@ import logging
 import threading
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import zenoh
+
+from rovnav.keys import REPLAY_TOKEN, VehicleKeys
 
 from rovnav_recorder.mcapfile import RecordingWriter, read_recording
 from rovnav_recorder.missionwatch import MissionWatch
@@ -64,10 +66,12 @@ def replay(session: zenoh.Session, path: str | Path, speed: float = 1.0, loop: b
            clock: Callable[[], float] = time.monotonic) -> int:
     """Publish the recording's payloads on their keys with the original spacing / ``speed``.
 
-    Returns the number of samples published. ``stop`` ends it early.
+    Returns the number of samples published. ``stop`` ends it early. While it publishes a
+    vehicle's samples it holds ``rov/<v>/@alive/replay``, so consoles show them as a recording.
     """
     stop = stop or threading.Event()
     publishers: dict[str, zenoh.Publisher] = {}
+    tokens: dict[str, Any] = {}
     published = 0
     try:
         while not stop.is_set():
@@ -84,6 +88,7 @@ def replay(session: zenoh.Session, path: str | Path, speed: float = 1.0, loop: b
                 pub = publishers.get(sample.key)
                 if pub is None:
                     pub = publishers[sample.key] = session.declare_publisher(sample.key)
+                    _mark_replayed(session, sample.key, tokens)
                 pub.put(sample.payload)
                 published += 1
             if not loop:
@@ -91,5 +96,19 @@ def replay(session: zenoh.Session, path: str | Path, speed: float = 1.0, loop: b
     finally:
         for pub in publishers.values():
             pub.undeclare()
+        for token in tokens.values():
+            token.undeclare()
     return published
+
+
+def _mark_replayed(session: zenoh.Session, key: str, tokens: dict[str, Any]) -> None:
+    """Declare the replay token of ``key``'s vehicle once (keys not under ``rov/<v>/`` skip)."""
+    parts = key.split("/", 2)
+    if len(parts) < 3 or parts[0] != "rov" or parts[1] in tokens:
+        return
+    try:
+        alive = VehicleKeys(parts[1]).alive(REPLAY_TOKEN)
+    except ValueError:
+        return
+    tokens[parts[1]] = session.liveliness().declare_token(alive)
 

@@ -18,8 +18,9 @@ export function notice(text, kind = "ok") {
 export class RpcError extends Error {}
 
 // One RPC through the console: POST /api/rpc/<service>/<name>. Resolves to the reply map when
-// it is ok; otherwise shows the error verbatim and throws RpcError. `quiet` skips the ok notice.
-export async function rpc(service, name, body = null, { vehicle = null, quiet = false, label = null, timeoutS = null } = {}) {
+// it is ok; otherwise shows the error verbatim and throws RpcError. `quiet` skips the ok notice,
+// `silent` the error notice too (the caller shows the outcome itself).
+export async function rpc(service, name, body = null, { vehicle = null, quiet = false, label = null, timeoutS = null, silent = false } = {}) {
   const query = new URLSearchParams();
   if (vehicle) query.set("vehicle", vehicle);
   if (timeoutS) query.set("timeout_s", String(timeoutS));
@@ -38,7 +39,7 @@ export async function rpc(service, name, body = null, { vehicle = null, quiet = 
     reply = { ok: false, error: `console unreachable: ${err.message}` };
   }
   if (!reply.ok) {
-    notice(`${what}: ${reply.error}`, "error");
+    if (!silent) notice(`${what}: ${reply.error}`, "error");
     throw new RpcError(reply.error);
   }
   if (!quiet) notice(`${what}: ok`, "ok");

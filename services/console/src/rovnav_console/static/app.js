@@ -1,7 +1,7 @@
 // The console page: one WebSocket for samples, liveliness and video; views update from it.
 
 import { login, logout, notice, postJson, rpc } from "./api.js";
-import { drawAttitude, drawCompass, drawDepth, StripChart } from "./gauges.js";
+import { drawAttitude, drawCompass, drawDepth } from "./gauges.js";
 import { bindForms } from "./forms.js";
 import { ManualFlight } from "./manual.js";
 import { NavMap } from "./map.js";
@@ -12,6 +12,8 @@ import { ControlPanel } from "./control.js";
 import { RecordingPanel } from "./recording.js";
 import { renderProgress } from "./progress.js";
 import { PositionFix } from "./uncertainty.js";
+import { startOps } from "./ops.js";
+import { headingText } from "./heading.js";
 
 const $ = (id) => document.getElementById(id);
 const DEG = 180 / Math.PI;
@@ -28,11 +30,6 @@ const map = new NavMap($("map"), (x, y) => { if (!fix.takeClick(x, y)) editor.pr
 const fix = new PositionFix(map, vehicle);
 const tracker = new TrackerPanel($("tracker-panel"));
 const editor = new MissionEditor(map, vehicle);
-const plots = {
-  roll: new StripChart($("plot-roll"), "roll"),
-  pitch: new StripChart($("plot-pitch"), "pitch"),
-  yaw: new StripChart($("plot-yaw"), "yaw"),
-};
 new ManualFlight(() => state.latest["pilot/status"]?.mode === "manual", vehicle,
   (text) => { $("manual-out").textContent = text; });
 bindForms(vehicle);
@@ -44,6 +41,7 @@ async function whoAmI() {
   control.setSession(info.session);
   return info;
 }
+const ops = startOps(state, map);
 
 // --- WebSocket ---------------------------------------------------------------------------
 function connect() {
@@ -59,6 +57,7 @@ function send(msg) { if (state.ws && state.ws.readyState === WebSocket.OPEN) sta
 function onText(msg) {
   if (msg.type === "hello" || msg.type === "alive") {
     state.alive = msg.alive || {};
+    state.router = msg.router; // {connected}: the console's own link to the Zenoh router
     state.vehicles = msg.vehicles || [];
     if (!state.vehicle) state.vehicle = msg.vehicle;
     renderVehicles();
@@ -71,6 +70,7 @@ function onText(msg) {
   state.rxAt[msg.topic] = performance.now();
   const d = msg.data;
   motorTest.onSample(msg.topic, d);
+  ops.onSample(msg.topic, d);
   if (msg.topic === "estimator/state") onState(d);
   else if (msg.topic === "sim/truth") map.setTruth({ x: d.x_m, y: d.y_m, yaw: d.yaw_rad });
   else if (msg.topic === "tracker/position") {
@@ -85,16 +85,8 @@ function onText(msg) {
 
 function onState(s) {
   map.setEstimate({ x: s.x_m, y: s.y_m, yaw: s.yaw_rad, sigma: s.position_sigma_m });
-  const t = s.t;
-  for (const [k, f, u] of [["roll", "roll_rad", "roll_unfiltered_rad"], ["pitch", "pitch_rad", "pitch_unfiltered_rad"],
-    ["yaw", "yaw_rad", "yaw_unfiltered_rad"]]) {
-    const p = plots[k];
-    const last = p.series[0][p.series[0].length - 1];
-    if (last && t < last[0] - 1) p.series = [[], []]; // publisher restarted
-    p.push(t, s[f] * DEG, s[u] * DEG);
-  }
   $("nav-info").textContent = `x ${fmt(s.x_m)} m N, y ${fmt(s.y_m)} m E, z ${fmt(s.z_m)} m, ` +
-    `yaw ${fmt(((s.yaw_rad * DEG) % 360 + 360) % 360, 0)}°, σ ${fmt(s.position_sigma_m)} m` +
+    `heading ${headingText(s.yaw_rad)}, σ ${fmt(s.position_sigma_m)} m` +
     (s.calibrated ? "" : " (not calibrated)");
   dirtyGauges = true;
 }
@@ -173,7 +165,7 @@ $("vehicle").addEventListener("change", (e) => {
   state.latest = {}; state.rxAt = {};
   map.clearTrail(); map.est = null; map.truth = null; map.tracked = null; map.mission = [];
   tracker.reset();
-  for (const p of Object.values(plots)) p.series = [[], []];
+  ops.clear();
   send({ type: "select", vehicle: state.vehicle });
   editor.loadCurrent(true);
   renderHealth();
@@ -186,13 +178,17 @@ function ageText(topic) {
 
 function renderHealth() {
   const alive = new Set(state.alive[state.vehicle] || []);
+  const routerLost = state.router?.connected === false; // then nobody is known, not "absent"
   const rows = [...new Set([...SERVICES, ...alive])].map((s) => (alive.has(s) || !OPTIONAL.has(s)
-    ? `<tr><td>${s}</td><td class="${alive.has(s) ? "alive" : "dead"}">${alive.has(s) ? "alive" : "absent"}</td></tr>`
-    : `<tr><td>${s}</td><td class="optional">not running (optional)</td></tr>`));
+    ? `<tr><td>${s}</td><td class="${alive.has(s) ? "alive" : "dead"}">${alive.has(s) ? "alive" : routerLost ? "unknown: router lost" : "absent"}</td></tr>`
+    : `<tr><td>${s}</td><td class="optional">${routerLost ? "unknown: router lost" : "not running (optional)"}</td></tr>`));
   const icb = state.latest["gateway/icb"], nav = state.latest["gateway/navmodule"];
   const vs = state.latest["video/status"], st = state.latest["pilot/status"];
   const flag = (ok, yes, no) => `<td class="${ok ? "alive" : "dead"}">${ok ? yes : no}</td>`;
-  rows.push(`<tr><td>ICB RS-232 link</td>${icb ? flag(icb.link_ok, "ok", "DOWN") : "<td>--</td>"}</tr>`);
+  const cmdAge = icb?.command_age_s, behind = Number.isFinite(cmdAge) && cmdAge > 0.5;
+  const ageWords = Number.isFinite(cmdAge) ? `command ${cmdAge.toFixed(2)} s old` : "no command acknowledged";
+  rows.push(`<tr><td>ICB RS-232 link</td>${icb ? flag(icb.link_ok && !behind, `ok, ${ageWords}`,
+    icb.link_ok ? `BEHIND: ${ageWords}` : "DOWN") : "<td>--</td>"}</tr>`);
   rows.push(`<tr><td>nav module compass</td>${nav ? flag(nav.compass_valid, "ok", "no data") : "<td>--</td>"}</tr>`);
   rows.push(`<tr><td>pilot state input</td>${st ? flag(!st.state_stale, "fresh", "STALE") : "<td>--</td>"}</tr>`);
   rows.push(`<tr><td>camera</td>${vs ? flag(vs.online, `${fmt(vs.fps, 1)} fps`, vs.error || "offline") : "<td>--</td>"}</tr>`);
@@ -219,7 +215,6 @@ function frame() {
     drawDepth($("depth"), s.z_m, p.depth_setpoint_m);
     drawAttitude($("attitude"), s.roll_rad, s.pitch_rad);
     drawCompass($("compass"), s.yaw_rad, p.mode === "auto" ? p.yaw_setpoint_rad : NaN);
-    for (const p2 of Object.values(plots)) p2.draw();
   }
   requestAnimationFrame(frame);
 }
@@ -234,7 +229,7 @@ act("btn-calibrate", async () => {
   const r = await rpc("estimator", "calibrate", { duration_s: 2.0, reset_position: true },
     { vehicle: vehicle(), quiet: true, timeoutS: 10 });
   notice(`calibrated on ${r.samples} samples: surface ${fmt(r.surface_pa, 0)} Pa, ` +
-    `roll ${fmt(r.roll_rad * DEG, 1)}°, pitch ${fmt(r.pitch_rad * DEG, 1)}°, yaw ${fmt(r.yaw_rad * DEG, 1)}°`, "ok");
+    `roll ${fmt(r.roll_rad * DEG, 1)}°, pitch ${fmt(r.pitch_rad * DEG, 1)}°, heading ${headingText(r.yaw_rad, 1)}`, "ok");
   map.clearTrail();
 });
 act("btn-est-start", () => rpc("estimator", "run", { running: true }, { vehicle: vehicle(), label: "start estimator" }));

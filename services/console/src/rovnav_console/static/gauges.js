@@ -1,5 +1,5 @@
-// Depth gauge, attitude indicator (roll/pitch), compass (yaw) and strip-chart plots, drawn on
-// canvases by hand. Angles in radians in, degrees on screen.
+// Depth gauge, attitude indicator (roll/pitch) and compass (heading), drawn on canvases by
+// hand. Angles in radians in, degrees on screen.
 
 const DEG = 180 / Math.PI;
 
@@ -84,47 +84,5 @@ export function drawCompass(canvas, yawRad, setpointRad) {
   c.restore();
   c.textAlign = "left"; c.font = "bold 12px system-ui"; c.fillStyle = "#000";
   const deg = Number.isFinite(yawRad) ? (((yawRad * DEG) % 360) + 360) % 360 : NaN;
-  c.fillText(Number.isFinite(deg) ? `Y ${deg.toFixed(1)}°` : "Y --", 4, 12);
-}
-
-// A scrolling plot of two series (filtered, unfiltered) over the last `spanS` seconds.
-export class StripChart {
-  constructor(canvas, label, spanS = 30) {
-    this.canvas = canvas; this.label = label; this.spanS = spanS;
-    this.series = [[], []];
-  }
-  push(t, a, b) {
-    this.series[0].push([t, a]); this.series[1].push([t, b]);
-    for (const s of this.series) while (s.length && s[0][0] < t - this.spanS) s.shift();
-  }
-  draw() {
-    const c = this.canvas.getContext("2d"), w = this.canvas.width, h = this.canvas.height;
-    c.fillStyle = "#fff"; c.fillRect(0, 0, w, h);
-    const all = this.series.flat().map((p) => p[1]).filter(Number.isFinite);
-    const tEnd = this.series[0].length ? this.series[0][this.series[0].length - 1][0] : 0;
-    let lo = all.length ? Math.min(...all) : -1, hi = all.length ? Math.max(...all) : 1;
-    if (hi - lo < 2) { const m = (hi + lo) / 2; lo = m - 1; hi = m + 1; }
-    const pad = (hi - lo) * 0.1; lo -= pad; hi += pad;
-    const X = (t) => 40 + (w - 44) * (1 - (tEnd - t) / this.spanS), Y = (v) => h - 4 - (h - 8) * (v - lo) / (hi - lo);
-    c.strokeStyle = "#ccc"; c.lineWidth = 1;
-    c.beginPath(); c.moveTo(40, Y(0)); c.lineTo(w, Y(0)); c.stroke();
-    ["#0033cc", "#d05a00"].forEach((color, i) => {
-      c.strokeStyle = color; c.lineWidth = i === 0 ? 2 : 1.5;
-      c.beginPath();
-      let started = false;
-      for (const [t, v] of this.series[i]) {
-        if (!Number.isFinite(v)) { started = false; continue; }
-        started ? c.lineTo(X(t), Y(v)) : c.moveTo(X(t), Y(v));
-        started = true;
-      }
-      c.stroke();
-    });
-    c.fillStyle = "#000"; c.font = "bold 12px system-ui";
-    const last = this.series[0].length ? this.series[0][this.series[0].length - 1][1] : NaN;
-    c.fillText(this.label, 2, 13);
-    c.fillText(Number.isFinite(last) ? `${last.toFixed(1)}°` : "--", 2, 28);
-    c.font = "10px system-ui";
-    c.fillText(`${hi.toFixed(0)}`, 2, 42);
-    c.fillText(`${lo.toFixed(0)}`, 2, h - 4);
-  }
+  c.fillText(Number.isFinite(deg) ? `HDG ${deg.toFixed(1)}°` : "HDG --", 4, 12);
 }

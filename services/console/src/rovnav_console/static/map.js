@@ -140,7 +140,8 @@ export class NavMap {
       c.beginPath(); c.arc(p.u, p.v, Math.max(4, this.tracked.sigma * this.scale), 0, 2 * Math.PI); c.stroke();
     }
     if (this.truth) this._rov(this.truth.x, this.truth.y, this.truth.yaw, "#08801f", null);
-    if (this.est) this._rov(this.est.x, this.est.y, this.est.yaw, "#c05000", this.est.sigma);
+    if (this.est) this._rov(this.est.x, this.est.y, this.est.yaw, this.staleText ? "#9a9a9a" : "#c05000", this.est.sigma);
+    if (this.est && this.staleText) this._staleLabel(this.est); // banners.js sets staleText
     c.fillStyle = "#000";
     c.font = "bold 13px system-ui";
     c.fillText("N ↑", w - 38, 18);
@@ -216,6 +217,12 @@ export class NavMap {
       c.fillRect(s.u - 5, s.v - 5, 10, 10); c.strokeRect(s.u - 5, s.v - 5, 10, 10);
       c.beginPath(); c.moveTo(s.u - 3, s.v); c.lineTo(s.u + 3, s.v); c.moveTo(s.u, s.v - 3); c.lineTo(s.u, s.v + 3); c.stroke();
     }
+  }
+
+  _staleLabel(est) {
+    const c = this.ctx, s = this.toScreen({ x: est.x, y: est.y });
+    c.font = "bold 13px system-ui"; c.fillStyle = "#000";
+    c.fillText(this.staleText.toUpperCase(), s.u + 14, s.v + 4);
   }
 
   _rov(x, y, yaw, color, sigma) {
