@@ -246,7 +246,11 @@ def test_gains_round_trip_and_screenshot(page, system):
     page.click("#btn-gains-read")
     page.wait_for_function(f"Number(document.getElementById('g-yaw_kp').value) === {new_kp}")
     page.click("#btn-fit")  # the mission and the track fill the map for the picture
-    page.wait_for_timeout(500)
+    page.click("#btn-layout")  # the video-first HUD layout, the camera across the top
+    page.wait_for_selector("body.layout-hud")
+    page.wait_for_timeout(800)
     SCREENSHOT.parent.mkdir(exist_ok=True)
-    page.screenshot(path=str(SCREENSHOT))
+    page.screenshot(path=str(SCREENSHOT), full_page=True)
     assert SCREENSHOT.stat().st_size > 50_000
+    page.click("#btn-layout")
+    page.wait_for_selector("body:not(.layout-hud)")

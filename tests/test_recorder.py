@@ -124,11 +124,13 @@ def test_replay_holds_the_replay_token_of_each_vehicle_while_it_publishes(sessio
     path = tmp_path / "two.mcap"
     writer = RecordingWriter(path)
     for i in range(40):
-        writer.add(THRUST if i % 2 else "rov/rov2/pilot/thrusters", pack({"i": i}), 1_000_000_000 + i * 25_000_000)
+        key = THRUST if i % 2 else "rov/rov2/pilot/thrusters"
+        writer.add(key, pack({"i": i}), 1_000_000_000 + i * 25_000_000)
     writer.close()
     watcher = session_factory()
     stop = threading.Event()
-    runner = threading.Thread(target=replay, args=(session_factory(), path), kwargs={"loop": True, "stop": stop})
+    runner = threading.Thread(target=replay, args=(session_factory(), path),
+                              kwargs={"loop": True, "stop": stop})
     runner.start()
     try:
         def alive() -> set[str]:

@@ -181,7 +181,8 @@ def test_replay_token_shows_a_replay_banner(page, session_factory):
     assert not page.is_visible("#banners [data-banner=replay]")
     token = session_factory().liveliness().declare_token("rov/videoray/@alive/replay")
     page.wait_for_selector("#banners [data-banner=replay]", timeout=4000)
-    assert text(page, "#banners [data-banner=replay]").startswith("REPLAY: these samples come from a recording")
+    banner = text(page, "#banners [data-banner=replay]")
+    assert banner.startswith("REPLAY: these samples come from a recording")
     assert "replay" in (page.get_attribute("body", "class") or "")
     token.undeclare()
     page.wait_for_function("!document.querySelector('#banners [data-banner=replay]')", timeout=4000)
@@ -303,8 +304,8 @@ def test_strip_charts_zoom_pan_and_read_out_under_the_cursor(page):
     box = over.bounding_box()
     # cursor readout: the legend shows the values under the pointer
     page.mouse.move(box["x"] + box["width"] - 30, box["y"] + box["height"] / 2)
-    page.wait_for_function("/-?\\d+\\.\\d°/.test(document.querySelector('#charts [data-chart=roll] .u-legend')"
-                           ".textContent)")
+    legend = "document.querySelector('#charts [data-chart=roll] .u-legend').textContent"
+    page.wait_for_function(f"/-?\\d+\\.\\d°/.test({legend})")
     # drag across the last part: zoom into it, stop following, every chart on the same span
     page.mouse.move(box["x"] + box["width"] * 0.8, box["y"] + 20)
     page.mouse.down()
@@ -313,7 +314,8 @@ def test_strip_charts_zoom_pan_and_read_out_under_the_cursor(page):
     page.wait_for_function(f"!{charts}.follow")
     assert "paused" in text(page, "#chart-state")
     zoomed = page.evaluate(f"""(() => {{ const c = {charts}.charts;
-        return ['roll', 'pitch', 'heading', 'thrust'].map((k) => [c[k].scales.x.min, c[k].scales.x.max]); }})()""")
+        return ['roll', 'pitch', 'heading', 'thrust']
+            .map((k) => [c[k].scales.x.min, c[k].scales.x.max]); }})()""")
     lo, hi = zoomed[0]
     assert hi - lo < 8 and all(r == pytest.approx(zoomed[0]) for r in zoomed)
     page.wait_for_timeout(500)
@@ -331,7 +333,8 @@ def test_strip_charts_zoom_pan_and_read_out_under_the_cursor(page):
     page.mouse.up()
     page.keyboard.up("Shift")
     panned = page.evaluate(f"(() => {{ const x = {charts}.charts.roll.scales.x; return [x.min, x.max]; }})()")
-    assert panned[0] < wider[0] - 0.5 and panned[1] - panned[0] == pytest.approx(wider[1] - wider[0], rel=0.01)
+    assert panned[0] < wider[0] - 0.5
+    assert panned[1] - panned[0] == pytest.approx(wider[1] - wider[0], rel=0.01)
     # double-click: follow the newest again
     page.mouse.dblclick(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     page.wait_for_function(f"{charts}.follow")

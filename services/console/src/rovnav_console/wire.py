@@ -5,7 +5,8 @@ Text frames are JSON objects with a ``type``:
 - ``sample``: ``{"type", "vehicle", "topic", "rx_t", "data"}``, ``topic`` is the key after
   ``rov/<vehicle>/`` (``estimator/state``), ``data`` the decoded payload, ``rx_t`` the console's
   wall-clock receipt time (s).
-- ``alive``: ``{"type", "alive": {vehicle: [service, ...]}, "vehicles": [...]}`` on every change.
+- ``alive``: ``{"type", "alive": {vehicle: [service, ...]}, "vehicles": [...], "router": {...}}``
+  on every change (``router``: :meth:`routerlink.RouterLink.snapshot`).
 - ``hello``: the same plus ``vehicle`` (the default vehicle) on connect.
 
 Binary frames are video: a 4-byte big-endian header length, a UTF-8 JSON header
