@@ -254,3 +254,28 @@ def test_gains_round_trip_and_screenshot(page, system):
     assert SCREENSHOT.stat().st_size > 50_000
     page.click("#btn-layout")
     page.wait_for_selector("body:not(.layout-hud)")
+
+
+def test_command_vs_reality_and_stop_on_the_real_services(page, system):
+    """The pilot's demand, the gateway's bytes and the simulated ICB agree while the pilot holds;
+    STOP (Space) is confirmed by the gateway's own report of neutral on the tether."""
+    _, _, client = system
+    client.rpc("pilot", "mode", {"mode": "hold"})
+    page.wait_for_function("document.getElementById('mode-pill').textContent.startsWith('HOLD')",
+                           timeout=5000)
+    _wait_text(page, "#icb-age", "ICB acted on a command")
+    age = float(re.search(r"command (\d+\.\d+) s old", page.text_content("#icb-age")).group(1))
+    assert age < 0.5, page.text_content("#icb-age")
+    assert "ok, command" in page.text_content("#health")
+    for name in ("port", "starboard", "vertical"):
+        cells = {col: page.text_content(f"#thrust tr[data-thruster={name}] td[data-col={col}]")
+                 for col in ("demand", "written", "applied")}
+        assert all(re.fullmatch(r"[+-]\d\.\d\d", v) for v in cells.values()), cells
+    page.evaluate("document.activeElement && document.activeElement.blur()")
+    page.keyboard.press("Space")
+    _wait_text(page, "#stop-status", "STOPPED: the gateway wrote neutral")
+    assert client.rpc("pilot", "mode")["mode"] == "idle"
+    _wait_text(page, "#stop-status", "pilot IDLE")
+    assert page.get_attribute("#stop-status", "class") == "ok"
+    page.wait_for_function("[...document.querySelectorAll('#thrust td[data-col=written]')]"
+                           ".every((td) => td.textContent === '+0.00')", timeout=3000)

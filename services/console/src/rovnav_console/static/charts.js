@@ -18,7 +18,9 @@ const CHARTS = [
   { id: "roll", title: "roll °", series: [["filtered", FILTERED], ["unfiltered", RAW]], unit: "°" },
   { id: "pitch", title: "pitch °", series: [["filtered", FILTERED], ["unfiltered", RAW]], unit: "°" },
   { id: "heading", title: "heading °", series: [["filtered", FILTERED], ["compass", RAW]], unit: "°", range: [0, 360] },
+  // normalized force: at least +-0.2 shown, so neutral is a line at 0, not a 0-100 scale
   { id: "thrust", title: "port / vertical thrust", unit: "",
+    range: (u, lo, hi) => [Math.min(lo ?? 0, -0.2), Math.max(hi ?? 0, 0.2)],
     series: [["port demanded", FILTERED], ["port written", RAW], ["vertical demanded", "#7a00a8"], ["vertical written", "#08801f"]] },
 ];
 
