@@ -71,9 +71,14 @@ def test_live_values_video_health_and_vehicle_selector(page, session_factory):
         page.wait_for_timeout(100)
     assert page.locator("#vehicle option").all_text_contents() == ["rov2", "videoray"]
     page.select_option("#vehicle", "rov2")
-    other.put("rov/rov2/estimator/state", msgpack.packb({
-        "t": 99.0, "seq": 99, "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": 0.0,
-        "x_m": 42.0, "y_m": -7.0, "z_m": 3.0, "position_sigma_m": 2.0}))
+    # put until shown: a sample that reaches the console before the browser's select is not sent
+    for i in range(50):
+        other.put("rov/rov2/estimator/state", msgpack.packb({
+            "t": 99.0 + i, "seq": 99 + i, "roll_rad": 0.0, "pitch_rad": 0.0, "yaw_rad": 0.0,
+            "x_m": 42.0, "y_m": -7.0, "z_m": 3.0, "position_sigma_m": 2.0}))
+        if page.text_content("#nav-info").startswith("x 42.00 m N"):
+            break
+        page.wait_for_timeout(100)
     page.wait_for_function("document.getElementById('nav-info').textContent.startsWith('x 42.00 m N')")
     page.wait_for_timeout(300)
     assert page.text_content("#nav-info").startswith("x 42.00 m N")  # the first vehicle is filtered out
