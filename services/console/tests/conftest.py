@@ -61,6 +61,7 @@ class FakeVehicle:
         self.icb_link_ok = True
         self.icb_command_age_s: float | None = 0.05
         self.disarms = 0
+        self.armed: bool | None = None  # None: a pilot without arming (no `armed` field)
         self.written_override: dict | None = None  # fields of gateway/thrusters a test forces
         self._stop = threading.Event()
         self._declared = []
@@ -94,6 +95,7 @@ class FakeVehicle:
 
     def on_disarm(self, req):
         self.disarms += 1
+        self.armed = False
         return {"armed": False}
 
     def on_gains(self, req):
@@ -226,6 +228,7 @@ class FakeVehicle:
                     "t": t, "seq": i, "mode": self.mode, "mission_name": self.mission["name"],
                     "waypoint_index": 0, "waypoints_total": len(self.mission["waypoints"]),
                     "mission_complete": False, "depth_setpoint_m": 2.0, "state_stale": False,
+                    **({"armed": self.armed} if self.armed is not None else {}),
                     **self.status_extra,
                     **({"motor_test": {k: v for k, v in self.motor_tests[-1].items() if k != "end_s"}}
                        if self.motor_tests else {})}))

@@ -123,7 +123,10 @@ def test_stop_by_esc_disarms_never_while_typing_and_refused_without_login(page, 
     wait_text(page, "#stop-status", "STOP NOT DONE")
     assert "operator login required" in text(page, "#stop-status")
     assert page.get_attribute("#stop-status", "class") == "bad"
+    assert "pilot" not in text(page, "#icb-age")  # this pilot has no arming: nothing said
     fake_vehicle.serve_disarm()
+    fake_vehicle.armed = True
+    wait_text(page, "#icb-age", "pilot ARMED")
     log_in(page)
     modes = len(fake_vehicle.modes)
     page.focus("#mission-name")
@@ -136,6 +139,7 @@ def test_stop_by_esc_disarms_never_while_typing_and_refused_without_login(page, 
     wait_text(page, "#stop-status", "disarmed", 4000)
     wait_text(page, "#stop-status", "STOPPED", 4000)
     assert fake_vehicle.disarms == 1 and fake_vehicle.modes[-1] == "idle"
+    wait_text(page, "#icb-age", "pilot disarmed")
     # STOP is in view wherever the page is scrolled
     page.evaluate("window.scrollTo(0, document.body.scrollHeight)")
     box = page.locator("#btn-stop").bounding_box()
@@ -339,3 +343,28 @@ def test_strip_charts_zoom_pan_and_read_out_under_the_cursor(page):
     page.mouse.dblclick(box["x"] + box["width"] / 2, box["y"] + box["height"] / 2)
     page.wait_for_function(f"{charts}.follow")
     page.wait_for_function(f"Math.abs({charts}.charts.roll.scales.x.max - Date.now() / 1000) < 1")
+
+
+def test_console_server_gone_is_a_banner(browser, zenoh_router, fake_vehicle):
+    from rovnav.session import SessionOptions, open_session
+    from rovnav.testing import free_port
+    from rovnav_console.app import create_app
+    from rovnav_console.auth import OperatorAuth
+    from rovnav_console.bridge import Bridge
+    from rovnav_console.server import BackgroundServer
+
+    session = open_session(SessionOptions(mode="client", connect=[zenoh_router]))
+    bridge = Bridge(session, "videoray").start()
+    server = BackgroundServer(create_app(bridge, OperatorAuth(PASSWORD)), port=free_port()).start()
+    pg = open_page(browser, server.url)
+    try:
+        pg.wait_for_function("document.getElementById('link').textContent === 'live'", timeout=5000)
+        assert pg.locator("#banners [data-banner=console]").count() == 0
+        server.stop()
+        pg.wait_for_selector("#banners [data-banner=console]", timeout=5000)
+        assert text(pg, "#banners").startswith("CONSOLE UNREACHABLE")
+        pg.wait_for_selector(".panel.gauges.stale")
+    finally:
+        pg.context.close()
+        bridge.close()
+        session.close()

@@ -50,6 +50,8 @@ export class ThrustPanel {
     const icb = this.latest("gateway/icb");
     const age = icb?.command_age_s;
     const parts = [];
+    const armed = this.latest("pilot/status")?.armed; // pilots with arming say so; others do not
+    if (typeof armed === "boolean") parts.push(armed ? "pilot ARMED" : "pilot disarmed");
     if (w) parts.push(`gateway: ${w.reason || "?"}${Number.isFinite(w.demand_age_s) ? `, demand ${w.demand_age_s.toFixed(2)} s old when written` : ""}`);
     parts.push(Number.isFinite(age) ? `ICB acted on a command ${age.toFixed(2)} s old` : "ICB has acknowledged no command yet");
     this.age.textContent = parts.join(" · ");
