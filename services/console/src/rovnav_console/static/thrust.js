@@ -8,11 +8,14 @@ import { ageS, ICB_COMMAND_AGE_MAX_S } from "./freshness.js";
 
 const THRUSTERS = ["port", "starboard", "vertical"];
 const STALE_S = 1.0;
+const MISMATCH = 0.05; // normalized force
+const MISMATCH_MS = 500; // as long as the ICB may lag (ICB_COMMAND_AGE_MAX_S)
 const f2 = (v) => (Number.isFinite(v) ? (v >= 0 ? "+" : "") + v.toFixed(2) : "--");
 
 export class ThrustPanel {
   constructor(anchor, latest, rxAt) {
     this.latest = latest; this.rxAt = rxAt;
+    this.offSince = {}; // "port/written" -> ms since written has differed from the demand
     const panel = document.createElement("div");
     panel.className = "panel";
     panel.id = "thrust-panel";
@@ -41,9 +44,15 @@ export class ThrustPanel {
         const td = this.cell(k, col), v = d?.[k];
         td.textContent = d === undefined ? "--" : f2(v);
         td.classList.toggle("stale", age > STALE_S);
-        // a written or applied force far from the demand is what the operator must see
-        td.classList.toggle("mismatch", col !== "demand" && Number.isFinite(v) && Number.isFinite(demand) &&
-          Math.abs(v - demand) > 0.05 && age <= STALE_S);
+        // a written or applied force far from the demand is what the operator must see; the
+        // samples arrive at a few Hz each, so a changing demand differs for a moment: only a
+        // difference that lasts is marked
+        const off = col !== "demand" && Number.isFinite(v) && Number.isFinite(demand) &&
+          Math.abs(v - demand) > MISMATCH && age <= STALE_S;
+        const key = `${k}/${col}`;
+        if (!off) delete this.offSince[key];
+        else this.offSince[key] ??= now;
+        td.classList.toggle("mismatch", off && now - this.offSince[key] >= MISMATCH_MS);
       }
     }
     const w = src.written[0];
