@@ -76,7 +76,13 @@ def test_bridge_over_router_sees_samples_tokens_and_proxies_rpc(session_factory)
     try:
         assert wait_for(lambda: "pilot" in bridge.registry.alive.get("videoray", set()))  # history
         q = rpc.serve(pub_session, "rov/videoray/@rpc/pilot/mode", lambda req: {"mode": "hold"})
-        assert bridge.call("pilot", "mode", {"mode": "hold"}) == {"ok": True, "mode": "hold"}
+
+        def answered():  # the queryable reaches the router a moment after serve() returns
+            try:
+                return bridge.call("pilot", "mode", {"mode": "hold"})
+            except LinkError:
+                return None
+        assert wait_for(answered, 10) == {"ok": True, "mode": "hold"}
         pub_session.put("rov/rov2/estimator/state", pack({"t": 1.0, "seq": 0, "x_m": 1.0}))
         pub_session.put("rov/rov2/estimator/state", b"not msgpack \xc1")
         assert wait_for(lambda: len(hub.published) == 1 and sum(bridge.dropped.values()) == 1)
