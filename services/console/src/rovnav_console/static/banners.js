@@ -35,9 +35,9 @@ export class Banners {
         return div;
       }));
     }
-    const age = ageS(v.rxAt, "estimator/state", nowMs);
+    const age = ageS(v.rxAt, "estimator/state", nowMs, v.sinceMs);
     const stale = !v.wsOpen || v.router?.connected === false || age > STATE_STALE_S;
-    const words = Number.isFinite(age) ? `state ${age.toFixed(1)} s old` : "no state";
+    const words = v.rxAt["estimator/state"] === undefined ? `no state for ${age.toFixed(1)} s` : `state ${age.toFixed(1)} s old`;
     this.greyed.forEach((g, i) => {
       g.classList.toggle("stale", stale);
       this.ages[i].hidden = !stale;

@@ -6,10 +6,13 @@ export const STATE_STALE_S = 1.0; // estimator/state runs at 50 Hz; a second wit
 export const ICB_STATUS_STALE_S = 2.0; // gateway/icb at 10 Hz
 export const ICB_COMMAND_AGE_MAX_S = 0.5; // the ICB acting on a command older than this is wrong
 
-export const ageS = (rxAt, topic, nowMs) => (rxAt[topic] === undefined ? Infinity : (nowMs - rxAt[topic]) / 1000);
-const ageWords = (s) => (Number.isFinite(s) ? `${s.toFixed(1)} s` : "ever");
+// A topic never received is as old as the page's view of it (sinceMs: when the WebSocket opened
+// or the vehicle was chosen), so a page that just opened does not flash a banner.
+export const ageS = (rxAt, topic, nowMs, sinceMs = -Infinity) =>
+  (nowMs - (rxAt[topic] === undefined ? sinceMs : rxAt[topic])) / 1000;
+const ageWords = (s) => `${s.toFixed(1)} s`;
 
-// view: {wsOpen, router: {connected}|undefined, alive: Set of services, latest, rxAt}
+// view: {wsOpen, router: {connected}|undefined, alive: Set of services, latest, rxAt, sinceMs}
 // Returns a list of {id, kind: "bad"|"warn"|"replay", text}, the most basic first.
 export function assess(view, nowMs) {
   const out = [];
@@ -25,7 +28,7 @@ export function assess(view, nowMs) {
   if (alive.has("replay")) {
     out.push({ id: "replay", kind: "replay", text: "REPLAY: these samples come from a recording (rovnav replay), not from the vehicle" });
   }
-  const stateAge = ageS(rxAt, "estimator/state", nowMs);
+  const stateAge = ageS(rxAt, "estimator/state", nowMs, view.sinceMs);
   if (stateAge > STATE_STALE_S) {
     const why = alive.has("estimator") ? "the estimator is alive but silent (stopped or no nav module data?)" : "the estimator service is absent";
     out.push({ id: "state", kind: "bad", text: `STATE STALE: no estimator/state for ${ageWords(stateAge)}; ${why}. Position, depth, attitude and heading are old.` });
@@ -33,7 +36,7 @@ export function assess(view, nowMs) {
     out.push({ id: "state", kind: "bad", text: "STATE STALE AT THE PILOT: the pilot gets no fresh state and holds the thrusters neutral" });
   }
   const icb = latest["gateway/icb"];
-  const icbAge = ageS(rxAt, "gateway/icb", nowMs);
+  const icbAge = ageS(rxAt, "gateway/icb", nowMs, view.sinceMs);
   if (icbAge > ICB_STATUS_STALE_S) {
     const why = alive.has("gateway") ? "the gateway is alive but publishes no ICB status" : "the gateway service is absent";
     out.push({ id: "icb", kind: "bad", text: `ICB LINK UNKNOWN: no gateway/icb for ${ageWords(icbAge)}; ${why}. Thruster commands may not reach the vehicle.` });

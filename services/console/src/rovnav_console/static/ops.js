@@ -19,10 +19,17 @@ export function startOps(state, map) {
   const hud = new Hud($("video"));
   const layout = new Layout(header, videoPanel);
   const thrust = new ThrustPanel($("health").closest(".panel"), latest, () => state.rxAt);
-  const banners = new Banners(header, () => ({
-    wsOpen: !!state.ws && state.ws.readyState === WebSocket.OPEN, router: state.router,
-    alive: new Set(state.alive[state.vehicle] || []), latest: state.latest, rxAt: state.rxAt,
-  }), map, [document.querySelector(".panel.gauges"), hud.el]);
+  // when this page's view began: the WebSocket (re)opened or another vehicle was chosen (app.js
+  // then replaces state.rxAt)
+  const view = { ws: null, rxAt: null, sinceMs: performance.now() };
+  const banners = new Banners(header, () => {
+    const open = !!state.ws && state.ws.readyState === WebSocket.OPEN;
+    if ((open && state.ws !== view.ws) || state.rxAt !== view.rxAt) {
+      Object.assign(view, { ws: state.ws, rxAt: state.rxAt, sinceMs: performance.now() });
+    }
+    return { wsOpen: open, router: state.router, alive: new Set(state.alive[state.vehicle] || []),
+      latest: state.latest, rxAt: state.rxAt, sinceMs: view.sinceMs };
+  }, map, [document.querySelector(".panel.gauges"), hud.el]);
   const charts = new ChartGroup($("charts"));
   setInterval(() => {
     banners.render();
