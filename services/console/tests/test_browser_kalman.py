@@ -40,6 +40,9 @@ def test_apply_q_diag_with_the_values_read_back(console, estimator_params):
             page.click("#btn-params-read")
             page.wait_for_function(
                 "document.getElementById('p-position_sigma_growth').value.includes(',')")
+            # the click's reply must be in before typing: a late one would overwrite the field
+            page.wait_for_function(
+                "document.getElementById('notice').textContent.includes('estimator params read')")
             assert page.input_value("#p-position_sigma_growth") == "0.2, 0.05"
             page.fill("#p-q_diag", "0.0002")
             page.click("#params-form button[type=submit]")
