@@ -5,18 +5,17 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import tomllib
 from dataclasses import fields, replace
 from pathlib import Path
 
 from rovnav import config
 from rovnav.config import parse_set_args
 from rovnav.errors import ConfigError, RovnavError
+from rovnav.mission.document import load_mission_file, read_mission_file
 from rovnav_lab.lockstep import RunOptions, run_mission
 from rovnav_lab.metrics import mission_metrics
 from rovnav_estimator.params import EstimatorParams
 from rovnav_pilot.control import Gains
-from rovnav_pilot.mission import load_mission_file
 from rovnav_sim.config import SimConfig
 
 AIDING_KEYS = ("dvl", "usbl")
@@ -31,7 +30,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="rovnav mission", description=__doc__)
     sub = p.add_subparsers(dest="command", required=True)
     run = sub.add_parser("run", help="fly a mission file in deterministic lockstep")
-    run.add_argument("file", type=Path, help="mission TOML file")
+    run.add_argument("file", type=Path, help="mission file: TOML, JSON, QGC .plan or WPL 110 "
+                     "(geodetic ones are placed around the file's home)")
     run.add_argument("--report", type=Path, required=True, help="folder for metrics.json and plots")
     run.add_argument("--seed", type=int, default=0)
     run.add_argument("--max-duration", type=float, default=None, metavar="S",
@@ -58,13 +58,7 @@ def sim_table(file: Path) -> tuple[dict, dict]:
     ``[sim]`` holds SimConfig fields (``current_north_m_s``, ``tether_length_m``, ...) and the
     aiding sensors ``dvl``/``usbl`` (true/false); anything else is a ConfigError naming it.
     """
-    try:
-        with file.open("rb") as fh:
-            table = tomllib.load(fh).get("sim", {})
-    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as err:
-        raise ConfigError(f"cannot read mission file {file}: {err}") from err
-    if not isinstance(table, dict):
-        raise ConfigError(f"mission file {file}: [sim] must be a table")
+    table = read_mission_file(file).sim  # any format of the mission contract; .plan has none
     known = {f.name for f in fields(SimConfig)}
     unknown = sorted(set(table) - known - set(AIDING_KEYS))
     if unknown:

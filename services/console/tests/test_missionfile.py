@@ -23,11 +23,11 @@ def test_toml_and_json_round_trip():
 
 @pytest.mark.parametrize("bad, words", [
     ({"name": "m", "waypoints": []}, "1 to 1000"),
-    ({"name": "m", "waypoints": [{"x_m": 0, "y_m": 0, "z_m": 1}]}, "waypoint 0: radius_m"),
+    ({"name": "m", "waypoints": [{"x_m": 0, "y_m": 0, "z_m": 1}]}, "waypoint 0: missing radius_m"),
     ({"name": "m", "waypoints": [{"x_m": float("nan"), "y_m": 0, "z_m": 1, "radius_m": 1}]}, "finite"),
     ({"name": "m", "waypoints": [{"x_m": 0, "y_m": 0, "z_m": 60, "radius_m": 1}]}, "z_m must be between"),
     ({"name": "m", "waypoints": [{"x_m": 0, "y_m": 0, "z_m": 1, "radius_m": 0}]}, "radius_m must be > 0"),
-    ({"name": "m", "waypoints": [{"x_m": True, "y_m": 0, "z_m": 1, "radius_m": 1}]}, "finite number"),
+    ({"name": "m", "waypoints": [{"x_m": True, "y_m": 0, "z_m": 1, "radius_m": 1}]}, "x_m must be a number"),
     ({"name": "", "waypoints": [{"x_m": 0, "y_m": 0, "z_m": 1, "radius_m": 1}]}, "name"),
     ([1, 2], "map"),
 ])

@@ -28,8 +28,11 @@ C = TypeVar("C", bound="DataclassInstance")
 
 def param(default: Any, *, unit: str = "", min: float | None = None, max: float | None = None,
           choices: tuple | None = None, help: str = "") -> Any:
-    """A config field with its unit, range and description."""
-    meta = {"unit": unit, "min": min, "max": max, "choices": choices, "help": help}
+    """A config field with its unit, range and description. A float defaulting to NaN is an
+    optional setting: NaN (also ``nan`` from text) means unset."""
+    unset_nan = isinstance(default, float) and math.isnan(default)
+    meta = {"unit": unit, "min": min, "max": max, "choices": choices, "help": help,
+            "unset_nan": unset_nan}
     if isinstance(default, (list, dict)):
         return dataclasses.field(default_factory=lambda: type(default)(default), metadata=meta)
     return dataclasses.field(default=default, metadata=meta)
@@ -62,6 +65,8 @@ def _check(name: str, value: Any, hint: Any, meta: Mapping[str, Any]) -> Any:
         if isinstance(value, bool) or not isinstance(value, (int, float)):
             raise ConfigError(f"{name} must be a number, got {value!r}")
         value = float(value)
+        if math.isnan(value) and meta.get("unset_nan"):
+            return value  # unset
         if not math.isfinite(value):
             raise ConfigError(f"{name} must be finite, got {value!r}")
     elif hint is int:

@@ -194,6 +194,12 @@ class EstimatorState:
     resets: int = 0  # re-alignments after a non-finite or diverged state (no restart needed)
     reset_reason: str = ""  # why the latest re-alignment: non_finite | diverged | filter_error
     publish_t: float = 0.0  # wall s when the estimator published it
+    # WGS-84 position of (x_m, y_m) and the origin of the T frame (deg); NaN without an origin
+    # (estimator origin_lat_deg/origin_lon_deg unset).
+    lat_deg: float = math.nan
+    lon_deg: float = math.nan
+    origin_lat_deg: float = math.nan
+    origin_lon_deg: float = math.nan
     extra: dict = field(default_factory=dict)
 
 

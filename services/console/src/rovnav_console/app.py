@@ -34,7 +34,7 @@ from rovnav_console import wire
 from rovnav_console.auth import COOKIE_NAME, OperatorAuth
 from rovnav_console.bridge import Bridge
 from rovnav_console.doors import OriginPolicy, is_json_content_type, needs_operator
-from rovnav_console.missionfile import format_json, format_toml, parse_mission
+from rovnav_console.missionfile import FORMATS, format_mission, origin_from, parse_mission
 
 log = logging.getLogger("rovnav.console.app")
 
@@ -217,7 +217,8 @@ def create_app(bridge: Bridge, auth: OperatorAuth, allowed_origins: Iterable[str
         if not isinstance(body, dict) or not isinstance(body.get("text"), str):
             return _error(400, "send {\"text\": file contents, \"filename\": name}")
         try:
-            mission = parse_mission(body["text"], str(body.get("filename", "")))
+            mission = parse_mission(body["text"], str(body.get("filename", "")),
+                                    origin_from(body.get("origin")))
         except RequestError as exc:
             return _error(400, str(exc))
         return JSONResponse({"ok": True, "mission": mission})
@@ -228,15 +229,14 @@ def create_app(bridge: Bridge, auth: OperatorAuth, allowed_origins: Iterable[str
         if err is not None:
             return err
         if not isinstance(body, dict):
-            return _error(400, "send {\"mission\": {...}, \"format\": \"json\"|\"toml\"}")
+            return _error(400, "send {\"mission\": {...}, \"format\": \"json\"|\"toml\"|\"plan\"|\"wpl\"}")
         fmt = body.get("format", "json")
-        if fmt not in ("json", "toml"):
-            return _error(400, f"format must be json or toml, got {fmt!r}")
+        if fmt not in FORMATS:
+            return _error(400, f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
         try:
-            text = (format_toml if fmt == "toml" else format_json)(body.get("mission"))
+            text, media = format_mission(body.get("mission"), fmt, origin_from(body.get("origin")))
         except RequestError as exc:
             return _error(400, str(exc))
-        media = "application/toml" if fmt == "toml" else "application/json"
         return Response(text, media_type=media)
 
     @app.websocket("/ws")

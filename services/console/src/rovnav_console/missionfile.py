@@ -1,87 +1,88 @@
-"""Mission files: JSON or TOML text <-> the pilot's ``mission`` request (pure).
+"""Mission files <-> the pilot's ``mission`` request, through the one mission contract (pure).
 
-A mission file holds ``name`` and ``waypoints``, each with ``x_m``, ``y_m`` (T frame, m: x north,
-y east), ``z_m`` (depth, m, positive down) and ``radius_m`` (acceptance radius, m)::
-
-    name = "pier survey"
-    [[waypoints]]
-    x_m = 5.0
-    y_m = 0.0
-    z_m = 1.5
-    radius_m = 1.0
-
-The checks are the pilot's mission rules from docs/api.md, so a bad file is refused here with a
-message naming the waypoint and field, before anything is sent.
+Every format of :mod:`rovnav.mission.document` is read: TOML and JSON (``[mission]``,
+``[[waypoints]]`` or ``[pattern]``, ``[sim]`` ignored here), QGroundControl ``.plan`` and QGC
+WPL 110 text. A pattern is expanded to its waypoints, geodetic waypoints are placed with the
+vehicle origin (``{"lat_deg", "lon_deg"}`` as ``estimator/state`` carries it) or, without one,
+the file's own home. The result is the pilot's ``mission`` map, checked by the pilot's own rules,
+so a bad file is refused here with a message naming the waypoint and field, before anything is
+sent.
 """
 
 from __future__ import annotations
 
-import json
 import math
-import tomllib
 from typing import Any
 
 from rovnav.errors import RequestError
+from rovnav.mission import qgc, wpl
+from rovnav.mission.document import from_mission, parse_mission_text
+from rovnav.mission.document import format_json as _json
+from rovnav.mission.document import format_toml as _toml
+from rovnav.mission.geodetic import Origin
+from rovnav.mission.model import mission_from_request
 
-MAX_WAYPOINTS = 1000
-MAX_RADIUS_M = 50.0
-MAX_DEPTH_M = 58.5
-FIELDS = ("x_m", "y_m", "z_m", "radius_m")
+FORMATS = {"json": "application/json", "toml": "application/toml", "plan": "application/json",
+           "wpl": "text/plain"}
 
 
-def validate_mission(data: Any) -> dict:
-    """A clean ``{"name", "waypoints"}`` map, or RequestError saying what is wrong."""
+def origin_from(value: Any) -> Origin | None:
+    """The origin of a request's ``{"lat_deg", "lon_deg"}`` (None when absent or NaN/null)."""
+    if value is None:
+        return None
+    if not isinstance(value, dict):
+        raise RequestError("origin must be {\"lat_deg\": ..., \"lon_deg\": ...}")
+    lat, lon = value.get("lat_deg"), value.get("lon_deg")
+    if lat is None or lon is None or (isinstance(lat, float) and math.isnan(lat)):
+        return None
+    if isinstance(lat, bool) or isinstance(lon, bool) or not isinstance(lat, (int, float)) \
+            or not isinstance(lon, (int, float)):
+        raise RequestError(f"origin lat_deg/lon_deg must be numbers, got {lat!r}, {lon!r}")
+    try:
+        return Origin(float(lat), float(lon))
+    except ValueError as err:
+        raise RequestError(f"origin: {err}") from err
+
+
+def validate_mission(data: Any, origin: Origin | None = None) -> dict:
+    """The pilot's clean ``mission`` map of a request map, or RequestError saying what is wrong."""
     if not isinstance(data, dict):
         raise RequestError("a mission must be a map with 'name' and 'waypoints'")
-    name = data.get("name", "mission")
-    if not isinstance(name, str) or not name.strip():
-        raise RequestError("mission 'name' must be a non-empty string")
-    wps = data.get("waypoints")
-    if not isinstance(wps, list) or not 1 <= len(wps) <= MAX_WAYPOINTS:
-        raise RequestError(f"a mission needs 1 to {MAX_WAYPOINTS} waypoints")
-    clean = []
-    for i, wp in enumerate(wps):
-        if not isinstance(wp, dict):
-            raise RequestError(f"waypoint {i} must be a map with {', '.join(FIELDS)}")
-        out = {}
-        for f in FIELDS:
-            v = wp.get(f)
-            if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
-                raise RequestError(f"waypoint {i}: {f} must be a finite number, got {v!r}")
-            out[f] = float(v)
-        if not 0.0 < out["radius_m"] <= MAX_RADIUS_M:
-            raise RequestError(f"waypoint {i}: radius_m must be > 0 and <= {MAX_RADIUS_M}")
-        if not 0.0 <= out["z_m"] <= MAX_DEPTH_M:
-            raise RequestError(f"waypoint {i}: z_m must be between 0 and {MAX_DEPTH_M} m")
-        clean.append(out)
-    return {"name": name.strip(), "waypoints": clean}
+    return mission_from_request(data, origin).as_dict()
 
 
-def parse_mission(text: str, filename: str = "") -> dict:
-    """Parse a mission file; JSON if it looks like JSON (or ends .json), else TOML."""
-    stripped = text.lstrip()
-    as_json = filename.lower().endswith(".json") or stripped.startswith("{")
+def parse_mission(text: str, filename: str = "", origin: Origin | None = None) -> dict:
+    """The pilot's ``mission`` map of a file in any of the four formats."""
     try:
-        data = json.loads(text) if as_json else tomllib.loads(text)
-    except (json.JSONDecodeError, tomllib.TOMLDecodeError) as err:
-        raise RequestError(f"not a valid {'JSON' if as_json else 'TOML'} mission file: {err}") from err
-    return validate_mission(data)
+        return parse_mission_text(text, filename).mission(origin).as_dict()
+    except ValueError as err:  # RequestError, or an origin/point out of range
+        raise RequestError(str(err)) from err
 
 
-def _toml_string(s: str) -> str:
-    return json.dumps(s, ensure_ascii=False)  # a JSON string is a valid TOML basic string
+def format_mission(mission: Any, fmt: str, origin: Origin | None = None) -> tuple[str, str]:
+    """(text, media type) of a mission map as ``json``, ``toml``, ``plan`` or ``wpl`` (the last
+    two are geodetic and need ``origin``)."""
+    if fmt not in FORMATS:
+        raise RequestError(f"format must be one of {', '.join(FORMATS)}, got {fmt!r}")
+    mf = from_mission(mission_from_request(mission, origin) if isinstance(mission, dict)
+                      else _refuse(mission))
+    if fmt == "plan":
+        text = qgc.format_plan(mf, origin)
+    elif fmt == "wpl":
+        text = wpl.format_wpl(mf, origin)
+    else:
+        text = _toml(mf) if fmt == "toml" else _json(mf)
+    return text, FORMATS[fmt]
+
+
+def _refuse(mission: Any) -> Any:
+    raise RequestError("a mission must be a map with 'name' and 'waypoints'")
 
 
 def format_toml(mission: Any) -> str:
     """TOML text of a (validated) mission."""
-    m = validate_mission(mission)
-    lines = [f"name = {_toml_string(m['name'])}", ""]
-    for wp in m["waypoints"]:
-        lines.append("[[waypoints]]")
-        lines.extend(f"{f} = {wp[f]!r}" for f in FIELDS)
-        lines.append("")
-    return "\n".join(lines)
+    return format_mission(mission, "toml")[0]
 
 
 def format_json(mission: Any) -> str:
-    return json.dumps(validate_mission(mission), indent=2) + "\n"
+    return format_mission(mission, "json")[0]

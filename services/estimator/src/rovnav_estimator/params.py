@@ -16,10 +16,11 @@ from rovnav.errors import ConfigError
 from rovnav.protocol.pressure import SEAWATER_GAMMA_N_M3, STANDARD_ATMOSPHERE_PA
 
 from rovnav_estimator.navfilter.params import NavFilterParams
+from rovnav_estimator.origin import OriginParams
 
 
 @dataclass
-class EstimatorParams(NavFilterParams):
+class EstimatorParams(NavFilterParams, OriginParams):
     # Each value has a range (not just a type): an extreme Q (1e308) overflowed P and made every
     # later state NaN. 1 rad^2 per step already means "trust no gyro at all".
     q_diag: list[float] = param(
@@ -173,6 +174,7 @@ class EstimatorParams(NavFilterParams):
             if not all(math.isfinite(v) for v in values):
                 raise ConfigError(f"{name} must be finite, got {values!r}")
         self.check_nav()
+        self.check_origin()
         if min(self.r_diag) <= 0.0:
             raise ConfigError(f"r_diag must be > 0 (a zero variance makes S singular), got {self.r_diag!r}")
 

@@ -24,6 +24,7 @@ from rovnav_estimator.core import Estimator
 from rovnav_estimator.params import EstimatorParams
 from rovnav_estimator.feed import (CALIBRATE_MAX_S, CALIBRATE_MIN_S, GATEWAY_TIMEOUT_S,
                                    EstimatorFeed)
+from rovnav_estimator.origin import with_geodetic
 
 log = logging.getLogger("rovnav.estimator")
 
@@ -157,7 +158,12 @@ def wire(shell: ServiceShell, estimator: Estimator,
          max_clock_offset_s: float | None = MAX_CLOCK_OFFSET_S) -> EstimatorService:
     """Declare the estimator's publisher, subscriptions and RPCs on ``shell``."""
     pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True)
-    service = EstimatorService(estimator, pub.put, gateway_timeout_s=gateway_timeout_s,
+
+    def publish(state: EstimatorState) -> None:
+        # the origin is read per state: a params RPC may set it at the dive site
+        pub.put(with_geodetic(state, service.estimator.params.origin()))
+
+    service = EstimatorService(estimator, publish, gateway_timeout_s=gateway_timeout_s,
                                max_clock_offset_s=max_clock_offset_s)
     keys = shell.keys
     shell.subscribe(keys.navmodule, NavModuleSample, service.on_navmodule)

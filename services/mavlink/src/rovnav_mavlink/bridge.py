@@ -8,6 +8,7 @@ each MAVLink link, and sends what :meth:`tick` returns (``(link, msg)``, link No
 from __future__ import annotations
 
 import logging
+import math
 from typing import Any
 
 from pymavlink.dialects.v20 import ardupilotmega as mav
@@ -17,6 +18,7 @@ from rovnav.messages import EstimatorState, PilotStatus
 from rovnav_mavlink import telemetry
 from rovnav_mavlink.commands import Commands, Result, command_of
 from rovnav_mavlink.config import MavlinkConfig
+from rovnav_mavlink.geodetic import origin_or_none
 from rovnav_mavlink.mission import MissionProtocol, PilotCall, statustext
 from rovnav_mavlink.modes import heartbeat
 
@@ -63,6 +65,13 @@ class Bridge:
     # --- Zenoh side ----------------------------------------------------------------------
     def on_state(self, state: EstimatorState, now_s: float) -> None:
         self.state, self.state_t = state, now_s
+        # The estimator's origin, when it has one, is the vehicle's: it wins over the bridge's
+        # own configuration (which keeps the surface altitude, unknown to the estimator).
+        ours = origin_or_none(getattr(state, "origin_lat_deg", math.nan),
+                              getattr(state, "origin_lon_deg", math.nan), self.cfg.origin_alt_m)
+        if ours is not None and ours != self.origin:
+            self.origin = self.mission.origin = ours
+            self._due["origin"] = now_s  # tell the GCS at once
 
     def on_status(self, status: PilotStatus, now_s: float) -> None:
         self.status, self.status_t = status, now_s

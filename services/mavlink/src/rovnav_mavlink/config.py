@@ -32,7 +32,8 @@ class MavlinkConfig:
                                 "to a GCS (QGC listens on 14550), udpin:HOST:PORT listens and answers "
                                 "the last sender, tcpin:HOST:PORT serves, tcp:HOST:PORT connects")
     origin_lat_deg: float = param(0.0, unit="deg", min=-90.0, max=90.0,
-                                  help="latitude (WGS-84) of the T frame's origin")
+                                  help="latitude (WGS-84) of the T frame's origin when the "
+                                       "estimator has none (its origin_lat_deg wins)")
     origin_lon_deg: float = param(0.0, unit="deg", min=-180.0, max=180.0,
                                   help="longitude (WGS-84) of the T frame's origin")
     origin_alt_m: float = param(0.0, unit="m", min=-500.0, max=9000.0,

@@ -27,6 +27,7 @@ from typing import Any, Mapping
 from rovnav import config
 from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import MODES, EstimatorState, PilotStatus, ThrusterDemand
+from rovnav.mission.geodetic import Origin, origin_or_none
 from rovnav_pilot.arming import Arming
 from rovnav_pilot.control import PI, Gains, clamp, mix, yaw_headroom
 from rovnav_pilot.guidance import Guidance, wrap_pi
@@ -217,6 +218,13 @@ class Pilot:
 
     def state_age_s(self, now_s: float) -> float:
         return now_s - self._state_rx_s
+
+    @property
+    def origin(self) -> Origin | None:
+        """The vehicle origin of the latest estimator state (None before one, or without)."""
+        if self._state is None:
+            return None
+        return origin_or_none(self._state.origin_lat_deg, self._state.origin_lon_deg)
 
     # --- the step ------------------------------------------------------------------------
     def step(self, now_s: float) -> tuple[ThrusterDemand, PilotStatus]:

@@ -51,7 +51,9 @@ class PilotRpcs:
             if request is None:
                 current = self.pilot.mission
                 return current.as_dict() if current else {"name": "", "waypoints": []}
-        mission = mission_from_request(request)  # validate outside the lock
+        with self.lock:
+            origin = self.pilot.origin  # places waypoints given as lat_deg/lon_deg
+        mission = mission_from_request(request, origin)  # validate outside the lock
         with self.lock:
             self.pilot.set_mission(mission)
         return {"name": mission.name, "waypoints_total": len(mission.waypoints)}
@@ -63,7 +65,9 @@ class PilotRpcs:
         if not isinstance(upload, bool):
             raise RequestError(f"upload must be true or false, got {upload!r}")
         params = {k: v for k, v in request.items() if k != "upload"}
-        mission = with_limits(pattern_from_request(params), params)
+        with self.lock:
+            origin = self.pilot.origin
+        mission = with_limits(pattern_from_request(params, origin), params)
         if upload:
             with self.lock:
                 self.pilot.set_mission(mission)
