@@ -4,8 +4,9 @@ Four formats carry the same :class:`MissionFile`:
 
 - TOML (``examples/missions``): ``[mission]`` (``name``, optional ``max_position_sigma_m`` and
   ``position_lost_action``), then either ``[[waypoints]]`` or one ``[pattern]`` table (the
-  pilot's ``pattern`` RPC fields), and optionally ``[sim]`` (simulated conditions that only the
-  lab reads). A top-level ``name`` is accepted too (older console files).
+  pilot's ``pattern`` RPC fields), optionally ``[sim]`` (simulated conditions that only the
+  lab reads) and ``[home]`` (``lat_deg``, ``lon_deg``, ``alt_m``: where geodetic points go when
+  the vehicle has no origin). A top-level ``name`` is accepted too (older console files).
 - JSON: the same document as a JSON object, or the pilot's ``mission`` RPC map
   (``{"name", "waypoints"}``).
 - QGroundControl ``.plan`` (:mod:`rovnav.mission.qgc`) and QGC WPL 110 text
@@ -70,6 +71,9 @@ class MissionFile:
             doc["pattern"] = dict(self.pattern or {})
         if self.sim:
             doc["sim"] = dict(self.sim)
+        if self.home is not None:
+            doc["home"] = {"lat_deg": self.home.lat_deg, "lon_deg": self.home.lon_deg,
+                           "alt_m": self.home.alt_m}
         return doc
 
 
@@ -88,6 +92,7 @@ def from_document(data: Any, default_name: str = "mission") -> MissionFile:
     sim = data.get("sim", {})
     if not isinstance(sim, Mapping):
         raise RequestError("[sim] must be a table")
+    home = _home(data.get("home"))
     has_wps, has_pattern = "waypoints" in data, "pattern" in data
     if has_wps == has_pattern:
         raise RequestError("a mission file needs exactly one of [[waypoints]] or [pattern]")
@@ -95,14 +100,31 @@ def from_document(data: Any, default_name: str = "mission") -> MissionFile:
         wps = data["waypoints"]
         if not isinstance(wps, list) or not all(isinstance(w, Mapping) for w in wps):
             raise RequestError("waypoints must be a list of maps")
-        out = MissionFile(name, waypoints=tuple(dict(w) for w in wps), limits=limits, sim=dict(sim))
+        out = MissionFile(name, waypoints=tuple(dict(w) for w in wps), limits=limits, sim=dict(sim),
+                          home=home)
     else:
         pattern = data["pattern"]
         if not isinstance(pattern, Mapping):
             raise RequestError("[pattern] must be a table")
-        out = MissionFile(name, pattern=dict(pattern), limits=limits, sim=dict(sim))
+        out = MissionFile(name, pattern=dict(pattern), limits=limits, sim=dict(sim), home=home)
     _check_local(out)
     return out
+
+
+def _home(table: Any) -> Origin | None:
+    """The optional ``[home]`` table ``{lat_deg, lon_deg, alt_m}``: where geodetic points are
+    placed when the vehicle has no origin (written for files imported from ``.plan``/WPL)."""
+    if table is None:
+        return None
+    if not isinstance(table, Mapping) or "lat_deg" not in table or "lon_deg" not in table:
+        raise RequestError("[home] must be a table with lat_deg and lon_deg (alt_m optional)")
+    values = [table["lat_deg"], table["lon_deg"], table.get("alt_m", 0.0)]
+    if any(isinstance(v, bool) or not isinstance(v, (int, float)) for v in values):
+        raise RequestError(f"[home] lat_deg, lon_deg, alt_m must be numbers, got {values!r}")
+    try:
+        return Origin(*(float(v) for v in values))
+    except ValueError as err:
+        raise RequestError(f"[home]: {err}") from err
 
 
 def _check_local(mf: MissionFile) -> None:
@@ -198,8 +220,9 @@ def format_toml(mf: MissionFile) -> str:
         lines += ["[pattern]", *(f"{k} = {_toml_value(v)}" for k, v in doc["pattern"].items()), ""]
     for wp in doc.get("waypoints", []):
         lines += ["[[waypoints]]", *(f"{k} = {_toml_value(v)}" for k, v in wp.items()), ""]
-    if "sim" in doc:
-        lines += ["[sim]", *(f"{k} = {_toml_value(v)}" for k, v in doc["sim"].items()), ""]
+    for table in ("sim", "home"):
+        if table in doc:
+            lines += [f"[{table}]", *(f"{k} = {_toml_value(v)}" for k, v in doc[table].items()), ""]
     return "\n".join(lines)
 
 

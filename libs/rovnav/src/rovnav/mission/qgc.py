@@ -114,8 +114,9 @@ def _survey_pattern(index: int, item: Mapping[str, Any]) -> dict:
     start_lat, start_lon = anchor.to_geodetic(corner_x, corner_y)
     return {"type": "lawnmower", "start": {"lat_deg": start_lat, "lon_deg": start_lon},
             "heading_deg": heading_deg, "z_m": _depth(alt_m, FRAME_GLOBAL_RELATIVE_ALT, 0.0, what),
-            "radius_m": radius_m, "width_m": max(across) - min(across),
-            "length_m": max(along) - min(along), "spacing_m": spacing_m}
+            # to the cm: vertices stored to 1e-7 deg (about 1 cm) must not lose a transect
+            "radius_m": radius_m, "width_m": round(max(across) - min(across), 2),
+            "length_m": round(max(along) - min(along), 2), "spacing_m": spacing_m}
 
 
 def _pattern_waypoints(pattern: dict) -> list[dict]:
