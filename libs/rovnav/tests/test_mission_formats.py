@@ -139,10 +139,10 @@ def test_geodetic_requests_need_an_origin():
 def test_bad_files_name_the_file(tmp_path):
     bad = tmp_path / "bad.plan"
     bad.write_text('{"fileType": "Fence"}')
-    with pytest.raises(ConfigError, match="bad.plan.*fileType"):
+    with pytest.raises(ConfigError, match=r"bad\.plan.*fileType"):
         load_mission_file(bad)
     geo = tmp_path / "geo.toml"
     geo.write_text('[[waypoints]]\nlat_deg = 47.0\nlon_deg = 8.0\nz_m = 1.0\nradius_m = 1.0\n')
-    with pytest.raises(ConfigError, match="geo.toml.*need a vehicle origin"):
+    with pytest.raises(ConfigError, match=r"geo\.toml.*need a vehicle origin"):
         load_mission_file(geo)
     assert load_mission_file(geo, SITE).waypoints[0].x_m == pytest.approx(-40_000, rel=0.01)
