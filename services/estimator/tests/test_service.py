@@ -71,7 +71,8 @@ def test_params_rpc_validates(running):
                 {"nope": 1}):
         reply = rpc.call(client, KEYS.rpc("estimator", "params"), bad)
         assert reply["ok"] is False and reply["error"]
-    assert rpc.call(client, KEYS.rpc("estimator", "params"))["params"] == before
+    # repr: an unset origin is NaN, which == never matches
+    assert repr(rpc.call(client, KEYS.rpc("estimator", "params"))["params"]) == repr(before)
     reply = rpc.call(client, KEYS.rpc("estimator", "params"), {"q_diag": 0.01, "surge_speed_m_s": 0.8})
     assert reply["ok"] and reply["params"]["q_diag"] == [0.01] * 6
     assert service.estimator.params.surge_speed_m_s == 0.8

@@ -328,3 +328,24 @@ def test_clear_all_is_denied_and_keeps_the_mission(pilot):
     out = bridge.on_message(wire(mav.MAVLink_mission_clear_all_message(1, 1, 0)), LINK, 0.0)
     assert of_type(out, "MISSION_ACK")[0].type == mav.MAV_MISSION_DENIED
     assert pilot.pilot.mission.name == "keep"
+
+
+def test_flapping_reasons_are_rate_limited(pilot):
+    bridge = Bridge(CFG, pilot, 0.0)
+    texts = []
+    for k in range(100):  # 10 s of a status at 10 Hz whose reason flaps every sample
+        now = k * 0.1
+        bridge.on_status(status(reason="position lost: holding" if k % 2 else "auto"), now)
+        texts += [m.text for m in of_type(sent(bridge, now), "STATUSTEXT")]
+    assert texts == ["auto", "position lost: holding"]  # each once in its 10 s
+    assert bridge.texts.dropped == 98
+    bridge.on_status(status(reason="auto"), 10.5)
+    assert [m.text for m in of_type(sent(bridge, 10.5), "STATUSTEXT")] == ["auto"]
+
+
+def test_many_different_reasons_at_once_are_a_burst_then_a_trickle():
+    from rovnav_mavlink.textlimit import TextLimiter
+    limiter = TextLimiter(repeat_s=10.0, rate_per_s=0.5, burst=3)
+    assert [limiter.allow(f"r{k}", 0.0) for k in range(5)] == [True, True, True, False, False]
+    assert not limiter.allow("r5", 1.0) and limiter.allow("r6", 2.0)
+    assert limiter.dropped == 3

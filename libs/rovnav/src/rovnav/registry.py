@@ -127,7 +127,7 @@ RPCS: tuple[Rpc, ...] = (
     Rpc(MAVLINK, "status", (), ("links", "url", "open", "bad_data", "send_errors",
                                 "uploads_accepted", "uploads_refused", "manual_forwarded",
                                 "manual_ignored", "failsafes", "owned_mode", "ignored",
-                                "dropped_samples"), read=True),
+                                "dropped_samples", "statustext_dropped"), read=True),
     Rpc(RECORDER, "recording", ("recording",), ("recording", "file", "size_bytes"), read=True),
 )
 

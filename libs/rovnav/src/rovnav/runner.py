@@ -20,7 +20,9 @@ declares the liveliness token with ``shell.announce()`` once its RPCs are served
         return run_service(SERVICE, argv)
 
 Every program gets the Zenoh session flags (``--connect/--listen/--mode/--vehicle``,
-``--zenoh-config FILE``, ``--cfg KEY:VALUE``: :mod:`rovnav.session`) and ``--log-level``.
+``--zenoh-config FILE``, ``--cfg KEY:VALUE``: :mod:`rovnav.session`), ``--log-level``,
+``--log-json`` (or ``ROVNAV_LOG_JSON=1``: :mod:`rovnav.logs`) and ``--version``. Errors and logs
+go to stderr; only a program's results go to stdout.
 A program that is not a service (a client command) uses :func:`run_program`.
 """
 
@@ -33,6 +35,7 @@ import threading
 from dataclasses import dataclass
 from typing import Any, Callable
 
+from rovnav import logs, version
 from rovnav.errors import ConfigError, LinkError, RovnavError
 from rovnav.service import ServiceShell
 from rovnav.session import add_session_args, options_from
@@ -42,7 +45,7 @@ EXIT_OK = 0
 EXIT_FAILURE = 1
 EXIT_USAGE = 2
 
-LOG_FORMAT = "%(asctime)s %(name)s %(levelname)s %(message)s"
+LOG_FORMAT = logs.TEXT_FORMAT
 
 
 @dataclass(frozen=True)
@@ -58,15 +61,25 @@ class Service:
     configure: Callable[[argparse.Namespace], Any]
     run: Callable[[ServiceShell, Any], None]
     prog: str = ""  # default rovnav-<name>
+    distribution: str | None = None  # whose version --version prints; default the prog
+
+
+def add_log_args(parser: argparse.ArgumentParser, prog: str, distribution: str | None = None) -> None:
+    """``--log-level``, ``--log-json`` and ``--version``: the flags every rovnav program has."""
+    parser.add_argument("--log-level", default="INFO",
+                        help="logging level: DEBUG, INFO, WARNING, ERROR (default INFO)")
+    parser.add_argument("--log-json", action="store_true",
+                        help=f"log one JSON object per line (also {logs.JSON_ENV}=1)")
+    parser.add_argument("--version", action="version", version=version.line(prog, distribution))
 
 
 def build_parser(prog: str, description: str,
-                 add_arguments: Callable[[argparse.ArgumentParser], None]) -> argparse.ArgumentParser:
+                 add_arguments: Callable[[argparse.ArgumentParser], None],
+                 distribution: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog=prog, description=description)
     add_arguments(parser)
     add_session_args(parser)
-    parser.add_argument("--log-level", default="INFO",
-                        help="logging level: DEBUG, INFO, WARNING, ERROR (default INFO)")
+    add_log_args(parser, prog, distribution)
     return parser
 
 
@@ -86,7 +99,7 @@ def run_program(prog: str, parser: argparse.ArgumentParser,
         print(f"{prog}: --log-level must be DEBUG, INFO, WARNING or ERROR, got {level!r}",
               file=sys.stderr)
         return EXIT_USAGE
-    logging.basicConfig(level=level, format=LOG_FORMAT)
+    logs.configure(level, logs.json_wanted(bool(getattr(args, "log_json", False))))
     log = logging.getLogger(f"rovnav.{prog}")
     try:
         code = body(args)
@@ -108,7 +121,7 @@ def run_service(service: Service, argv: list[str] | None = None, prog: str | Non
     """Run ``service`` as a process: parse, configure (exit 2 on a bad value), open the shell
     (waits for the router; a stop meanwhile is a clean exit), run until stopped, close."""
     prog = prog or service.prog or f"rovnav-{service.name}"
-    parser = build_parser(prog, service.description, service.add_arguments)
+    parser = build_parser(prog, service.description, service.add_arguments, service.distribution)
 
     def body(args: argparse.Namespace) -> int | None:
         try:

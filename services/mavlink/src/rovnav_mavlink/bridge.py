@@ -21,6 +21,7 @@ from rovnav_mavlink.config import MavlinkConfig
 from rovnav_mavlink.geodetic import origin_or_none
 from rovnav_mavlink.mission import MissionProtocol, PilotCall, statustext
 from rovnav_mavlink.modes import heartbeat
+from rovnav_mavlink.textlimit import TextLimiter
 
 log = logging.getLogger("rovnav.mavlink")
 
@@ -53,6 +54,7 @@ class Bridge:
         self.status_t = -1e9
         self._pending: list[Any] = []
         self._reason = ""
+        self.texts = TextLimiter()  # pilot reasons flap: STATUSTEXT is a pop-up and a voice in QGC
         self._progress: tuple[str, int, int] | None = None  # mission name, total, index
         self.gcs_heartbeat_t: float | None = None
         self.gcs_system = 0
@@ -75,7 +77,7 @@ class Bridge:
 
     def on_status(self, status: PilotStatus, now_s: float) -> None:
         self.status, self.status_t = status, now_s
-        if status.reason and status.reason != self._reason:
+        if status.reason and status.reason != self._reason and self.texts.allow(status.reason, now_s):
             self._pending.extend(statustext(status.reason, mav.MAV_SEVERITY_INFO))
         self._reason = status.reason
         key = (status.mission_name, status.waypoints_total)

@@ -4,34 +4,37 @@ from __future__ import annotations
 
 import argparse
 import logging
+from dataclasses import dataclass
 
+from rovnav import runner
 from rovnav.config import load, parse_set_args
-from rovnav.errors import ConfigError, LinkError
+from rovnav.errors import ConfigError
+from rovnav.runner import Service
 from rovnav.service import ServiceShell
-from rovnav.session import add_session_args, options_from
-from rovnav.signals import die_with_parent
 
 from rovnav_mavlink.config import MavlinkConfig, parse_endpoints
 from rovnav_mavlink.link import load_signing_key, open_links
 from rovnav_mavlink.service import MavlinkService
 
-SERVICE = "mavlink"
+NAME = "mavlink"
+log = logging.getLogger("rovnav.mavlink")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rovnav-mavlink", description=__doc__)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--endpoints", help="comma-separated MAVLink links "
                                             "(default udpout:127.0.0.1:14550, where QGC listens)")
     parser.add_argument("--origin", metavar="LAT,LON[,ALT]",
-                        help="the T frame's origin: WGS-84 degrees, surface altitude in m")
+                        help="the T frame's origin while the estimator has none: WGS-84 degrees, "
+                             "surface altitude in m")
     parser.add_argument("--signing-key-file", dest="signing_key_file",
                         help="MAVLink 2 signing key (64 hex digits or a passphrase)")
     parser.add_argument("--config", help="TOML file with a [mavlink] section")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="any other setting (repeatable), e.g. --set fs_gcs_timeout_s=3")
-    parser.add_argument("--log-level", default="INFO")
-    add_session_args(parser)
-    return parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    return runner.build_parser("rovnav-mavlink", __doc__ or "", add_arguments)
 
 
 def config_from(args: argparse.Namespace) -> MavlinkConfig:
@@ -50,29 +53,30 @@ def config_from(args: argparse.Namespace) -> MavlinkConfig:
                 overrides=overrides)
 
 
+@dataclass(frozen=True)
+class Settings:
+    cfg: MavlinkConfig
+    signing_key: bytes | None
+
+
+def configure(args: argparse.Namespace) -> Settings:
+    cfg = config_from(args)
+    key = load_signing_key(cfg.signing_key_file) if cfg.signing_key_file else None
+    return Settings(cfg, key)
+
+
+def run(shell: ServiceShell, settings: Settings) -> None:
+    cfg = settings.cfg
+    links = open_links(parse_endpoints(cfg.endpoints), cfg.system_id, cfg.component_id,
+                       settings.signing_key, cfg.allow_unsigned)
+    service = MavlinkService(shell, cfg, links)
+    log.info("MAVLink bridge on %s, configured origin %.7f, %.7f", cfg.endpoints, cfg.origin_lat_deg,
+             cfg.origin_lon_deg)
+    service.run()
+
+
+SERVICE = Service(NAME, __doc__ or "", add_arguments, configure, run, prog="rovnav-mavlink")
+
+
 def main(argv: list[str] | None = None) -> int:
-    die_with_parent()
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(),
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    log = logging.getLogger("rovnav.mavlink")
-    try:
-        cfg = config_from(args)
-        opts = options_from(args)
-        key = load_signing_key(cfg.signing_key_file) if cfg.signing_key_file else None
-    except ConfigError as err:
-        log.error("bad configuration: %s", err)
-        return 2
-    try:
-        links = open_links(parse_endpoints(cfg.endpoints), cfg.system_id, cfg.component_id, key,
-                           cfg.allow_unsigned)
-        shell = ServiceShell(SERVICE, opts, announce=False)
-    except LinkError as err:
-        log.error("%s", err)
-        return 1
-    with shell:
-        service = MavlinkService(shell, cfg, links)
-        log.info("MAVLink bridge on %s, origin %.7f, %.7f", cfg.endpoints, cfg.origin_lat_deg,
-                 cfg.origin_lon_deg)
-        service.run()
-    return 0
+    return runner.run_service(SERVICE, argv)

@@ -58,7 +58,8 @@ class MavlinkService:
                     "manual_forwarded": b.commands.manual_forwarded,
                     "manual_ignored": b.commands.manual_ignored,
                     "failsafes": b.failsafes, "owned_mode": b.owned_mode or "",
-                    "ignored": b.ignored, "dropped_samples": dict(self.shell.dropped)}
+                    "ignored": b.ignored, "dropped_samples": dict(self.shell.dropped),
+                    "statustext_dropped": b.texts.dropped}
 
     def step(self) -> None:
         now = self.clock()

@@ -70,7 +70,7 @@ def _record(shell: ServiceShell, args: argparse.Namespace) -> None:
 
 
 SERVICE = Service("recorder", "Record rov/** samples into MCAP.", _record_arguments, _configure,
-                  _record, prog="python -m rovnav_recorder")
+                  _record, prog="python -m rovnav_recorder", distribution="rovnav-recorder")
 
 
 def record_main(argv: list[str] | None = None, prog: str = "rovnav record") -> int:

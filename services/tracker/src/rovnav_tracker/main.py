@@ -5,26 +5,26 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+from dataclasses import dataclass
 
 import cv2
 
+from rovnav import runner
 from rovnav.config import load, parse_set_args
-from rovnav.errors import ConfigError, LinkError
+from rovnav.runner import Service
 from rovnav.service import ServiceShell
-from rovnav.session import add_session_args, options_from
-from rovnav.signals import die_with_parent
 
-from rovnav_tracker.calibration import load_calibration
+from rovnav_tracker.calibration import Calibration, load_calibration
 from rovnav_tracker.config import TrackerConfig, split_overrides
 from rovnav_tracker.core import PositionTracker
 from rovnav_tracker.service import TrackerService
 from rovnav_tracker.tracking import DetectorConfig
 
-SERVICE = "tracker"
+NAME = "tracker"
+log = logging.getLogger("rovnav.tracker")
 
 
-def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="rovnav-tracker", description=__doc__)
+def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--source", help="V4L2 device index, video file or stream URL "
                                          "(default: the simulator's http://127.0.0.1:7605/overhead.mjpg)")
     parser.add_argument("--calibration", help="calibration TOML file (four or more point pairs)")
@@ -33,9 +33,10 @@ def build_parser() -> argparse.ArgumentParser:
     parser.add_argument("--config", help="TOML file with [tracker] and [detector] sections")
     parser.add_argument("--set", action="append", metavar="KEY=VALUE",
                         help="any other setting (repeatable), e.g. --set min_area_px=100")
-    parser.add_argument("--log-level", default="INFO")
-    add_session_args(parser)
-    return parser
+
+
+def build_parser() -> argparse.ArgumentParser:
+    return runner.build_parser("rovnav-tracker", __doc__ or "", add_arguments)
 
 
 def configs_from(args: argparse.Namespace) -> tuple[TrackerConfig, DetectorConfig]:
@@ -53,34 +54,36 @@ def configs_from(args: argparse.Namespace) -> tuple[TrackerConfig, DetectorConfi
     return cfg, detector
 
 
-def main(argv: list[str] | None = None) -> int:
-    die_with_parent()
-    args = build_parser().parse_args(argv)
-    logging.basicConfig(level=args.log_level.upper(),
-                        format="%(asctime)s %(name)s %(levelname)s %(message)s")
-    log = logging.getLogger("rovnav.tracker")
-    if log.getEffectiveLevel() > logging.DEBUG:
+@dataclass(frozen=True)
+class Settings:
+    cfg: TrackerConfig
+    detector: DetectorConfig
+    calibration: Calibration
+
+
+def configure(args: argparse.Namespace) -> Settings:
+    if log.getEffectiveLevel() > logging.DEBUG:  # OpenCV's own chatter only when debugging
         os.environ.setdefault("OPENCV_FFMPEG_LOGLEVEL", "-8")
         cv2.utils.logging.setLogLevel(cv2.utils.logging.LOG_LEVEL_ERROR)
-    try:
-        cfg, detector = configs_from(args)
-        calibration = load_calibration(cfg.calibration)
-        opts = options_from(args)
-    except ConfigError as err:
-        log.error("bad configuration: %s", err)
-        return 2
+    cfg, detector = configs_from(args)
+    return Settings(cfg, detector, load_calibration(cfg.calibration))
+
+
+def run(shell: ServiceShell, settings: Settings) -> None:
+    cfg, calibration = settings.cfg, settings.calibration
     log.info("calibration %s: %d points, reprojection %.4f m RMS", cfg.calibration,
              len(calibration.pairs), calibration.rms_error_m)
+    service = TrackerService(shell, cfg, PositionTracker(calibration, settings.detector)).start()
+    shell.announce()  # docs/api.md: every running service holds rov/<v>/@alive/<service>
+    log.info("tracking %s on %s", cfg.source, shell.keys.tracker_position)
     try:
-        shell = ServiceShell(SERVICE, opts, announce=False)
-    except LinkError as err:
-        log.error("%s", err)
-        return 1
-    with shell:
-        service = TrackerService(shell, cfg, PositionTracker(calibration, detector)).start()
-        log.info("tracking %s on %s", cfg.source, shell.keys.tracker_position)
-        try:
-            shell.run_until_stopped()
-        finally:
-            service.stop()
-    return 0
+        shell.run_until_stopped()
+    finally:
+        service.stop()
+
+
+SERVICE = Service(NAME, __doc__ or "", add_arguments, configure, run, prog="rovnav-tracker")
+
+
+def main(argv: list[str] | None = None) -> int:
+    return runner.run_service(SERVICE, argv)
