@@ -164,10 +164,10 @@ def test_up_starts_all_restarts_a_crash_and_stops_on_sigint(standins):
         finally:
             session.close()
         # The crash was seen and the estimator came back after its backoff.
-        out.wait_for("[rovnav] estimator exited with code 3; restarting in 0.5 s")
+        out.wait_for("rovnav.launcher INFO estimator exited with code 3; restarting in 0.5 s")
         out.wait_for("[estimator] standin estimator crashing")
         assert sum("[estimator] standin estimator up" in line for line in out.lines) == 1
-        out.wait_for("[rovnav] console: http://127.0.0.1:")
+        out.wait_for("rovnav.launcher INFO console: http://127.0.0.1:")
         # Logs are prefixed and the children got the router endpoint and the table's args.
         gw = out.wait_for("[gateway] standin gateway argv=")
         assert f"'--connect', '{endpoint}'" in gw and "can=socket://127.0.0.1:" in gw
@@ -178,7 +178,8 @@ def test_up_starts_all_restarts_a_crash_and_stops_on_sigint(standins):
         assert not any("still running after SIGINT" in line for line in out.lines), out.lines
         for name in MODULES.values():
             assert any(line == f"[{name}] standin {name} stopped" for line in out.lines), name
-        assert out.lines[-1] == "[rovnav] stopped"
+        last = out.lines[-1]
+        assert last.startswith("[rovnav] ") and last.endswith(" rovnav.launcher INFO stopped")
     finally:
         kill_group(proc)
 

@@ -26,10 +26,14 @@ import sys
 from pathlib import Path
 from typing import Callable
 
+from rovnav import version
 from rovnav.errors import ConfigError
 from rovnav_launcher import services as table
 from rovnav_launcher import up as up_cmd
 
+# The distributions of this repository (libs/rovnav is "rovnav"), for `rovnav --version`.
+DISTRIBUTIONS = ("console", "dvl", "estimator", "gateway", "lab", "launcher", "mavlink", "pilot",
+                 "recorder", "sim", "tracker", "usbl", "video")
 # Commands whose arguments belong to another package's own parser: (module, function, package).
 DELEGATED = {
     "record": ("rovnav_recorder.main", "record_main", "rovnav-recorder"),
@@ -188,10 +192,21 @@ def compose_main(argv: list[str]) -> int:
     return 0
 
 
+def versions() -> str:
+    """``rovnav 0.1.0`` and, one a line, every installed rovnav distribution with its version."""
+    lines = [f"rovnav {version.of('rovnav-launcher')}"]
+    for dist in ("rovnav", *(f"rovnav-{name}" for name in DISTRIBUTIONS)):
+        found = version.of(dist)
+        if found != "unknown":
+            lines.append(f"  {dist} {found}")
+    return "\n".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="rovnav", description="rovnav command line",
                                      formatter_class=argparse.RawDescriptionHelpFormatter,
                                      epilog="`rovnav COMMAND --help` shows each command's options.")
+    parser.add_argument("--version", action="version", version=versions())
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     up_cmd.add_arguments(sub.add_parser("up", help=HELP["up"], description=HELP["up"]))
     for name in ("run", "record", "replay", "replay-can", "mission", "lab", "navmodule",

@@ -6,6 +6,8 @@ only the log pumps run on their own threads, and they only copy lines.
 
 from __future__ import annotations
 
+import json
+import logging
 import os
 import signal
 import socket
@@ -16,21 +18,47 @@ import time
 from dataclasses import dataclass, field
 from typing import Callable, TextIO, cast
 
+from rovnav import logs
 from rovnav.signals import PARENT_ENV
 from rovnav_launcher.backoff import Backoff
 from rovnav_launcher.services import Launch
 
 
 class PrefixedLog:
-    """Writes ``[name] line`` to ``out``, one whole line at a time, flushed at once."""
+    """Writes each child's lines as ``[name] line`` to ``out``, one whole line at a time,
+    flushed at once; the launcher's own lines (``name`` ``rovnav``) in the one log format of
+    :mod:`rovnav.logs`. With ``as_json`` every line is one JSON object with ``service``: a
+    child's JSON log line passes through with it added, any other line is wrapped."""
 
-    def __init__(self, out: TextIO):
+    def __init__(self, out: TextIO, as_json: bool = False):
         self._out = out
         self._lock = threading.Lock()
+        self.as_json = as_json
+        self._text = logging.Formatter(logs.TEXT_FORMAT)
+        self._json = logs.JsonFormatter()
+
+    def _format(self, name: str, text: str) -> str:
+        own = name == "rovnav"
+        if self.as_json:
+            if not own and text.startswith("{"):
+                try:
+                    obj = json.loads(text)
+                except ValueError:
+                    obj = None
+                if isinstance(obj, dict):
+                    return json.dumps({"service": name, **obj})
+            record = logging.makeLogRecord({"name": "rovnav.launcher" if own else f"rovnav.{name}",
+                                            "levelname": "INFO", "msg": text})
+            return json.dumps({"service": name, **json.loads(self._json.format(record))})
+        if own:
+            record = logging.makeLogRecord({"name": "rovnav.launcher", "levelname": "INFO", "msg": text})
+            return f"[rovnav] {self._text.format(record)}"
+        return f"[{name}] {text}"
 
     def line(self, name: str, text: str) -> None:
+        out = self._format(name, text.rstrip())
         with self._lock:
-            self._out.write(f"[{name}] {text.rstrip()}\n")
+            self._out.write(out + "\n")
             self._out.flush()
 
     def pump(self, name: str, stream: TextIO) -> threading.Thread:

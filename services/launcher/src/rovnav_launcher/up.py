@@ -12,6 +12,7 @@ import threading
 from pathlib import Path
 from typing import TextIO
 
+from rovnav import logs
 from rovnav.errors import ConfigError, LinkError
 from rovnav.keys import DEFAULT_VEHICLE
 from rovnav.signals import set_on_stop_signals
@@ -73,6 +74,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     p.add_argument("--gcs", default="udpout:127.0.0.1:14550", metavar="ENDPOINT",
                    help="the MAVLink bridge's link(s) to QGC/Cockpit, comma-separated "
                         "(udpout:, udpin:, tcpin:, tcp: HOST:PORT)")
+    p.add_argument("--log-json", action="store_true",
+                   help=f"every line one JSON object, the services' too (also {logs.JSON_ENV}=1)")
     p.add_argument("--stop-timeout", type=float, default=5.0, metavar="S",
                    help="seconds between SIGINT, SIGTERM and SIGKILL when stopping")
 
@@ -186,7 +189,10 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     if args.check:
         print_plan(launches, session_args, listen, out, own_router=not getattr(args, "no_router", False))
         return 0
-    log = PrefixedLog(out)
+    as_json = logs.json_wanted(bool(getattr(args, "log_json", False)))
+    if as_json:
+        os.environ[logs.JSON_ENV] = "1"  # every service the supervisor starts logs JSON too
+    log = PrefixedLog(out, as_json=as_json)
     if warning:
         log.line("rovnav", warning)
     if pki_dir:
