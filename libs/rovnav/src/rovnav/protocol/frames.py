@@ -7,28 +7,19 @@ import math
 
 import numpy as np
 
+from rovnav.protocol.rotation import THESIS_MOUNTING_RPY_RAD, mounting_rows, rotation_zyx_rows
+
+__all__ = ["THESIS_MOUNTING_RPY_RAD", "euler_rate_matrix", "r_body_from_sensor", "rotation_zyx",
+           "unwrap_to", "wrap_pi"]
+
 
 def rotation_zyx(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
     """R such that v_to = R @ v_from, for the attitude (roll, pitch, yaw) of 'from' in 'to'."""
-    cr, sr = math.cos(roll_rad), math.sin(roll_rad)
-    cp, sp = math.cos(pitch_rad), math.sin(pitch_rad)
-    cy, sy = math.cos(yaw_rad), math.sin(yaw_rad)
-    return np.array([
-        [cy * cp, -sy * cr + cy * sp * sr, sy * sr + cy * cr * sp],
-        [sy * cp, cy * cr + sr * sp * sy, -cy * sr + sp * sy * cr],
-        [-sp, cp * sr, cp * cr],
-    ])
-
-
-# The thesis's mounting: y_s along y_b, x_s and z_s opposite x_b and z_b, a rotation of pi
-# about y. Expressed as (roll, pitch, yaw) of S in BODY.
-THESIS_MOUNTING_RPY_RAD = (0.0, math.pi, 0.0)
+    return np.array(rotation_zyx_rows(roll_rad, pitch_rad, yaw_rad))
 
 
 def r_body_from_sensor(mounting_rpy_rad: tuple[float, float, float] = THESIS_MOUNTING_RPY_RAD) -> np.ndarray:
-    R = rotation_zyx(*mounting_rpy_rad)
-    R[np.abs(R) < 1e-12] = 0.0  # keep the exact axis swaps exact
-    return R
+    return np.array(mounting_rows(mounting_rpy_rad))  # the exact axis swaps kept exact
 
 
 def euler_rate_matrix(roll_rad: float, pitch_rad: float) -> np.ndarray:

@@ -16,11 +16,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import cantools
-import numpy as np
 
 from rovnav.errors import ProtocolError
 from rovnav.protocol import adis16354, pressure
-from rovnav.protocol.frames import r_body_from_sensor
+from rovnav.protocol.rotation import Rows, apply, mounting_rows
 
 DBC_PATH = Path(__file__).with_name("navmodule.dbc")
 
@@ -185,19 +184,20 @@ class Scaling:
     """How counts become SI: the IMU mounting (S in BODY). Depth is not scaled here: it needs
     the surface pressure, which the estimator owns (its calibration measures it)."""
 
-    r_body_from_sensor: np.ndarray = field(default_factory=r_body_from_sensor)
+    r_body_from_sensor: Rows = field(default_factory=mounting_rows)
 
 
 def scale_triplet(tr: RawTriplet, scaling: Scaling) -> dict:
     """SI fields of a :class:`rovnav.messages.NavModuleSample` for one triplet."""
-    accel_s = np.asarray(tr.accel_counts, dtype=float) * adis16354.ACCEL_M_S2_PER_LSB
-    gyro_s = np.asarray(tr.gyro_counts, dtype=float) * adis16354.gyro_scale_rad_s(tr.gyro_range_code)
+    accel_s = [c * adis16354.ACCEL_M_S2_PER_LSB for c in tr.accel_counts]
+    gyro_scale = adis16354.gyro_scale_rad_s(tr.gyro_range_code)
+    gyro_s = [c * gyro_scale for c in tr.gyro_counts]
     R = scaling.r_body_from_sensor
     p_pa = pressure.adc_to_pa(tr.pressure_adc)
     return {
         # The IMU senses specific force f = a - g; at rest, level, it reads -g along z_b (up).
-        "accel_body_m_s2": (R @ accel_s).tolist(),
-        "gyro_body_rad_s": (R @ gyro_s).tolist(),
+        "accel_body_m_s2": apply(R, accel_s),
+        "gyro_body_rad_s": apply(R, gyro_s),
         "heading_deg": tr.heading_tenths / 10.0,
         "temperature_c": tr.temperature_tenths / 10.0,
         "pressure_adc": tr.pressure_adc,
