@@ -51,10 +51,11 @@ def test_sim_table_is_read_and_checked(tmp_path):
     assert sim == {"current_north_m_s": 0.127, "current_east_m_s": 0.127, "tether_length_m": 76.0}
     assert aiding == {}
     bad = tmp_path / "bad.toml"
-    bad.write_text('[mission]\nname="x"\n[pattern]\ntype="line"\n[sim]\nwarp_drive = 1\n')
+    head = '[mission]\nname="x"\n[pattern]\ntype="line"\nz_m=1\nradius_m=1\nlength_m=5\n'
+    bad.write_text(head + '[sim]\nwarp_drive = 1\n')
     with pytest.raises(ConfigError, match="warp_drive"):
         sim_table(bad)
-    bad.write_text('[mission]\nname="x"\n[pattern]\ntype="line"\n[sim]\ndvl = "yes"\n')
+    bad.write_text(head + '[sim]\ndvl = "yes"\n')
     with pytest.raises(ConfigError, match="dvl"):
         sim_table(bad)
 
