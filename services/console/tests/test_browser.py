@@ -225,3 +225,12 @@ def test_motor_test_panel_is_for_the_operator_and_shows_what_happened(page, fake
     page.wait_for_function("document.getElementById('mt-result').textContent.includes('refused')")
     assert "needs the pilot in idle, it is in manual" in page.text_content("#mt-result")
     assert page.get_attribute("#mt-result", "class") == "error" and len(fake_vehicle.motor_tests) == 1
+
+
+def test_a_qgc_plan_loads_from_the_file_picker(page):
+    plan = Path(__file__).resolve().parents[3] / "examples" / "missions" / "lake-square.plan"
+    page.set_input_files("#mission-file", str(plan))
+    page.wait_for_function(
+        "document.getElementById('notice').textContent.includes('loaded lake-square.plan: 4 waypoints')")
+    assert page.input_value("#mission-name") == "lake-square"
+    assert page.locator("#waypoints tbody tr").count() == 4

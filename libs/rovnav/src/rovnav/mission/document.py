@@ -7,8 +7,9 @@ Four formats carry the same :class:`MissionFile`:
   pilot's ``pattern`` RPC fields), optionally ``[sim]`` (simulated conditions that only the
   lab reads) and ``[home]`` (``lat_deg``, ``lon_deg``, ``alt_m``: where geodetic points go when
   the vehicle has no origin). A top-level ``name`` is accepted too (older console files).
-- JSON: the same document as a JSON object, or the pilot's ``mission`` RPC map
-  (``{"name", "waypoints"}``).
+- JSON: the pilot's ``mission`` RPC map (``{"name", "waypoints"}``, the limits beside them) or
+  ``pattern`` in place of ``waypoints``, ``sim`` and ``home`` as in TOML; a ``mission`` object
+  (``[mission]``) is read too.
 - QGroundControl ``.plan`` (:mod:`rovnav.mission.qgc`) and QGC WPL 110 text
   (:mod:`rovnav.mission.wpl`).
 
@@ -227,7 +228,11 @@ def format_toml(mf: MissionFile) -> str:
 
 
 def format_json(mf: MissionFile) -> str:
-    return json.dumps(mf.document(), indent=2) + "\n"
+    """JSON text of a mission file: the pilot's ``mission`` request shape (``name`` and the
+    limits at the top) with ``waypoints`` or ``pattern``, ``sim`` and ``home`` beside them."""
+    doc = mf.document()
+    header = doc.pop("mission")
+    return json.dumps({**header, **doc}, indent=2) + "\n"
 
 
 def from_mission(mission: Mission) -> MissionFile:

@@ -30,6 +30,10 @@ const map = new NavMap($("map"), (x, y) => { if (!fix.takeClick(x, y)) editor.pr
 const fix = new PositionFix(map, vehicle);
 const tracker = new TrackerPanel($("tracker-panel"));
 const editor = new MissionEditor(map, vehicle);
+editor.origin = () => {  // the vehicle origin on estimator/state (null without one: NaN -> null)
+  const s = state.latest["estimator/state"] || {};
+  return s.origin_lat_deg == null ? null : { lat_deg: s.origin_lat_deg, lon_deg: s.origin_lon_deg };
+};
 new ManualFlight(() => state.latest["pilot/status"]?.mode === "manual", vehicle,
   (text) => { $("manual-out").textContent = text; });
 bindForms(vehicle);

@@ -209,7 +209,9 @@ export class MissionEditor {
     if (!file) return;
     const text = await file.text();
     input.value = "";
-    const { resp } = await postJson("/api/mission/parse", { text, filename: file.name });
+    // geodetic files (.plan, WPL) are placed with the vehicle origin when the estimator has one
+    const origin = this.origin ? this.origin() : null;
+    const { resp } = await postJson("/api/mission/parse", { text, filename: file.name, origin });
     const reply = await resp.json();
     if (!reply.ok) { notice(`${file.name}: ${reply.error}`, "error"); return; }
     this.draft = reply.mission.waypoints;
