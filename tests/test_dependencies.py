@@ -18,7 +18,8 @@ REPO = Path(__file__).resolve().parents[1]
 PYPROJECTS = sorted([*REPO.glob("services/*/pyproject.toml"), REPO / "libs/rovnav/pyproject.toml",
                      REPO / "lab/pyproject.toml"])
 # Declared but never imported, on purpose: what another package loads by name at run time.
-RUNTIME_ONLY = {"rovnav-console": {"websockets"}}  # uvicorn's WebSocket implementation
+RUNTIME_ONLY = {"rovnav-console": {"websockets"},  # uvicorn's WebSocket implementation
+                "rovnav-foxglove": {"websockets"}}  # foxglove-websocket's server runs on it
 # Modules of the library that need one of its extras.
 EXTRA_MODULES = {"rovnav.protocol.navmodule": "can", "rovnav.protocol.frames": "numpy"}
 
