@@ -90,9 +90,10 @@ def test_periods_are_kept(pilot):
 
 def test_reason_changes_are_status_texts_once(pilot):
     bridge = Bridge(CFG, pilot, 0.0)
-    for reason in ("state stale", "state stale", "turning to waypoint 2"):
+    texts = []
+    for reason in ("state stale", "state stale", "turning to waypoint 2"):  # a tick between each
         bridge.on_status(status(reason=reason), 0.0)
-    texts = [m.text for m in of_type(sent(bridge, 0.0), "STATUSTEXT")]
+        texts += [m.text for m in of_type(sent(bridge, 0.0), "STATUSTEXT")]
     assert texts == ["state stale", "turning to waypoint 2"]
 
 
@@ -338,9 +339,23 @@ def test_flapping_reasons_are_rate_limited(pilot):
         bridge.on_status(status(reason="position lost: holding" if k % 2 else "auto"), now)
         texts += [m.text for m in of_type(sent(bridge, now), "STATUSTEXT")]
     assert texts == ["auto", "position lost: holding"]  # each once in its 10 s
-    assert bridge.texts.dropped == 98
     bridge.on_status(status(reason="auto"), 10.5)
     assert [m.text for m in of_type(sent(bridge, 10.5), "STATUSTEXT")] == ["auto"]
+    assert bridge.statustext_dropped == 98  # every flap in between, superseded unsent
+
+
+def test_the_last_reason_of_a_quick_run_is_told_once_the_limit_allows(pilot):
+    bridge = Bridge(CFG, pilot, 0.0)
+    reasons = ["heading to waypoint 1", "heading to waypoint 2", "heading to waypoint 3",
+               "heading to waypoint 4", "mission complete: holding depth and heading"]
+    texts = []
+    for k, reason in enumerate(reasons):
+        bridge.on_status(status(reason=reason), k * 0.1)
+        texts += [m.text for m in of_type(sent(bridge, k * 0.1), "STATUSTEXT")]
+    assert texts == reasons[:3]  # the burst; waypoint 4 was superseded while held
+    for k in range(5, 40):
+        texts += [m.text for m in of_type(sent(bridge, k * 0.1), "STATUSTEXT")]
+    assert texts[-1] == "mission complete: holding depth and heading" and len(texts) == 4
 
 
 def test_many_different_reasons_at_once_are_a_burst_then_a_trickle():
@@ -348,4 +363,4 @@ def test_many_different_reasons_at_once_are_a_burst_then_a_trickle():
     limiter = TextLimiter(repeat_s=10.0, rate_per_s=0.5, burst=3)
     assert [limiter.allow(f"r{k}", 0.0) for k in range(5)] == [True, True, True, False, False]
     assert not limiter.allow("r5", 1.0) and limiter.allow("r6", 2.0)
-    assert limiter.dropped == 3
+    assert not limiter.allow("r6", 9.0) and limiter.allow("r6", 12.0)  # the same text: 10 s apart

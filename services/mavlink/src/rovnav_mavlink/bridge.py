@@ -55,6 +55,8 @@ class Bridge:
         self._pending: list[Any] = []
         self._reason = ""
         self.texts = TextLimiter()  # pilot reasons flap: STATUSTEXT is a pop-up and a voice in QGC
+        self._held_reason: str | None = None  # the current reason, not yet told (rate limit)
+        self.statustext_dropped = 0  # reasons superseded before the limit let them out
         self._progress: tuple[str, int, int] | None = None  # mission name, total, index
         self.gcs_heartbeat_t: float | None = None
         self.gcs_system = 0
@@ -77,8 +79,10 @@ class Bridge:
 
     def on_status(self, status: PilotStatus, now_s: float) -> None:
         self.status, self.status_t = status, now_s
-        if status.reason and status.reason != self._reason and self.texts.allow(status.reason, now_s):
-            self._pending.extend(statustext(status.reason, mav.MAV_SEVERITY_INFO))
+        if status.reason and status.reason != self._reason:
+            if self._held_reason is not None:
+                self.statustext_dropped += 1  # superseded: only the current reason is worth telling
+            self._held_reason = status.reason
         self._reason = status.reason
         key = (status.mission_name, status.waypoints_total)
         index = status.waypoint_index
@@ -147,6 +151,10 @@ class Bridge:
 
     # --- periodic ------------------------------------------------------------------------
     def tick(self, now_s: float) -> Sends:
+        held = self._held_reason
+        if held is not None and self.texts.allow(held, now_s):
+            self._pending.extend(statustext(held, mav.MAV_SEVERITY_INFO))
+            self._held_reason = None
         sends: Sends = [(None, m) for m in self._pending]
         self._pending = []
         link, retry = self.mission.tick(now_s)

@@ -59,7 +59,7 @@ class MavlinkService:
                     "manual_ignored": b.commands.manual_ignored,
                     "failsafes": b.failsafes, "owned_mode": b.owned_mode or "",
                     "ignored": b.ignored, "dropped_samples": dict(self.shell.dropped),
-                    "statustext_dropped": b.texts.dropped}
+                    "statustext_dropped": b.statustext_dropped}
 
     def step(self) -> None:
         now = self.clock()
