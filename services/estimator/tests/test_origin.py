@@ -53,7 +53,8 @@ def test_state_position_is_pymap3d_of_the_local_one():
 
 def test_published_states_carry_the_origin_set_at_run_time(session_factory, zenoh_router, rest_samples):
     shell = ServiceShell("estimator", SessionOptions(connect=[zenoh_router]), session=session_factory())
-    service = wire(shell, Estimator(EstimatorParams(align_window_s=0.1)))
+    # the synthetic samples start at t = 0, not at the wall clock: no clock gate here
+    service = wire(shell, Estimator(EstimatorParams(align_window_s=0.1)), max_clock_offset_s=None)
     client = session_factory()
     states: list[EstimatorState] = []
     sub = client.declare_subscriber(KEYS.estimator_state,

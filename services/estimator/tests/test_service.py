@@ -126,9 +126,9 @@ def test_out_of_range_and_garbage_requests_change_nothing_over_the_wire(running)
                                 ("calibrate", {"garbage": [1, 2]}, "garbage")):
         reply = rpc.call(client, KEYS.rpc("estimator", key), request)
         assert reply["ok"] is False and field in reply["error"], reply
-    assert service.estimator.params_dict() == before and service.feed.window is None
+    assert repr(service.estimator.params_dict()) == repr(before) and service.feed.window is None
     assert (service.estimator.position.x_m, service.estimator.position.y_m) == (0.0, 0.0)
-    assert rpc.call(client, KEYS.rpc("estimator", "params"), {})["params"] == before  # a read
+    assert repr(rpc.call(client, KEYS.rpc("estimator", "params"), {})["params"]) == repr(before)  # a read
 
 
 def test_aiding_keys_reach_the_navigation_filter(running, rest_samples):

@@ -43,3 +43,13 @@ def test_without_an_origin_lat_lon_is_refused_and_the_mission_kept():
     with pytest.raises(RequestError, match="need a vehicle origin"):
         rpcs.mission({"waypoints": [{"lat_deg": LAT0, "lon_deg": LON0, "z_m": 1, "radius_m": 1}]})
     assert rpcs.mission(None)["name"] == "local"
+
+
+def test_the_declared_request_schema_takes_lat_lon_and_its_ranges():
+    from rovnav.requests import REQUESTS, validate
+
+    schema = REQUESTS[("pilot", "mission")]
+    validate(schema, {"waypoints": [{"lat_deg": LAT0, "lon_deg": LON0, "z_m": 1.0, "radius_m": 1.0}]})
+    with pytest.raises(RequestError, match="lat_deg"):
+        validate(schema, {"waypoints": [{"lat_deg": 91.0, "lon_deg": 0.0, "z_m": 1.0, "radius_m": 1.0}]})
+    validate(REQUESTS[("pilot", "pattern")], {"type": "line", "start": {"lat_deg": LAT0, "lon_deg": LON0}})

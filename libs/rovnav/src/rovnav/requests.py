@@ -88,10 +88,16 @@ def _xy() -> dict[str, Spec]:
             "y_m": Num(-MAX_POSITION_M, MAX_POSITION_M, "m")}
 
 
+def _geo() -> dict[str, Spec]:
+    """A point given as WGS-84 latitude/longitude instead of x_m/y_m (rovnav.mission places it
+    with the vehicle origin; which of the two pairs is given is the handler's cross-field rule)."""
+    return {"lat_deg": Num(-90.0, 90.0, "deg"), "lon_deg": Num(-180.0, 180.0, "deg")}
+
+
 _DEPTH = Num(0.0, MAX_DEPTH_M, "m")
 _RADIUS = Num(0.0, MAX_RADIUS_M, "m", exclusive_min=True)
 _LENGTH = Num(0.0, 2 * MAX_POSITION_M, "m", exclusive_min=True)
-_WAYPOINT = Record({**_xy(), "z_m": _DEPTH, "radius_m": _RADIUS}, ("x_m", "y_m", "z_m", "radius_m"))
+_WAYPOINT = Record({**_xy(), **_geo(), "z_m": _DEPTH, "radius_m": _RADIUS}, ("z_m", "radius_m"))
 _LIMITS: dict[str, Spec] = {"max_position_sigma_m": Num(0.0, 1e4, "m", exclusive_min=True),
                             "position_lost_action": Text(("hold", "surface"))}
 _UNIT = Num(-1.0, 1.0)
@@ -105,7 +111,7 @@ REQUESTS: dict[tuple[str, str], Record] = {
                                   **_LIMITS}, ("waypoints",)),
     ("pilot", "pattern"): Record({
         "type": Text(("square", "line", "lawnmower", "expanding_square")),
-        "start": Record(_xy()), "z_m": _DEPTH, "radius_m": _RADIUS,
+        "start": Record({**_xy(), **_geo()}), "z_m": _DEPTH, "radius_m": _RADIUS,
         "heading_deg": Num(-360.0, 360.0, "deg"), "turn": Text(("right", "left")), "name": Text(),
         "side_m": _LENGTH, "length_m": _LENGTH, "width_m": _LENGTH, "spacing_m": _LENGTH,
         "legs": Num(1, MAX_WAYPOINTS - 1, integer=True), "upload": Flag(), **_LIMITS},
