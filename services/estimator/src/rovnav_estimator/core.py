@@ -18,12 +18,10 @@ import math
 from typing import Any
 from collections import Counter
 
-import numpy as np
-from filterpy.kalman import KalmanFilter
 from rovnav.config import as_dict, updated
 from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, TrackerPosition,
                              UsblFix)
-from rovnav.protocol.frames import euler_rate_matrix, unwrap_to, wrap_pi
+from rovnav.protocol.frames import unwrap_to, wrap_pi
 from rovnav.protocol.pressure import depth_m
 
 from rovnav_estimator.attitude import EskfAttitude, make_attitude
@@ -31,8 +29,8 @@ from rovnav_estimator.calibration import Alignment, align, heading_usable, sampl
 from rovnav_estimator.deadreckoning import PositionTracker
 from rovnav_estimator.health import MAX_YAW_RAD, sample_in_range, unhealthy_reason
 from rovnav_estimator.navfilter.tracker import ModelPositionTracker
-from rovnav_estimator.model import (GRAVITY_M_S2, input_matrix, measurement_matrix,
-                                    rates_to_tangent, tilt_from_specific_force, transition_matrix)
+from rovnav_estimator.thesis_filter import ThesisFilter, euler_rates, tangent_rates
+from rovnav_estimator.model import (GRAVITY_M_S2, rates_to_tangent, tilt_from_specific_force)
 from rovnav_estimator.params import EstimatorParams, normalize_changes
 
 
@@ -41,7 +39,7 @@ class Estimator:
 
     def __init__(self, params: EstimatorParams):
         self.params = params
-        self.kf = KalmanFilter(dim_x=6, dim_z=3, dim_u=3)
+        self.kf = ThesisFilter()
         self.attitude: EskfAttitude | None = make_attitude(params)  # None: the thesis filter
         self.filter_ready = False
         self.calibrated = False
@@ -88,19 +86,35 @@ class Estimator:
 
     def update(self, sample: NavModuleSample) -> EstimatorState:
         """Process one sample (``sample.t`` gives dT). A refused sample (non-finite IMU values,
-        time not increasing) is counted in :attr:`dropped` and the previous state returned. A
-        step that leaves the state non-finite or diverged re-aligns the filter (:meth:`_realign`)."""
+        time not increasing, out of range) is counted in :attr:`dropped` and the previous state
+        returned. A step that leaves the state non-finite or diverged re-aligns the filter
+        (:meth:`_realign`)."""
+        if self.step(sample):
+            return self.state()
+        if self._last_state is not None:
+            return self._last_state
+        t = float(sample.t)
+        return self._snapshot(t if math.isfinite(t) else 0.0)
+
+    def step(self, sample: NavModuleSample) -> bool:
+        """:meth:`update` without building the state (the cheap per-sample path when states
+        are published at a lower rate): True if the sample was taken, False if refused (and
+        counted in :attr:`dropped`). A filter step that raises re-aligns here; a state gone
+        non-finite or diverged is caught when the next state is built (:meth:`state`), so no
+        such state is ever published."""
         t = float(sample.t)
         if not math.isfinite(t) or not sample_is_finite(sample):
-            return self._refuse("non_finite", t)
+            self.dropped["non_finite"] += 1
+            return False
         if not sample_in_range(sample.gyro_body_rad_s, sample.accel_body_m_s2):
-            return self._refuse("out_of_range", t)
+            self.dropped["out_of_range"] += 1
+            return False
         if self._last_t is not None and t <= self._last_t:
-            return self._refuse("time_not_increasing", t)
+            self.dropped["time_not_increasing"] += 1
+            return False
         dt_s = 0.0 if self._last_t is None else min(t - self._last_t, self.params.max_dt_s)
         self._last_t = t
 
-        previous = self._last_state
         try:
             self._roll_meas_rad, self._pitch_meas_rad = tilt_from_specific_force(sample.accel_body_m_s2)
             self._update_depth(sample)
@@ -109,27 +123,33 @@ class Estimator:
             else:
                 self._filter_step(sample, dt_s)
             self._step_position(sample, t, dt_s)
-            state = self._snapshot(t)
-            reason = unhealthy_reason(state)
         except (ArithmeticError, ValueError):  # numpy's LinAlgError is a ValueError
-            reason = "filter_error"
+            self._realign("filter_error", t, self._last_state)
+        return True
+
+    def state(self) -> EstimatorState:
+        """The state after the latest accepted sample; a non-finite or diverged one re-aligns
+        the filter first and the state says so (``resets``, ``reset_reason``)."""
+        t = self._last_t if self._last_t is not None else 0.0
+        state = self._snapshot(t)
+        reason = unhealthy_reason(state)
         if reason:
-            self._realign(reason, t, previous)
+            self._realign(reason, t, self._last_state)
             state = self._snapshot(t)
         self._last_state = state
         return state
 
     def _realign(self, reason: str, t: float, previous: EstimatorState | None) -> None:
         """Drop a filter whose state went non-finite or diverged (or whose step raised on such
-        numbers) and coarse-align again on the
-        next ``align_window_s`` of samples, as at start-up (``aligned`` and ``calibrated`` false
-        until then). The position restarts at the last sound state's, as uncertain as it was."""
+        numbers) and coarse-align again on the next ``align_window_s`` of samples, as at
+        start-up (``aligned`` and ``calibrated`` false until then). The position restarts at
+        the last sound state's, as uncertain as it was."""
         self.resets += 1
         self.reset_reason = reason
         self.calibrated = False
         self.filter_ready = False
         self._align_buffer = []
-        self.kf = KalmanFilter(dim_x=6, dim_z=3, dim_u=3)
+        self.kf = ThesisFilter()
         self.attitude = make_attitude(self.params)
         self._eskf_yaw_rad, self._eskf_euler = 0.0, (0.0, 0.0, 0.0)
         self._compass_used = False
@@ -236,7 +256,7 @@ class Estimator:
             return self._yaw_unfiltered_rad
         if self.attitude is not None:
             return self._eskf_yaw_rad
-        return float(self.kf.x[4, 0])
+        return self.kf.x[4]
 
     def _switch_attitude(self) -> None:
         """Another attitude filter selected: it starts from the current estimate."""
@@ -255,12 +275,6 @@ class Estimator:
                           self._starboard, self._depth_m)
         else:
             self.position.step(self.speed_m_s, self.yaw_rad, dt_s)
-
-    def _refuse(self, reason: str, t: float) -> EstimatorState:
-        self.dropped[reason] += 1
-        if self._last_state is not None:
-            return self._last_state
-        return self._snapshot(t if math.isfinite(t) else 0.0)
 
     def _update_depth(self, sample: NavModuleSample) -> None:
         adc = sample.pressure_adc
@@ -297,9 +311,8 @@ class Estimator:
             self._eskf_yaw_rad = yaw
             self._eskf_euler = self.attitude.euler()
         # The thesis state b is added to the gyro rate, so it starts at minus the sensor bias.
-        self.kf.x = np.array([[a.roll_rad], [-bias_t[0]], [a.pitch_rad], [-bias_t[1]],
-                              [yaw], [-bias_t[2]]])
-        self.kf.P = np.diag(self.params.p0_diag).astype(float)
+        self.kf.reset([a.roll_rad, -bias_t[0], a.pitch_rad, -bias_t[1], yaw, -bias_t[2]],
+                      self.params.p0_diag)
         self._yaw_unfiltered_rad = yaw
         self._align_buffer = []
         self.filter_ready = True
@@ -337,39 +350,38 @@ class Estimator:
         tau = p.bias_time_constant_s
         kf = self.kf
         # omega* = R(roll, pitch, 0) omega_body (eq. 2.7; or the Euler rates), from the estimate.
-        u = self._filter_input(sample.gyro_body_rad_s, float(kf.x[0, 0]), float(kf.x[2, 0]))
-        # x = phi x + Delta u ;  P = phi P phi' + Q
-        kf.predict(u=u.reshape(3, 1), B=input_matrix(dt_s), F=transition_matrix(dt_s, (tau, tau, tau)),
-                   Q=np.diag(p.q_diag))
-        yaw_prior = float(kf.x[4, 0])
+        u = self._filter_input(sample.gyro_body_rad_s, kf.x[0], kf.x[2])
+        # x = phi x + Delta u ;  P = phi P phi' + Q  (per axis: see thesis_filter.py)
+        kf.predict(u, dt_s, tau, p.q_diag)
+        yaw_prior = kf.x[4]
         yaw_meas = self._compass_yaw(sample, yaw_prior)
         self._compass_used = yaw_meas is not None
         # Measurements unwrapped next to the prediction, so the innovation y = z - Hx is the
         # short way round (roll near +-180 deg, yaw through 0/360).
-        roll_z = unwrap_to(self._roll_meas_rad, float(kf.x[0, 0]))
+        roll_z = unwrap_to(self._roll_meas_rad, kf.x[0])
         pitch_z = self._pitch_meas_rad
         use_tilt = True
         if p.accel_gate_m_s2 > 0.0:
             norm = math.sqrt(sum(v * v for v in sample.accel_body_m_s2))
             use_tilt = abs(norm - GRAVITY_M_S2) <= p.accel_gate_m_s2
-        if not use_tilt:
-            roll_z = pitch_z = 0.0
+        # K = P H' (H P H' + R)^-1 ;  x = x + K y ;  P Joseph form. H picks one angle per row
+        # and R is diagonal, so each row is its own scalar update.
+        if use_tilt:
+            kf.update_angle(0, roll_z, p.r_diag[0])
+            kf.update_angle(1, pitch_z, p.r_diag[1])
         if yaw_meas is not None:
             self._yaw_unfiltered_rad = yaw_meas
-        z = np.array([roll_z, pitch_z, 0.0 if yaw_meas is None else yaw_meas])
-        h = measurement_matrix(use_tilt, yaw_meas is not None)
-        # K = P H' (H P H' + R)^-1 ;  x = x + K y ;  P Joseph form (filterpy's default).
-        # With an explicit H filterpy takes z as given, so it must already be a column.
-        kf.update(z.reshape(3, 1), R=np.diag(p.r_diag), H=h)
-        kf.x[0, 0] = wrap_pi(float(kf.x[0, 0]))
+            kf.update_angle(2, yaw_meas, p.r_diag[2])
+        kf.x[0] = wrap_pi(kf.x[0])
 
-    def _filter_input(self, gyro_body_rad_s, roll_rad: float, pitch_rad: float) -> np.ndarray:
+    def _filter_input(self, gyro_body_rad_s, roll_rad: float,
+                      pitch_rad: float) -> tuple[float, float, float]:
         if self.params.gyro_transform == "euler":
             # Near pitch +-90 deg the Euler rates blow up; hold the pitch used just short of it.
             limit = math.radians(89.0)
             pitch_rad = max(-limit, min(limit, pitch_rad))
-            return euler_rate_matrix(roll_rad, pitch_rad) @ np.asarray(gyro_body_rad_s, dtype=float)
-        return rates_to_tangent(gyro_body_rad_s, roll_rad, pitch_rad)
+            return euler_rates(gyro_body_rad_s, roll_rad, pitch_rad)
+        return tangent_rates(gyro_body_rad_s, roll_rad, pitch_rad)
 
     def _snapshot(self, t: float) -> EstimatorState:
         p = self.params
@@ -383,10 +395,10 @@ class Estimator:
             bias = list(att.b)
             cov = att.covariance_diag()
         elif self.filter_ready:
-            x = self.kf.x[:, 0]
-            roll, pitch, yaw = float(x[0]), float(x[2]), float(x[4])
-            bias = [-float(x[1]), -float(x[3]), -float(x[5])]
-            cov = [float(v) for v in np.diag(self.kf.P)]
+            x = self.kf.x
+            roll, pitch, yaw = x[0], x[2], x[4]
+            bias = [-x[1], -x[3], -x[5]]
+            cov = self.kf.covariance_diag()
         else:
             roll, pitch, yaw = self._roll_meas_rad, self._pitch_meas_rad, self._yaw_unfiltered_rad
             bias = [0.0, 0.0, 0.0]
@@ -416,9 +428,9 @@ class Estimator:
 _NO_INNOVATION = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
 
 
-def _thesis_innovations(kf: KalmanFilter, compass_used: bool) -> tuple:
+def _thesis_innovations(kf: ThesisFilter, compass_used: bool) -> tuple:
     """The thesis filter's compass innovation y[2] and S[2, 2] (its tilt innovations are angles,
     not the specific force, so the accelerometer fields stay zero)."""
     if not compass_used:
         return (*_NO_INNOVATION, 0.0, 0.0)
-    return (*_NO_INNOVATION, float(kf.y[2, 0]), float(kf.S[2, 2]))
+    return (*_NO_INNOVATION, kf.yaw_innovation, kf.yaw_innovation_var)
