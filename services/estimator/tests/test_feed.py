@@ -104,3 +104,32 @@ def test_a_moving_vehicle_is_refused_by_the_core_checks(rest_samples):
 def test_window_bounds():
     w = CalibrationWindow(1.0, start_s=5.0)
     assert not w.closed(5.999) and w.closed(6.0)
+
+
+@pytest.mark.parametrize("attitude,position", [("thesis", "thesis"), ("eskf", "model")])
+def test_state_rate_decimates_states_but_integrates_every_sample(rest_samples, attitude, position):
+    samples = rest_samples(905, rate_hz=905.0, heading_deg=30.0)
+    every = EstimatorFeed(Estimator(EstimatorParams(attitude=attitude, position=position)))
+    slow = EstimatorFeed(Estimator(EstimatorParams(attitude=attitude, position=position,
+                                                   state_rate_hz=100.0)))
+    all_states = [every.on_navmodule(s, float(s.t)) for s in samples]
+    batch = slow.on_navmodule_batch([(s, float(s.t)) for s in samples])
+    assert all(s is not None for s in all_states) and len(all_states) == 905
+    # 100 states a second on average (samples are 1.1 ms apart), each counting every sample
+    assert 99 <= len(batch) <= 101
+    assert all(0.0099 - 1.0 / 905 <= b.t - a.t <= 0.0101 + 1.0 / 905 for a, b in zip(batch, batch[1:]))
+    assert batch[-1].samples_taken == round(batch[-1].t * 905.0) + 1
+    # the same filter ran on every sample: the state at a common time is the same
+    by_t = {s.t: s for s in all_states}
+    for state in batch:
+        ref = by_t[state.t]
+        assert (state.roll_rad, state.yaw_rad, state.x_m) == (ref.roll_rad, ref.yaw_rad, ref.x_m)
+        assert state.samples_taken == ref.samples_taken
+
+
+def test_refused_samples_are_not_counted_as_taken(rest_samples):
+    feed = EstimatorFeed(Estimator(EstimatorParams()))
+    samples = rest_samples(3)
+    assert feed.on_navmodule(samples[1], 0.0) is not None
+    assert feed.on_navmodule(samples[0], 0.0) is None  # time going back: refused
+    assert feed.on_navmodule(samples[2], 0.0).samples_taken == 2

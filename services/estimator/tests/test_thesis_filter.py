@@ -41,7 +41,7 @@ def test_matches_filterpy_sample_by_sample():
             assert s == pytest.approx(float(ref.S[2, 2]), rel=1e-9)
     np.testing.assert_allclose(fast.x, ref.x[:, 0], rtol=1e-8, atol=1e-12)
     np.testing.assert_allclose(fast.covariance_diag(), np.diag(ref.P), rtol=1e-8, atol=1e-15)
-    for i, (p00, p01, p11) in enumerate(fast.p):
+    for i, (_, p01, _) in enumerate(fast.p):
         assert p01 == pytest.approx(ref.P[2 * i, 2 * i + 1], rel=1e-8, abs=1e-15)
     # the off-diagonal blocks stay zero: three independent filters
     block = np.kron(np.eye(3), np.ones((2, 2)))

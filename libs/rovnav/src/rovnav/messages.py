@@ -193,6 +193,8 @@ class EstimatorState:
     thrusters_source: str = ""  # the surge thrusters came from: written | demand | held | none
     resets: int = 0  # re-alignments after a non-finite or diverged state (no restart needed)
     reset_reason: str = ""  # why the latest re-alignment: non_finite | diverged | filter_error
+    # navmodule samples integrated so far; with state_rate_hz > 0 states are fewer than samples
+    samples_taken: int = 0
     publish_t: float = 0.0  # wall s when the estimator published it
     # WGS-84 position of (x_m, y_m) and the origin of the T frame (deg); NaN without an origin
     # (estimator origin_lat_deg/origin_lon_deg unset).

@@ -23,7 +23,7 @@ from __future__ import annotations
 import logging
 import threading
 import time
-from collections import Counter
+from collections import Counter, deque
 from concurrent.futures import ThreadPoolExecutor
 from typing import Any, Callable, TypeVar
 
@@ -71,6 +71,59 @@ class Publisher:
 
     def undeclare(self) -> None:
         self._pub.undeclare()
+
+
+class _Batcher(threading.Thread):
+    """The worker behind :meth:`ServiceShell.subscribe_batches`; ``undeclare`` stops it."""
+
+    def __init__(self, shell: ServiceShell, key: str, decode_raw: Callable[[bytes], Any],
+                 on_batch: Callable[[list], None]):
+        super().__init__(name=f"{shell.name}-batch", daemon=True)
+        self.shell, self.key, self.decode_raw, self.on_batch = shell, key, decode_raw, on_batch
+        self.subscriber: Any = None
+        self.batches = 0  # wake-ups that found samples, and the samples they drained
+        self.samples = 0
+        self._queue: deque[tuple[bytes, float]] = deque()  # append/popleft are thread-safe
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+
+    def offer(self, raw: bytes, received_s: float) -> None:
+        self._queue.append((raw, received_s))
+        self._wake.set()
+
+    def run(self) -> None:
+        queue, pop = self._queue, self._queue.popleft
+        while not self._stop.is_set():
+            self._wake.wait(0.1)
+            self._wake.clear()  # before draining: a sample queued from here on wakes us again
+            batch = []
+            while queue:
+                raw, received_s = pop()
+                try:
+                    if len(raw) > MAX_PAYLOAD_BYTES:  # the same size limit as subscribe()
+                        raise MessageError(f"sample of {len(raw)} bytes, more than "
+                                           f"{MAX_PAYLOAD_BYTES}")
+                    batch.append((self.decode_raw(raw), received_s))
+                except MessageError as err:
+                    self.shell._count_drop(self.key, err)
+            if not batch:
+                continue
+            self.batches += 1
+            self.samples += len(batch)
+            try:
+                self.on_batch(batch)
+            except Exception as err:  # noqa: BLE001 - the worker must keep draining
+                self.shell.log.exception("batch handler for %s failed", self.key)
+                self.shell._count_drop(self.key, err)
+
+    def undeclare(self) -> None:
+        if self.subscriber is not None:
+            self.subscriber.undeclare()
+            self.subscriber = None
+        self._stop.set()
+        self._wake.set()
+        if self.is_alive() and threading.current_thread() is not self:
+            self.join(5.0)
 
 
 class ServiceShell:
@@ -135,6 +188,21 @@ class ServiceShell:
         sub = self.session.declare_subscriber(key, on_sample)
         self._declared.append(sub)
         return sub
+
+    def subscribe_batches(self, key: str, decode_raw: Callable[[bytes], T],
+                          on_batch: Callable[[list[tuple[T, float]]], None],
+                          clock: Callable[[], float] = time.monotonic) -> Any:
+        """Subscribe to a fast stream (hundreds to thousands of samples a second): Zenoh's
+        thread only queues each payload with its receipt time ``clock()``; one worker thread
+        wakes up, decodes *every* pending sample with ``decode_raw`` (MessageError: counted and
+        dropped) and hands them to ``on_batch([(msg, received_s), ...])`` in one call, in
+        arrival order. Nothing is dropped for being late: under load batches grow, not losses."""
+        batcher = _Batcher(self, key, decode_raw, on_batch)
+        batcher.subscriber = self.session.declare_subscriber(
+            key, lambda sample: batcher.offer(sample.payload.to_bytes(), clock()))
+        batcher.start()
+        self._declared.append(batcher)
+        return batcher
 
     def rpc(self, name: str, handler: rpc.Handler, config: type | None = None) -> Any:
         """Serve ``rov/<v>/@rpc/<service>/<name>``: ``handler`` runs in the shell's worker pool

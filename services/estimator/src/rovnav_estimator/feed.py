@@ -144,22 +144,44 @@ class EstimatorFeed:
         self.thrusters = ThrusterSelection(gateway_timeout_s)
         self.running = True
         self.window: CalibrationWindow | None = None
+        self.samples_taken = 0  # navmodule samples the core integrated (published or not)
+        self._next_state_t: float | None = None  # sample time the next state is due (state_rate_hz)
 
     # --- inputs --------------------------------------------------------------------------
     def on_navmodule(self, sample: NavModuleSample, now_s: float) -> EstimatorState | None:
-        """One sample received at ``now_s``: the state to publish, or None (stopped, or the
-        core refused the sample and counted it)."""
+        """One sample received at ``now_s``: the state to publish, or None (stopped, the core
+        refused the sample and counted it, or no state is due under ``state_rate_hz``)."""
         if self.window is not None:
             self.window.offer(sample, now_s)
         if not self.running:
             return None
         selected = self._apply_thrusters(now_s)
-        before = self.estimator.samples_dropped
-        state = self.estimator.update(sample)
-        if self.estimator.samples_dropped != before:
+        if not self.estimator.step(sample):
             return None
+        self.samples_taken += 1
+        rate_hz = self.estimator.params.state_rate_hz
+        if rate_hz > 0.0:
+            t = float(sample.t)
+            if self._next_state_t is not None and t < self._next_state_t:
+                return None  # integrated; the next state due carries it
+            # due times on a fixed grid, so the rate is state_rate_hz on average; after a gap
+            # (or a change of rate) the grid restarts from this sample
+            step = 1.0 / rate_hz
+            due = t + step if self._next_state_t is None else self._next_state_t + step
+            self._next_state_t = due if t < due <= t + step else t + step
+        state = self.estimator.state()
         state.thrusters_source = selected.source
+        state.samples_taken = self.samples_taken
         return state
+
+    def on_navmodule_batch(self, batch: list[tuple[NavModuleSample, float]]) -> list[EstimatorState]:
+        """Every ``(sample, received_s)`` drained in one wake-up, in order; the states due."""
+        out = []
+        for sample, now_s in batch:
+            state = self.on_navmodule(sample, now_s)
+            if state is not None:
+                out.append(state)
+        return out
 
     def on_written(self, port: object, starboard: object, now_s: float) -> None:
         """``gateway/thrusters`` received at ``now_s``."""

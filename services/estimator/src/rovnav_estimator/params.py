@@ -154,6 +154,11 @@ class EstimatorParams(NavFilterParams, OriginParams):
     max_dt_s: float = param(
         0.5, unit="s", min=1e-4, max=10.0,
         help="longest prediction step; a longer gap between samples is integrated as this long")
+    state_rate_hz: float = param(
+        0.0, unit="Hz", min=0.0, max=10000.0,
+        help="publish estimator/state at most this often (sample time); 0 = one state per "
+             "navmodule sample. Every sample is integrated either way: a lower rate saves "
+             "building, encoding and sending states the pilot (10 Hz) does not need")
     calib_max_gyro_std_rad_s: float = param(
         0.05, unit="rad/s", min=0.0, max=1.0,
         help="calibration refuses if any gyro axis spreads more than this (vehicle moving)")

@@ -22,6 +22,7 @@ from rovnav.service import ServiceShell
 
 from rovnav_estimator.core import Estimator
 from rovnav_estimator.params import EstimatorParams
+from rovnav_estimator.decoder import NavModuleDecoder
 from rovnav_estimator.feed import (CALIBRATE_MAX_S, CALIBRATE_MIN_S, GATEWAY_TIMEOUT_S,
                                    EstimatorFeed)
 from rovnav_estimator.origin import with_geodetic
@@ -71,13 +72,25 @@ class EstimatorService:
 
     # --- subscriptions -------------------------------------------------------------------
     def on_navmodule(self, sample: NavModuleSample, _key: str = "") -> None:
-        if self.clock_gate is not None and not self.clock_gate.accepts(sample.t):
-            with self._lock:
-                self.estimator.dropped["clock_offset"] += 1
+        self.on_navmodule_batch([(sample, self.clock())])
+
+    def on_navmodule_batch(self, batch: list[tuple[NavModuleSample, float]]) -> None:
+        """Every sample drained in one wake-up (``(sample, received_s)``, in order): samples
+        whose time is far from this host's clock are refused and counted, the rest go to the
+        feed under one lock, then the states due are published."""
+        if self.clock_gate is not None:
+            gate = self.clock_gate
+            kept = [(sample, now_s) for sample, now_s in batch if gate.accepts(sample.t)]
+            refused = len(batch) - len(kept)
+            if refused:
+                with self._lock:
+                    self.estimator.dropped["clock_offset"] += refused
+            batch = kept
+        if not batch:
             return
         with self._lock:
-            state = self.feed.on_navmodule(sample, self.clock())
-        if state is not None:
+            states = self.feed.on_navmodule_batch(batch)
+        for state in states:
             if state.resets != self._resets_logged:
                 self._resets_logged = state.resets
                 log.warning("estimator state was %s: re-aligning (%d re-alignments so far)",
@@ -166,7 +179,8 @@ def wire(shell: ServiceShell, estimator: Estimator,
     service = EstimatorService(estimator, publish, gateway_timeout_s=gateway_timeout_s,
                                max_clock_offset_s=max_clock_offset_s)
     keys = shell.keys
-    shell.subscribe(keys.navmodule, NavModuleSample, service.on_navmodule)
+    # the hot stream (905-3 620/s): drained in batches, decoded by msgspec
+    shell.subscribe_batches(keys.navmodule, NavModuleDecoder().decode, service.on_navmodule_batch)
     shell.subscribe(keys.gateway_thrusters, ThrustersWritten, service.on_gateway_thrusters)
     shell.subscribe(keys.pilot_thrusters, ThrusterDemand, service.on_pilot_thrusters)
     shell.subscribe(keys.dvl_velocity, DvlVelocity, service.on_dvl)
