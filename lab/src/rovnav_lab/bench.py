@@ -2,14 +2,19 @@
 
 1. CAN: navigation-module triplets fed through the simulator's SLCAN device (TCP) into the
    sensor gateway (python-can ``slcan``), Zenoh, and the estimator, each service its own process
-   as deployed. At 905/s (the 250 kbit/s bus limit) and at the highest rate the pipeline
-   sustains, each for ``--seconds``: sustained rate, drops, and latency p50/p99 from frame
-   receipt at the gateway (the sample's ``t``) to ``estimator/state`` arriving at a subscriber.
+   as deployed. At 905/s (the 250 kbit/s bus limit) and 3 620/s (1 Mbit/s), alone and with two
+   busy processes beside the pipeline, then with ``state_rate_hz`` = 100, and at the highest
+   rate the pipeline sustains, each for ``--seconds``: states delivered, samples the estimator
+   did not integrate (its ``samples_taken``), the estimator's and the gateway's CPU share, and
+   latency p50/p99 from frame receipt at the gateway (the sample's ``t``) to
+   ``estimator/state`` arriving at a subscriber.
 2. RS-232: the gateway's exchange rate against the simulated ICB (9600 baud timing), against
    the 64/s limit.
 3. Console: state updates delivered to 5 concurrent browsers (WebSocket clients), added latency.
 4. Video: frames per second end to end from the simulator's camera through the video service.
-5. CPU: the gateway's decoder, the lockstep world and the camera renderer in one process
+5. Estimator: microseconds per sample in one process, the old way and the new way side by side
+   (:mod:`rovnav_lab.estimator_bench`).
+6. CPU: the gateway's decoder, the lockstep world and the camera renderer in one process
    (:mod:`rovnav_lab.cpu_bench`): the speed figures that tests do not assert.
 
 Machines are shared and noisy: read the ratios (achieved / offered) more than the absolutes.
@@ -30,16 +35,22 @@ from typing import IO, cast
 
 import zenoh
 
+from rovnav import rpc
 from rovnav.messages import IcbStatus, decode
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
 from rovnav.session import SessionOptions, open_session
 from rovnav.testing import free_port, wait_for
-from rovnav_lab import console_bench, cpu_bench, video_bench
+from rovnav_lab import console_bench, cpu_bench, estimator_bench, video_bench
+from rovnav_lab.estimator_bench import ProcessCpu, busy_processes
 from rovnav_lab.procs import ServiceProcess
 from rovnav_sim.icb_device import IcbDevice
 from rovnav_sim.icb_server import IcbServer
 from rovnav_sim.slcan_server import SlcanServer
+
+
+BUSY_PROCESSES = 2  # spinning processes beside the pipeline in the loaded runs
+STATE_RATE_HZ = 100.0  # the estimator's state rate in the decimated runs
 
 
 def _triplet(i: int) -> list[tuple[int, bytes]]:
@@ -95,6 +106,7 @@ class Pipeline:
             str(logdir / "rovnav-up.log"))
         self.session: zenoh.Session | None = None
         self.icb_status: IcbStatus | None = None
+        self._cpu: dict[str, ProcessCpu] = {}
 
     def _now(self) -> float:
         return time.monotonic() - self._t0
@@ -124,6 +136,18 @@ class Pipeline:
         leaves a backlog that must not be counted in the next one."""
         wait_for(lambda: time.monotonic() - self._last_state_at > quiet_s, timeout_s)
 
+    def set_state_rate(self, state_rate_hz: float) -> None:
+        """The estimator's ``state_rate_hz`` through its ``params`` RPC (0: a state per sample)."""
+        if self.session is None:
+            raise RuntimeError("the pipeline is not started")
+        rpc.call(self.session, "rov/videoray/@rpc/estimator/params", {"state_rate_hz": state_rate_hz})
+
+    def _cpu_s(self) -> dict[str, float]:
+        for name in ("estimator", "gateway"):
+            if self._cpu.get(name) is None or self._cpu[name].pid is None:
+                self._cpu[name] = ProcessCpu(self.up.pid, f"rovnav_{name}")
+        return {name: c.seconds() for name, c in self._cpu.items()}
+
     def run_can(self, rate_hz: float, seconds: float) -> dict:
         self.drain()
         # warm up so the estimator is aligned and every subscription is in place
@@ -137,13 +161,20 @@ class Pipeline:
         probe_out.readline()  # {"ready": true}
         time.sleep(0.5)
         feeder = Feeder(self.slcan, rate_hz, seconds)
+        cpu0, wall0 = self._cpu_s(), time.monotonic()
         feeder.start()
         feeder.join()
         stats = json.loads(probe_out.readline())
+        cpu1, wall1 = self._cpu_s(), time.monotonic()
         probe.wait(10)
         state = stats["state"]
+        # samples the estimator integrated in the run, by its own count (with state_rate_hz the
+        # first and last states are up to one state period inside the run: a few samples less)
+        taken = state.get("samples_taken_last", -1) - state.get("samples_taken_first", -1) + 1
+        share = {f"{k}_cpu_pct": 100.0 * (cpu1[k] - cpu0[k]) / (wall1 - wall0) for k in cpu0}
         return {"offered_hz": rate_hz, "sent": feeder.sent, "delivered": state["n"],
                 "received_hz": state["n"] / seconds, "lost": max(0, feeder.sent - state["n"]),
+                "integrated": taken, "not_integrated": max(0, feeder.sent - taken), **share,
                 "latency_p50_ms": state.get("p50_ms", math.nan),
                 "latency_p99_ms": state.get("p99_ms", math.nan),
                 "latency_max_ms": state.get("max_ms", math.nan),
@@ -186,8 +217,10 @@ def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
 
 
 def fmt_can(r: dict) -> str:
-    return (f"offered {r['offered_hz']:5.0f}/s delivered {r['received_hz']:7.1f}/s "
-            f"lost {r['lost']:5d} of {r['sent']:6d} | frame->state p50 {r['latency_p50_ms']:5.2f} "
+    return (f"offered {r['offered_hz']:5.0f}/s states {r['received_hz']:7.1f}/s "
+            f"lost {r['lost']:5d} of {r['sent']:6d}, not integrated {r['not_integrated']:5d} | "
+            f"CPU estimator {r['estimator_cpu_pct']:4.1f} %, gateway {r['gateway_cpu_pct']:4.1f} % "
+            f"of a core | frame->state p50 {r['latency_p50_ms']:5.2f} "
             f"p99 {r['latency_p99_ms']:6.2f} max {r['latency_max_ms']:6.1f} ms | p99 inside "
             f"gateway {r['gateway_internal_p99_ms']:.2f}, to estimator publish "
             f"{r['estimator_publish_p99_ms']:.2f} ms | machine noise: 1 ms sleep late by p99 "
@@ -199,9 +232,20 @@ def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
     out: dict = {}
     try:
         pipe.start()
-        r905 = pipe.run_can(905.0, seconds)
-        print(f"CAN 905/s, {seconds:.0f} s:   {fmt_can(r905)}", flush=True)
-        out["can_905"] = r905
+        for rate in (905.0, 3620.0):  # the 250 kbit/s bus limit and 1 Mbit/s CAN
+            r = out[f"can_{rate:.0f}"] = pipe.run_can(rate, seconds)
+            print(f"CAN {rate:.0f}/s, {seconds:.0f} s: {fmt_can(r)}", flush=True)
+        with busy_processes(BUSY_PROCESSES):
+            for rate in (905.0, 3620.0):
+                r = out[f"can_{rate:.0f}_busy"] = pipe.run_can(rate, seconds)
+                print(f"CAN {rate:.0f}/s, {seconds:.0f} s, {BUSY_PROCESSES} busy processes beside: "
+                      f"{fmt_can(r)}", flush=True)
+        pipe.set_state_rate(STATE_RATE_HZ)
+        for rate in (905.0, 3620.0):
+            r = out[f"can_{rate:.0f}_states_{STATE_RATE_HZ:.0f}hz"] = pipe.run_can(rate, seconds)
+            print(f"CAN {rate:.0f}/s, {seconds:.0f} s, state_rate_hz {STATE_RATE_HZ:.0f}: "
+                  f"{fmt_can(r)}", flush=True)
+        pipe.set_state_rate(0.0)
         max_rate, trials = find_max_rate(pipe, probe_s)
         for t in trials:
             print(f"  probe {probe_s:.0f} s:      {fmt_can(t)}", flush=True)
@@ -242,6 +286,18 @@ def bench_video(seconds: float) -> dict:
     return r
 
 
+def bench_estimator() -> dict:
+    r = estimator_bench.in_process()
+    print("estimator, us per sample in one process (best of 3): decode generic "
+          f"{r['decode_generic_us']:.1f} -> msgspec {r['decode_msgspec_us']:.1f}; thesis filter "
+          f"step filterpy {r['thesis_filterpy_us']:.1f} -> floats {r['thesis_floats_us']:.1f}; "
+          f"encode state {r['encode_state_us']:.1f}", flush=True)
+    print(f"  Estimator.update (state per sample) thesis {r['update_thesis_us']:.1f}, eskf+model "
+          f"{r['update_eskf_model_us']:.1f}; Estimator.step (state_rate_hz) thesis "
+          f"{r['step_thesis_us']:.1f}, eskf+model {r['step_eskf_model_us']:.1f}", flush=True)
+    return r
+
+
 def bench_cpu() -> dict:
     r = cpu_bench.measure()
     d, ls, rn = r["decode"], r["lockstep"], r["render"]
@@ -259,12 +315,14 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=60.0, help="duration of each CAN run")
     p.add_argument("--probe-seconds", type=float, default=8.0, help="duration of each rate probe")
-    p.add_argument("--only", choices=("can", "console", "video", "cpu"), action="append")
+    p.add_argument("--only", choices=("can", "estimator", "console", "video", "cpu"), action="append")
     p.add_argument("--json", type=Path, help="also write the figures here")
     args = p.parse_args(argv)
-    only = set(args.only or ("can", "console", "video", "cpu"))
+    only = set(args.only or ("can", "estimator", "console", "video", "cpu"))
     results: dict = {}
     with tempfile.TemporaryDirectory(prefix="rovnav-bench-") as tmp:
+        if "estimator" in only:
+            results["estimator"] = bench_estimator()
         if "can" in only:
             results.update(bench_can_and_icb(args.seconds, args.probe_seconds, Path(tmp)))
         if "console" in only:

@@ -4,7 +4,8 @@ process so that the benchmark's feeder threads cannot delay its callbacks.
 Prints one JSON line: per stream, the count, sequence gaps and latency percentiles (ms) of
  - ``navmodule``: gateway receipt of the CAN frame (``t``) -> this subscriber,
  - ``gateway_internal``: ``t`` -> the gateway's ``publish_t``,
- - ``state``: gateway receipt (``source_t``) -> ``estimator/state`` at this subscriber,
+ - ``state``: gateway receipt (``source_t``) -> ``estimator/state`` at this subscriber, and
+   the first and last ``samples_taken`` (the estimator's count of samples integrated),
  - ``estimator_internal``: the estimator's receipt is not stamped, so ``source_t`` -> its
    ``publish_t`` (gateway, one Zenoh hop and the filter),
  - ``timer_jitter``: how late a 1 ms sleep wakes up in this process meanwhile: the machine's
@@ -40,6 +41,7 @@ def main(argv: list[str] | None = None) -> int:
     lat: dict[str, list[float]] = {"navmodule": [], "gateway_internal": [], "state": [],
                                    "estimator_internal": []}
     seqs: dict[str, list[int]] = {"navmodule": [], "state": []}
+    taken: list[int] = []  # the estimator's count of samples integrated, per state
 
     def on_nav(sample) -> None:
         now = time.time()
@@ -58,6 +60,7 @@ def main(argv: list[str] | None = None) -> int:
             if "publish_t" in m:
                 lat["estimator_internal"].append(m["publish_t"] - m["source_t"])
             seqs["state"].append(m["seq"])
+            taken.append(m.get("samples_taken", -1))
 
     subs = [session.declare_subscriber(f"rov/{vehicle}/gateway/navmodule", on_nav),
             session.declare_subscriber(f"rov/{vehicle}/estimator/state", on_state)]
@@ -76,6 +79,8 @@ def main(argv: list[str] | None = None) -> int:
         for k, v in seqs.items():
             gaps = int(sum(max(0, b - a - 1) for a, b in zip(v, v[1:])))
             out[k]["seq_gaps"] = gaps
+        out["state"]["samples_taken_first"] = taken[0] if taken else -1
+        out["state"]["samples_taken_last"] = taken[-1] if taken else -1
     session.close()
     print(json.dumps(out), flush=True)
     return 0

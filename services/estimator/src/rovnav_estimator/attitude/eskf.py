@@ -111,8 +111,8 @@ class EskfAttitude:
 
     def covariance_diag(self) -> list[float]:
         """diag(P) in the thesis's interleaved order [th_x, b_x, th_y, b_y, th_z, b_z]."""
-        d = self.P.diagonal()
-        return [float(d[0]), float(d[3]), float(d[1]), float(d[4]), float(d[2]), float(d[5])]
+        d = self.P.diagonal().tolist()
+        return [d[0], d[3], d[1], d[4], d[2], d[5]]
 
     # --- per IMU sample ----------------------------------------------------------------------
     def step(self, gyro_body_rad_s: list[float], accel_body_m_s2: list[float], dt_s: float,

@@ -96,16 +96,19 @@ class ModelPositionTracker:
     def state_fields(self) -> dict:
         """The EstimatorState fields this tracker owns."""
         f = self.filter
-        x, sd = f.x, f.sigmas()
+        # plain floats in two conversions: built per published state (up to 3 620/s)
+        x, var = f.x.tolist(), f.P.diagonal().tolist()
+        sd = [math.sqrt(v) if v > 0.0 else 0.0 for v in var]
+        pxy = float(f.P[PN, PE])
         return {
-            "x_m": float(x[PN]), "y_m": float(x[PE]),
-            "position_sigma_m": f.position_sigma_m,
-            "position_cov_m2": [float(f.P[PN, PN]), float(f.P[PN, PE]), float(f.P[PE, PE])],
-            "time_since_fix_s": self.time_since_fix_s, "speed_m_s": float(x[U]),
-            "u_water_m_s": float(x[U]), "v_water_m_s": float(x[V]),
-            "u_water_sigma_m_s": float(sd[U]), "v_water_sigma_m_s": float(sd[V]),
-            "current_north_m_s": float(x[CN]), "current_east_m_s": float(x[CE]),
-            "current_north_sigma_m_s": float(sd[CN]), "current_east_sigma_m_s": float(sd[CE]),
+            "x_m": x[PN], "y_m": x[PE],
+            "position_sigma_m": math.sqrt(max(0.0, 0.5 * (var[PN] + var[PE]))),
+            "position_cov_m2": [var[PN], pxy, var[PE]],
+            "time_since_fix_s": self.time_since_fix_s, "speed_m_s": x[U],
+            "u_water_m_s": x[U], "v_water_m_s": x[V],
+            "u_water_sigma_m_s": sd[U], "v_water_sigma_m_s": sd[V],
+            "current_north_m_s": x[CN], "current_east_m_s": x[CE],
+            "current_north_sigma_m_s": sd[CN], "current_east_sigma_m_s": sd[CE],
         }
 
     def counters(self) -> dict:
