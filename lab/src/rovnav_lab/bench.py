@@ -143,9 +143,9 @@ class Pipeline:
         rpc.call(self.session, "rov/videoray/@rpc/estimator/params", {"state_rate_hz": state_rate_hz})
 
     def _cpu_s(self) -> dict[str, float]:
-        for name in ("estimator", "gateway"):
+        for name in ("estimator", "gateway", "router"):
             if self._cpu.get(name) is None or self._cpu[name].pid is None:
-                self._cpu[name] = ProcessCpu(self.up.pid, f"rovnav_{name}")
+                self._cpu[name] = ProcessCpu(self.up.pid, None if name == "router" else f"rovnav_{name}")
         return {name: c.seconds() for name, c in self._cpu.items()}
 
     def run_can(self, rate_hz: float, seconds: float) -> dict:
@@ -219,8 +219,8 @@ def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
 def fmt_can(r: dict) -> str:
     return (f"offered {r['offered_hz']:5.0f}/s states {r['received_hz']:7.1f}/s "
             f"lost {r['lost']:5d} of {r['sent']:6d}, not integrated {r['not_integrated']:5d} | "
-            f"CPU estimator {r['estimator_cpu_pct']:4.1f} %, gateway {r['gateway_cpu_pct']:4.1f} % "
-            f"of a core | frame->state p50 {r['latency_p50_ms']:5.2f} "
+            f"CPU estimator {r['estimator_cpu_pct']:4.1f} %, gateway {r['gateway_cpu_pct']:4.1f} %, "
+            f"router {r['router_cpu_pct']:4.1f} % of a core | frame->state p50 {r['latency_p50_ms']:5.2f} "
             f"p99 {r['latency_p99_ms']:6.2f} max {r['latency_max_ms']:6.1f} ms | p99 inside "
             f"gateway {r['gateway_internal_p99_ms']:.2f}, to estimator publish "
             f"{r['estimator_publish_p99_ms']:.2f} ms | machine noise: 1 ms sleep late by p99 "

@@ -105,8 +105,9 @@ def in_process(n: int = 4000) -> dict:
 class ProcessCpu:
     """CPU seconds (user + system) of the launcher's child running ``-m <module>``."""
 
-    def __init__(self, root_pid: int, module: str):
-        self.pid = _descendant(root_pid, module)
+    def __init__(self, root_pid: int, module: str | None):
+        """``module`` None: the root process itself (the launcher, with the Zenoh router)."""
+        self.pid = root_pid if module is None else _descendant(root_pid, module)
 
     def seconds(self) -> float:
         if self.pid is None:

@@ -13,6 +13,8 @@ import threading
 import time
 from typing import Callable
 
+import zenoh
+
 from rovnav.bounds import ClockGate
 from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import (DvlVelocity, EstimatorState, NavModuleSample, ThrusterDemand,
@@ -170,7 +172,9 @@ def wire(shell: ServiceShell, estimator: Estimator,
          gateway_timeout_s: float = GATEWAY_TIMEOUT_S,
          max_clock_offset_s: float | None = MAX_CLOCK_OFFSET_S) -> EstimatorService:
     """Declare the estimator's publisher, subscriptions and RPCs on ``shell``."""
-    pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True)
+    # BLOCK: under a stall the samples wait in the batch queue rather than states being dropped
+    pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True,
+                          congestion_control=zenoh.CongestionControl.BLOCK)
 
     def publish(state: EstimatorState) -> None:
         # the origin is read per state: a params RPC may set it at the dive site
