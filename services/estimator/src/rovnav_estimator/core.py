@@ -29,6 +29,7 @@ from rovnav_estimator.calibration import Alignment, align, heading_usable, sampl
 from rovnav_estimator.deadreckoning import PositionTracker
 from rovnav_estimator.health import MAX_YAW_RAD, sample_in_range, unhealthy_reason
 from rovnav_estimator.navfilter.tracker import ModelPositionTracker
+from rovnav_estimator.rest import RestDetector
 from rovnav_estimator.thesis_filter import ThesisFilter, euler_rates, tangent_rates
 from rovnav_estimator.model import (GRAVITY_M_S2, rates_to_tangent, tilt_from_specific_force)
 from rovnav_estimator.params import EstimatorParams, normalize_changes
@@ -45,6 +46,7 @@ class Estimator:
         self.calibrated = False
         self.position = PositionTracker()
         self.nav = ModelPositionTracker(params)  # used when params.position == "model"
+        self._rest = RestDetector(params.rest_hold_s, params.rest_gyro_rad_s, params.rest_accel_m_s2)
         self.dropped: Counter[str] = Counter()  # reason -> count of refused inputs
         self._align_buffer: list[NavModuleSample] = []
         self._last_t: float | None = None
@@ -269,12 +271,17 @@ class Estimator:
                                         list(state.gyro_bias_rad_s), None, 0, True))
 
     def _step_position(self, sample: NavModuleSample, t: float, dt_s: float) -> None:
+        rest = self._rest
+        rest.hold_s, rest.gyro_rad_s = self.params.rest_hold_s, self.params.rest_gyro_rad_s
+        rest.accel_m_s2 = self.params.rest_accel_m_s2
+        at_rest = rest.observe(sample.gyro_body_rad_s, sample.accel_body_m_s2, self._port,
+                               self._starboard, dt_s)
         if self.params.position == "model":
             # yaw rate: the BODY z gyro (small roll/pitch), only for the turning coupling terms
             self.nav.step(t, dt_s, self.yaw_rad, float(sample.gyro_body_rad_s[2]), self._port,
-                          self._starboard, self._depth_m)
+                          self._starboard, self._depth_m, at_rest)
         else:
-            self.position.step(self.speed_m_s, self.yaw_rad, dt_s)
+            self.position.step(self.speed_m_s, self.yaw_rad, dt_s, at_rest)
 
     def _update_depth(self, sample: NavModuleSample) -> None:
         adc = sample.pressure_adc

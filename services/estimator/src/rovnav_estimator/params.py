@@ -154,6 +154,15 @@ class EstimatorParams(NavFilterParams, OriginParams):
     max_dt_s: float = param(
         0.5, unit="s", min=1e-4, max=10.0,
         help="longest prediction step; a longer gap between samples is integrated as this long")
+    rest_hold_s: float = param(
+        5.0, unit="s", min=0.0, max=600.0,
+        help="neutral thrust and a quiet IMU (rest_gyro_rad_s, rest_accel_m_s2) this long = at "
+             "rest: the position sigma stops growing with time (see rest.py); 0 = never. Long enough "
+             "for the surge to have died away after the thrust went neutral (lag about 2 s)")
+    rest_gyro_rad_s: float = param(0.03, unit="rad/s", min=0.0, max=1.0,
+                                   help="at rest: |gyro| at most this")
+    rest_accel_m_s2: float = param(0.3, unit="m/s^2", min=0.0, max=10.0,
+                                   help="at rest: | |f| - 9.81 | at most this")
     state_rate_hz: float = param(
         0.0, unit="Hz", min=0.0, max=10000.0,
         help="publish estimator/state at most this often (sample time); 0 = one state per "

@@ -44,6 +44,7 @@ N_STATES = 6
 PN, PE, U, V, CN, CE = range(N_STATES)
 _EYE = np.eye(N_STATES)
 H_POSITION = np.array([[1.0, 0, 0, 0, 0, 0], [0, 1.0, 0, 0, 0, 0]])
+H_WATER_VELOCITY = np.array([[0, 0, 1.0, 0, 0, 0], [0, 0, 0, 1.0, 0, 0]])
 
 
 @dataclass(frozen=True)
@@ -56,6 +57,7 @@ class StepInputs:
     port: float  # normalized, positive forward
     starboard: float
     depth_m: float
+    at_rest: bool = False  # neutral thrust, quiet IMU: no unmodelled motion (rest.py)
 
 
 @dataclass(frozen=True)
@@ -140,7 +142,9 @@ class NavFilter:
         pn, pe, u, v, cn, ce = (float(a) for a in x)
         c, s = math.cos(inp.yaw_rad), math.sin(inp.yaw_rad)
         r = inp.yaw_rate_rad_s
-        vn, ve = c * u - s * v + cn, s * u + c * v + ce
+        # at rest (rest.py) the vehicle goes where the water goes: u, v do not move it
+        cu, su = (0.0, 0.0) if inp.at_rest else (c, s)
+        vn, ve = cu * u - su * v + cn, su * u + cu * v + ce
         fn, fe = m.tether_force_t_n((pn - n.deploy_ne_m[0], pe - n.deploy_ne_m[1]), inp.depth_m,
                                     (vn, ve), (cn, ce))
         thrust = m.thrust_n(inp.port) + m.thrust_n(inp.starboard)
@@ -150,12 +154,14 @@ class NavFilter:
         # F = I + A dT, A = df/dx (the tether's slow dependence on the state is left out)
         a_uu, a_uv, a_vu, a_vv = m.damping_jacobian(u, v, r)
         F = _EYE.copy()
-        F[PN, U], F[PN, V], F[PN, CN] = c * dt, -s * dt, dt
-        F[PE, U], F[PE, V], F[PE, CE] = s * dt, c * dt, dt
+        F[PN, U], F[PN, V], F[PN, CN] = cu * dt, -su * dt, dt
+        F[PE, U], F[PE, V], F[PE, CE] = su * dt, cu * dt, dt
         F[U, U], F[U, V] = 1.0 + a_uu * dt, a_uv * dt
         F[V, U], F[V, V] = a_vu * dt, 1.0 + a_vv * dt
         # Q = diag(q) dT (white-noise spectral densities)
-        q = np.array([n.q_position_m2_s, n.q_position_m2_s, n.q_surge_m2_s3, n.q_sway_m2_s3,
+        # (at rest nothing moves the vehicle but the water: no unmodelled position motion)
+        q_pos = 0.0 if inp.at_rest else n.q_position_m2_s
+        q = np.array([q_pos, q_pos, n.q_surge_m2_s3, n.q_sway_m2_s3,
                       n.q_current_m2_s3, n.q_current_m2_s3]) * dt
         # P = F P F' + Q
         P_new = F @ P @ F.T
@@ -176,6 +182,11 @@ class NavFilter:
         ``measured_t``; True if taken."""
         R = np.eye(2) * max(sigma_m_s, 1e-3) ** 2
         return self._delayed_update(measured_t, np.array([vx_m_s, vy_m_s]), _h_dvl, R, source)
+
+    def update_at_rest(self, sigma_m_s: float = 0.05) -> bool:
+        """At rest (neutral thrust, quiet IMU) now: velocity through the water u = v = 0."""
+        R = np.eye(2) * sigma_m_s ** 2
+        return self._delayed_update(self.t, np.zeros(2), lambda _inp: H_WATER_VELOCITY, R, "rest")
 
     def _delayed_update(self, measured_t: float, z: np.ndarray, h_of, R: np.ndarray,
                         source: str) -> bool:

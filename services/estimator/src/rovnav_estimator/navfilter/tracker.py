@@ -46,10 +46,11 @@ class ModelPositionTracker:
         self._pending_dt_s = 0.0
 
     def step(self, t: float, dt_s: float, yaw_rad: float, yaw_rate_rad_s: float, port: float,
-             starboard: float, depth_m: float) -> None:
+             starboard: float, depth_m: float, at_rest: bool = False) -> None:
         """One navigation-module sample's worth of time. The filter predicts once every
         ``nav_period_s`` (the accumulated time, the latest attitude and thrust): the vehicle's
-        time constants are seconds, the IMU's rate is for the attitude filter."""
+        time constants are seconds, the IMU's rate is for the attitude filter. ``at_rest``
+        (rest.py): the step has no unmodelled motion and the water velocity is measured zero."""
         if dt_s <= 0.0:
             return
         self.time_since_fix_s += dt_s
@@ -58,8 +59,10 @@ class ModelPositionTracker:
             return
         rate = yaw_rate_rad_s if math.isfinite(yaw_rate_rad_s) else 0.0
         self.filter.predict(t, StepInputs(self._pending_dt_s, yaw_rad, rate, port, starboard,
-                                          depth_m))
+                                          depth_m, at_rest))
         self._pending_dt_s = 0.0
+        if at_rest:
+            self.filter.update_at_rest()
 
     # --- aiding -------------------------------------------------------------------------------
     def fix(self, x_m: float, y_m: float, sigma_m: float) -> bool:
