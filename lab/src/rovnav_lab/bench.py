@@ -136,11 +136,14 @@ class Pipeline:
         leaves a backlog that must not be counted in the next one."""
         wait_for(lambda: time.monotonic() - self._last_state_at > quiet_s, timeout_s)
 
-    def set_state_rate(self, state_rate_hz: float) -> None:
-        """The estimator's ``state_rate_hz`` through its ``params`` RPC (0: a state per sample)."""
+    def set_state_rate(self, state_rate_hz: float) -> bool:
+        """The estimator's ``state_rate_hz`` through its ``params`` RPC (0: a state per sample);
+        False if the estimator refused (one without the parameter)."""
         if self.session is None:
             raise RuntimeError("the pipeline is not started")
-        rpc.call(self.session, "rov/videoray/@rpc/estimator/params", {"state_rate_hz": state_rate_hz})
+        reply = rpc.call(self.session, "rov/videoray/@rpc/estimator/params",
+                         {"state_rate_hz": state_rate_hz})
+        return "error" not in reply
 
     def _cpu_s(self) -> dict[str, float]:
         for name in ("estimator", "gateway", "router"):
@@ -170,11 +173,13 @@ class Pipeline:
         state = stats["state"]
         # samples the estimator integrated in the run, by its own count (with state_rate_hz the
         # first and last states are up to one state period inside the run: a few samples less)
-        taken = state.get("samples_taken_last", -1) - state.get("samples_taken_first", -1) + 1
+        first, last = state.get("samples_taken_first", -1), state.get("samples_taken_last", -1)
+        taken = last - first + 1 if first >= 0 else -1  # -1: an estimator without the count
         share = {f"{k}_cpu_pct": 100.0 * (cpu1[k] - cpu0[k]) / (wall1 - wall0) for k in cpu0}
         return {"offered_hz": rate_hz, "sent": feeder.sent, "delivered": state["n"],
                 "received_hz": state["n"] / seconds, "lost": max(0, feeder.sent - state["n"]),
-                "integrated": taken, "not_integrated": max(0, feeder.sent - taken), **share,
+                "integrated": taken,
+                "not_integrated": max(0, feeder.sent - taken) if taken >= 0 else -1, **share,
                 "latency_p50_ms": state.get("p50_ms", math.nan),
                 "latency_p99_ms": state.get("p99_ms", math.nan),
                 "latency_max_ms": state.get("max_ms", math.nan),
@@ -240,8 +245,7 @@ def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
                 r = out[f"can_{rate:.0f}_busy"] = pipe.run_can(rate, seconds)
                 print(f"CAN {rate:.0f}/s, {seconds:.0f} s, {BUSY_PROCESSES} busy processes beside: "
                       f"{fmt_can(r)}", flush=True)
-        pipe.set_state_rate(STATE_RATE_HZ)
-        for rate in (905.0, 3620.0):
+        for rate in (905.0, 3620.0) if pipe.set_state_rate(STATE_RATE_HZ) else ():
             r = out[f"can_{rate:.0f}_states_{STATE_RATE_HZ:.0f}hz"] = pipe.run_can(rate, seconds)
             print(f"CAN {rate:.0f}/s, {seconds:.0f} s, state_rate_hz {STATE_RATE_HZ:.0f}: "
                   f"{fmt_can(r)}", flush=True)

@@ -23,11 +23,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from rovnav.messages import NavModuleSample, decode, encode
-from rovnav_estimator.core import Estimator
-from rovnav_estimator.decoder import NavModuleDecoder
 from rovnav_estimator.model import input_matrix, measurement_matrix, transition_matrix
-from rovnav_estimator.params import EstimatorParams
-from rovnav_estimator.thesis_filter import ThesisFilter
 
 CLOCK_TICKS_S = os.sysconf("SC_CLK_TCK")
 
@@ -68,6 +64,8 @@ def _filterpy_thesis(n: int) -> Callable[[], None]:
 
 
 def _float_thesis(n: int) -> Callable[[], None]:
+    from rovnav_estimator.thesis_filter import ThesisFilter
+
     f = ThesisFilter()
     f.reset([0.0] * 6, [0.05] * 6)
     q, dt = [0.015] * 6, 1.0 / 905.0
@@ -82,6 +80,11 @@ def _float_thesis(n: int) -> Callable[[], None]:
 
 def in_process(n: int = 4000) -> dict:
     """Microseconds per sample of each stage (see the module docstring)."""
+    # imported here: ProcessCpu and busy_processes also serve a bench of an older estimator
+    from rovnav_estimator.core import Estimator
+    from rovnav_estimator.decoder import NavModuleDecoder
+    from rovnav_estimator.params import EstimatorParams
+
     samples = _samples(n)
     raws = [encode(s) for s in samples]
     fast = NavModuleDecoder()
