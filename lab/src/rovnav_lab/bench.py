@@ -33,6 +33,7 @@ import time
 from pathlib import Path
 from typing import IO, cast
 
+import msgpack
 import zenoh
 
 from rovnav import rpc
@@ -107,6 +108,7 @@ class Pipeline:
         self.session: zenoh.Session | None = None
         self.icb_status: IcbStatus | None = None
         self._cpu: dict[str, ProcessCpu] = {}
+        self.state_rate_hz = 0.0
 
     def _now(self) -> float:
         return time.monotonic() - self._t0
@@ -128,8 +130,17 @@ class Pipeline:
         self.session = session
         self._sub = session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb)
         self._last_state_at = time.monotonic()
-        self._state_sub = session.declare_subscriber(
-            "rov/videoray/estimator/state", lambda _s: setattr(self, "_last_state_at", time.monotonic()))
+        self._state_sub = session.declare_subscriber("rov/videoray/estimator/state", self._on_state)
+
+    def _on_state(self, sample) -> None:
+        self._last_state_at = time.monotonic()
+        self._last_payload = sample.payload.to_bytes()  # decoded only when asked (taken())
+
+    def taken(self) -> int:
+        """The latest state's ``samples_taken`` (-1: none, or an estimator without it)."""
+        raw = getattr(self, "_last_payload", None)
+        value = -1 if raw is None else msgpack.unpackb(raw, raw=False).get("samples_taken", -1)
+        return value if isinstance(value, int) else -1
 
     def drain(self, quiet_s: float = 1.0, timeout_s: float = 60.0) -> None:
         """Wait until no state has arrived for ``quiet_s``: a run that overloaded the pipeline
@@ -143,7 +154,10 @@ class Pipeline:
             raise RuntimeError("the pipeline is not started")
         reply = rpc.call(self.session, "rov/videoray/@rpc/estimator/params",
                          {"state_rate_hz": state_rate_hz})
-        return "error" not in reply
+        if "error" in reply:
+            return False
+        self.state_rate_hz = state_rate_hz
+        return True
 
     def _cpu_s(self) -> dict[str, float]:
         for name in ("estimator", "gateway", "router"):
@@ -163,6 +177,7 @@ class Pipeline:
         probe_out = cast(IO[str], probe.stdout)  # stdout=PIPE
         probe_out.readline()  # {"ready": true}
         time.sleep(0.5)
+        taken_before = self.taken()
         feeder = Feeder(self.slcan, rate_hz, seconds)
         cpu0, wall0 = self._cpu_s(), time.monotonic()
         feeder.start()
@@ -176,10 +191,22 @@ class Pipeline:
         first, last = state.get("samples_taken_first", -1), state.get("samples_taken_last", -1)
         taken = last - first + 1 if first >= 0 else -1  # -1: an estimator without the count
         share = {f"{k}_cpu_pct": 100.0 * (cpu1[k] - cpu0[k]) / (wall1 - wall0) for k in cpu0}
+        # late is not lost: once the backlog has drained, what did the estimator integrate?
+        self.drain(quiet_s=1.0)
+        pushed = 0
+        if self.state_rate_hz > 0.0:  # push out the state that carries the run's last samples
+            push = Feeder(self.slcan, 100.0, 0.1)
+            push.start()
+            push.join()
+            pushed = push.sent
+            self.drain(quiet_s=0.5)
+        taken_after = self.taken() - pushed
+        never = feeder.sent - (taken_after - taken_before) if taken_before >= 0 else -1
         return {"offered_hz": rate_hz, "sent": feeder.sent, "delivered": state["n"],
                 "received_hz": state["n"] / seconds, "lost": max(0, feeder.sent - state["n"]),
                 "integrated": taken,
-                "not_integrated": max(0, feeder.sent - taken) if taken >= 0 else -1, **share,
+                "not_integrated": max(0, feeder.sent - taken) if taken >= 0 else -1,
+                "never_integrated": never, **share,
                 "latency_p50_ms": state.get("p50_ms", math.nan),
                 "latency_p99_ms": state.get("p99_ms", math.nan),
                 "latency_max_ms": state.get("max_ms", math.nan),
@@ -223,7 +250,8 @@ def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
 
 def fmt_can(r: dict) -> str:
     return (f"offered {r['offered_hz']:5.0f}/s states {r['received_hz']:7.1f}/s "
-            f"lost {r['lost']:5d} of {r['sent']:6d}, not integrated {r['not_integrated']:5d} | "
+            f"lost {r['lost']:5d} of {r['sent']:6d}, not integrated in time {r['not_integrated']:5d}, "
+            f"never {r['never_integrated']:5d} | "
             f"CPU estimator {r['estimator_cpu_pct']:4.1f} %, gateway {r['gateway_cpu_pct']:4.1f} %, "
             f"router {r['router_cpu_pct']:4.1f} % of a core | frame->state p50 {r['latency_p50_ms']:5.2f} "
             f"p99 {r['latency_p99_ms']:6.2f} max {r['latency_max_ms']:6.1f} ms | p99 inside "

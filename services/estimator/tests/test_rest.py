@@ -50,3 +50,11 @@ def test_sigma_holds_at_rest_and_grows_when_moving(rest_samples, position):
     moving.calibrate(samples[:200])
     sig_moving = _sigmas(moving, samples[200:], port=0.5)
     assert sig_moving[-1] > 2.0 * sig[-1] + 0.05
+
+
+def test_a_gyro_bias_does_not_hide_rest(rest_samples):
+    samples = rest_samples(100 * 60, rate_hz=100.0, gyro_body_rad_s=(0.01, -0.02, 0.05))
+    est = Estimator(EstimatorParams(attitude="eskf"))
+    est.calibrate(samples[:200])  # learns the bias
+    sig = _sigmas(est, samples[200:])
+    assert est._rest.at_rest and sig[-1] <= sig[1000] * 1.01 + 1e-3

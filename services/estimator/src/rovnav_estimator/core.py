@@ -274,8 +274,17 @@ class Estimator:
         rest = self._rest
         rest.hold_s, rest.gyro_rad_s = self.params.rest_hold_s, self.params.rest_gyro_rad_s
         rest.accel_m_s2 = self.params.rest_accel_m_s2
-        at_rest = rest.observe(sample.gyro_body_rad_s, sample.accel_body_m_s2, self._port,
-                               self._starboard, dt_s)
+        # the rate less the estimated bias (an uncalibrated ADIS16354 may read 0.05 rad/s still);
+        # the thesis filter's bias is in the eq. 2.7 channels, close to BODY near level
+        g = sample.gyro_body_rad_s
+        if not self.filter_ready:
+            b = (0.0, 0.0, 0.0)
+        elif self.attitude is not None:
+            b = tuple(self.attitude.b)
+        else:
+            b = (-self.kf.x[1], -self.kf.x[3], -self.kf.x[5])
+        at_rest = rest.observe((g[0] - b[0], g[1] - b[1], g[2] - b[2]), sample.accel_body_m_s2,
+                               self._port, self._starboard, dt_s)
         if self.params.position == "model":
             # yaw rate: the BODY z gyro (small roll/pitch), only for the turning coupling terms
             self.nav.step(t, dt_s, self.yaw_rad, float(sample.gyro_body_rad_s[2]), self._port,
