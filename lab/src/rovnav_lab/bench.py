@@ -37,6 +37,7 @@ import msgpack
 import zenoh
 
 from rovnav import rpc
+from rovnav.errors import LinkError
 from rovnav.messages import IcbStatus, decode
 from rovnav.protocol import navmodule as nm
 from rovnav.protocol import rovcom
@@ -152,8 +153,11 @@ class Pipeline:
         False if the estimator refused (one without the parameter)."""
         if self.session is None:
             raise RuntimeError("the pipeline is not started")
-        reply = rpc.call(self.session, "rov/videoray/@rpc/estimator/params",
-                         {"state_rate_hz": state_rate_hz})
+        try:
+            reply = rpc.call(self.session, "rov/videoray/@rpc/estimator/params",
+                             {"state_rate_hz": state_rate_hz}, timeout_s=10.0)
+        except LinkError:
+            return False
         if "error" in reply:
             return False
         self.state_rate_hz = state_rate_hz
