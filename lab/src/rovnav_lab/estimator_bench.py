@@ -92,13 +92,22 @@ def in_process(n: int = 4000) -> dict:
            "decode_msgspec_us": _us_per(lambda: [fast.decode(r) for r in raws], n),
            "thesis_filterpy_us": _us_per(_filterpy_thesis(n), n),
            "thesis_floats_us": _us_per(_float_thesis(n), n)}
-    for name, changes in (("thesis", {}), ("eskf_model", {"attitude": "eskf", "position": "model"})):
-        params = EstimatorParams(**changes)
+    configs = (("thesis", EstimatorParams()),
+               ("eskf_model", EstimatorParams(attitude="eskf", position="model")))
+    for name, params in configs:
         # a fresh estimator per repeat: time must increase from sample to sample
-        out[f"update_{name}_us"] = _us_per(
-            lambda p=params: [e.update(s) for e in [Estimator(p)] for s in samples], n)
-        out[f"step_{name}_us"] = _us_per(
-            lambda p=params: [e.step(s) for e in [Estimator(p)] for s in samples], n)
+        def update_all(p: EstimatorParams = params) -> None:
+            est = Estimator(p)
+            for s in samples:
+                est.update(s)
+
+        def step_all(p: EstimatorParams = params) -> None:
+            est = Estimator(p)
+            for s in samples:
+                est.step(s)
+
+        out[f"update_{name}_us"] = _us_per(update_all, n)
+        out[f"step_{name}_us"] = _us_per(step_all, n)
     est = Estimator(EstimatorParams())
     states = [est.update(s) for s in samples]
     out["encode_state_us"] = _us_per(lambda: [encode(s) for s in states], n)

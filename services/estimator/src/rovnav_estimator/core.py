@@ -277,12 +277,11 @@ class Estimator:
         # the rate less the estimated bias (an uncalibrated ADIS16354 may read 0.05 rad/s still);
         # the thesis filter's bias is in the eq. 2.7 channels, close to BODY near level
         g = sample.gyro_body_rad_s
-        if not self.filter_ready:
-            b = (0.0, 0.0, 0.0)
-        elif self.attitude is not None:
-            b = tuple(self.attitude.b)
-        else:
-            b = (-self.kf.x[1], -self.kf.x[3], -self.kf.x[5])
+        b: list[float] = [0.0, 0.0, 0.0]
+        if self.filter_ready and self.attitude is not None:
+            b = self.attitude.b
+        elif self.filter_ready:
+            b = [-self.kf.x[1], -self.kf.x[3], -self.kf.x[5]]
         at_rest = rest.observe((g[0] - b[0], g[1] - b[1], g[2] - b[2]), sample.accel_body_m_s2,
                                self._port, self._starboard, dt_s)
         if self.params.position == "model":
