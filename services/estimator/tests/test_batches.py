@@ -20,7 +20,8 @@ KEYS = VehicleKeys("videoray")
 
 def _run(session_factory, zenoh_router, samples, last_taken, **params):
     shell = ServiceShell("estimator", SessionOptions(connect=[zenoh_router]), session=session_factory())
-    wire(shell, Estimator(EstimatorParams(align_window_s=0.1, **params)))
+    # the samples carry made-up times from 0 s: the clock gate would refuse them all
+    wire(shell, Estimator(EstimatorParams(align_window_s=0.1, **params)), max_clock_offset_s=None)
     batcher = next(d for d in shell._declared if hasattr(d, "batches"))
     client = session_factory()
     states: list[EstimatorState] = []

@@ -60,7 +60,7 @@ def test_a_poisoned_filter_re_aligns_instead_of_poisoning_every_later_state(rest
     if attitude == "eskf":
         est.attitude.b = [math.inf, 0.0, 0.0]  # the step raises: a rotation by an infinite angle
     else:
-        est.kf.x[1, 0] = math.inf
+        est.kf.x[1] = math.inf
     state = est.update(samples[101])
     assert state.resets == 1 and state.reset_reason in ("non_finite", "filter_error")
     assert finite(state) and not state.aligned and not state.calibrated
@@ -77,7 +77,7 @@ def test_a_filter_blown_up_by_its_parameters_resets_and_recovers(rest_samples):
     samples = rest_samples(200)
     for s in samples[:50]:
         est.update(s)
-    est.kf.P[0, 0] = math.inf
+    est.kf.p[0][0] = math.inf  # roll variance
     state = est.update(samples[50])
     assert state.resets == 1 and state.reset_reason == "non_finite" and finite(state)
     assert all(finite(est.update(s)) for s in samples[51:])
@@ -91,7 +91,7 @@ def test_the_position_restarts_where_it_last_was_sound(rest_samples):
         est.update(s)
     est.fix_position(12.0, -3.0, 1.0)
     est.update(samples[40])
-    est.kf.x[4, 0] = math.nan
+    est.kf.x[4] = math.nan
     state = est.update(samples[41])
     assert state.resets == 1
     assert (state.x_m, state.y_m) == pytest.approx((12.0, -3.0), abs=0.01)
