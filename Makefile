@@ -10,7 +10,7 @@ STAMP  := $(VENV)/.bootstrapped
 SRC_DIRS := $(wildcard libs/*/src services/*/src lab/src)
 PYPROJECTS := $(addsuffix /pyproject.toml,$(PACKAGES)) requirements-dev.txt
 
-.PHONY: bootstrap up test test-fast lint typecheck bench bench-nav firmware firmware-budget clean
+.PHONY: bootstrap up test test-fast lint typecheck bench bench-nav faults firmware firmware-budget clean
 
 bootstrap: $(STAMP)
 
@@ -45,6 +45,12 @@ bench: bootstrap
 # Navigation benchmarks (BROAD: thesis filter vs ESKF vs VQF), one table per function.
 bench-nav: bootstrap
 	$(BIN)/python -m rovnav_lab.bench_nav
+
+# The fault table (kills, freezes, garbage, silence, rogue client, starvation, fuzzing, soak):
+# e.g. make faults FAULTS_ARGS="--rows kill,stop --soak-s 120"
+FAULTS_ARGS ?=
+faults: bootstrap
+	$(BIN)/python -m rovnav_lab.faults $(FAULTS_ARGS)
 
 firmware:
 	$(MAKE) -C firmware

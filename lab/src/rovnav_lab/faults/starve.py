@@ -1,0 +1,96 @@
+"""Row: CPU starvation. Four busy processes per core beside the whole system while it flies a
+square: the mission completes (or the pilot holds safely with the wire neutral), and no
+command older than 0.5 s reaches the vehicle.
+
+A command's age at the vehicle: the simulated ICB takes it into force at ``icb_command_t``
+(``sim/truth``, with its bytes ``icb_command_hex``); the gateway's newest write of those same
+bytes before then (``gateway/thrusters``: written at ``t``, ``demand_age_s`` after the demand
+it carries arrived) says when its content was current. Neutral commands are always safe and
+not aged; a non-neutral command with no matching write counts as unmatched (a failure).
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import time
+
+from rovnav.protocol import rovcom
+from rovnav.testing import wait_for
+from rovnav_lab.faults.rig import Watch, fly, is_neutral, square_mission
+from rovnav_lab.faults.table import Row
+
+MAX_AGE_S = 0.5
+HOGS_PER_CORE = 4
+HOG = ("import sys, time\nend = time.monotonic() + float(sys.argv[1])\n"
+       "while time.monotonic() < end: pass\n")
+NEUTRAL_HEX = rovcom.encode_command(rovcom.NEUTRAL).hex()
+
+
+def command_ages(watch: Watch, since: float) -> tuple[list[float], int]:
+    """Ages (s) of the distinct non-neutral commands applied since monotonic ``since``, and
+    how many had no gateway write to match."""
+    with watch.lock:
+        writes = list(watch.writes)
+    applied, seen = [], set()
+    for _, _, _, icb_t, hex_ in watch.truths_since(since):
+        if icb_t and (icb_t, hex_) not in seen:
+            seen.add((icb_t, hex_))
+            applied.append((icb_t, hex_))
+    ages, unmatched = [], 0
+    for icb_t, hex_ in applied:
+        if hex_ == NEUTRAL_HEX or is_neutral(_decoded(hex_)):
+            continue
+        match = [w for w in writes if w[1] == hex_ and w[0] <= icb_t + 0.01]
+        if not match:
+            unmatched += 1
+            continue
+        write_t, _, demand_age_s = max(match, key=lambda w: w[0])
+        ages.append(icb_t - (write_t - demand_age_s))
+    return ages, unmatched
+
+
+def _decoded(hex_: str) -> dict:
+    try:
+        cmd = rovcom.decode_command(bytes.fromhex(hex_))
+    except (ValueError, rovcom.ProtocolError):
+        return {}
+    return {"port": cmd.port, "starboard": cmd.starboard, "vertical": cmd.vertical}
+
+
+def starvation_row(watch: Watch, hog_s: float = 40.0, mission_s: float = 150.0) -> Row:
+    ncpu = os.cpu_count() or 1
+    n = HOGS_PER_CORE * ncpu
+    fault = f"CPU starvation: {n} busy processes, {hog_s:.0f} s"
+    goal = f"mission completes or holds safely; commands <= {MAX_AGE_S} s old"
+    watch.rpc("pilot", "mode", {"mode": "idle"})
+    if not fly(watch, square_mission(), 30.0):
+        return Row(fault, goal, "AUTO refused before the load", False)
+    t0 = time.monotonic()
+    hogs = [subprocess.Popen([sys.executable, "-c", HOG, str(hog_s)]) for _ in range(n)]
+    try:
+        time.sleep(hog_s)
+    finally:
+        for hog in hogs:  # bounded by themselves; killed in case they are not done
+            if hog.poll() is None:
+                hog.kill()
+            hog.wait(5)
+    ages, unmatched = command_ages(watch, t0)
+
+    def settled() -> str:
+        status = watch.get("pilot/status")
+        if status.get("mission_complete"):
+            return "mission complete"
+        if status.get("mode") in ("hold", "idle") and is_neutral(
+                watch.get("sim/truth").get("thrusters", {})):
+            return f"holding ({status.get('mode')}, wire neutral)"
+        return ""
+    outcome = wait_for(settled, max(0.0, mission_s - (time.monotonic() - t0)), period_s=0.2)
+    status = watch.get("pilot/status")
+    oldest = max(ages, default=0.0)
+    ok = bool(outcome) and oldest <= MAX_AGE_S and unmatched == 0 and len(ages) > 20
+    measured = (f"{outcome or 'not done: mode ' + str(status.get('mode'))}; {len(ages)} commands"
+                f" applied under load, oldest {oldest:.3f} s, {unmatched} unmatched")
+    watch.rpc("pilot", "mode", {"mode": "idle"})
+    return Row(fault, goal, measured, ok)
