@@ -37,7 +37,7 @@ def test_fuzz_payloads_are_many_distinct_and_malformed():
     batch = fuzz.payloads(mode, 300, seed=1)
     assert len(batch) >= 300 and len(set(batch)) > 150
     assert b'{"mode": "idle", "mode": "auto"}' in batch  # the duplicate-key switch to AUTO
-    assert fuzz.judge(None) == "timeout"
+    assert fuzz.judge(None) == "no reply"
     assert fuzz.judge({"ok": False, "error": "internal error: KeyError"}) == "internal error"
     assert fuzz.judge({"ok": False}) == "refusal without error"
     assert fuzz.judge({"ok": False, "error": "mode must be one of ..."}) == "ok"

@@ -86,7 +86,7 @@ def _pack(value: object) -> bytes:
 def judge(reply: dict | None) -> str:
     """"ok" for a fine reply, else what is wrong with it."""
     if reply is None:
-        return "timeout"
+        return "no reply"
     if not isinstance(reply, dict) or "ok" not in reply:
         return "no ok field"
     if reply["ok"] is True:
@@ -101,7 +101,7 @@ def judge(reply: dict | None) -> str:
 
 def rpc_row(up: Up, watch: Watch, rpc: Rpc, n: int, seed: int) -> Row:
     fault = f"fuzz @rpc/{rpc.service}/{rpc.name}"
-    goal = f">= {n} payloads: refused with error or ok; none internal/timeout; alive"
+    goal = f">= {n} payloads: refused with error or ok; none internal, none unanswered; alive"
     module = f"rovnav_{rpc.service}"
     pid = up.service_pids().get(module)
     if pid is None:

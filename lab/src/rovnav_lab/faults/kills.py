@@ -79,7 +79,7 @@ def service_row(up: Up, watch: Watch, service: str, how: str) -> Row:
     came_back = bool(wait_for(back, RECOVER_S, period_s=0.1))
     back_s = time.monotonic() - t0
     ok &= came_back
-    notes.append(f"states fresh {back_s:.1f} s after" if came_back else "never back")
+    notes.append(f"back, states fresh {back_s:.1f} s after" if came_back else "never back")
     after = up.service_pids()
     moved = sorted(m.removeprefix("rovnav_") for m, p in pids.items()
                    if m != module and after.get(m) != p)

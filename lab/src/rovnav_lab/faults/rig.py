@@ -45,7 +45,8 @@ class Watch:
         self.arrivals: dict[str, deque] = {k: deque(maxlen=keep) for k in WATCHED}
         # (arrival monotonic, truth t, thrusters dict, icb_command_t, icb_command_hex)
         self.truths: deque = deque(maxlen=keep)
-        self.writes: deque = deque(maxlen=keep)  # gateway/thrusters: (t, raw hex, demand_age_s)
+        # pilot/thrusters demands: (pilot's wall t, port, starboard, vertical, lights)
+        self.demands: deque = deque(maxlen=keep)
         self.subs = [self.session.declare_subscriber(f"{self.prefix}/{k}", self._on(k))
                      for k in WATCHED]
 
@@ -63,11 +64,9 @@ class Watch:
                     self.truths.append((now, value.get("t", 0.0), value.get("thrusters", {}),
                                         value.get("icb_command_t", 0.0),
                                         value.get("icb_command_hex", "")))
-                elif suffix == "gateway/thrusters":
-                    raw = value.get("raw", b"")
-                    self.writes.append((value.get("t", 0.0),
-                                        raw.hex() if isinstance(raw, bytes) else str(raw),
-                                        value.get("demand_age_s", 0.0)))
+                elif suffix == "pilot/thrusters":
+                    self.demands.append(tuple(value.get(k, 0.0) for k in (
+                        "t", "port", "starboard", "vertical", "lights")))
         return cb
 
     def get(self, suffix: str) -> dict:
@@ -79,14 +78,18 @@ class Watch:
             times = self.arrivals[suffix]
             return time.monotonic() - times[-1] if times else float("inf")
 
-    def max_gap_s(self, suffix: str, since: float, until: float | None = None) -> float:
+    def max_gap_s(self, suffix: str, since: float, until: float | None = None,
+                  edges: bool = True) -> float:
         """Longest interval without a sample of ``suffix`` between monotonic ``since`` and
-        ``until`` (now), the edges included."""
+        ``until`` (now); with ``edges`` the stretches before the first and after the last
+        sample count too."""
         until = time.monotonic() if until is None else until
         with self.lock:
             times = [t for t in self.arrivals[suffix] if since <= t <= until]
-        edges = [since, *times, until]
-        return max(b - a for a, b in zip(edges, edges[1:]))
+        points = [since, *times, until] if edges else times
+        if len(points) < 2:
+            return until - since
+        return max(b - a for a, b in zip(points, points[1:]))
 
     def truths_since(self, since: float) -> list[tuple]:
         with self.lock:
@@ -233,7 +236,11 @@ def fly(watch: Watch, mission: dict, timeout_s: float = 30.0) -> bool:
             return False
         watch.rpc("pilot", "arm", {}, timeout_s=2.0)  # absent before arming exists: no reply
         return bool((watch.rpc("pilot", "mode", {"mode": "auto"}) or {}).get("ok"))
-    return bool(wait_for(accepted, timeout_s, period_s=0.5))
+    if not wait_for(accepted, timeout_s, period_s=0.5):
+        return False
+    # the status published before AUTO may still say the previous mission was complete
+    return bool(wait_for(lambda: watch.get("pilot/status").get("mode") == "auto"
+                         and not watch.get("pilot/status").get("mission_complete"), 5.0))
 
 
 def start_system(*extra: str, timeout_s: float = 90.0) -> tuple[Up, Watch]:

@@ -3,14 +3,16 @@ square: the mission completes (or the pilot holds safely with the wire neutral),
 command older than 0.5 s reaches the vehicle.
 
 A command's age at the vehicle: the simulated ICB takes it into force at ``icb_command_t``
-(``sim/truth``, with its bytes ``icb_command_hex``); the gateway's newest write of those same
-bytes before then (``gateway/thrusters``: written at ``t``, ``demand_age_s`` after the demand
-it carries arrived) says when its content was current. Neutral commands are always safe and
-not aged; a non-neutral command with no matching write counts as unmatched (a failure).
+(``sim/truth``, with its bytes ``icb_command_hex``); the newest pilot demand before then
+(``pilot/thrusters``, stamped ``t`` by the pilot) that the gateway's own thrust map encodes to
+those same bytes says when its content was made. Neutral commands are always safe and are not
+aged; a non-neutral command no demand of the last 5 s encodes to counts as unmatched (a
+failure: nobody asked for it).
 """
 
 from __future__ import annotations
 
+import math
 import os
 import subprocess
 import sys
@@ -18,6 +20,8 @@ import time
 
 from rovnav.protocol import rovcom
 from rovnav.testing import wait_for
+from rovnav.vehicle import load_vehicle
+from rovnav_gateway.thrust_map import ThrustMap
 from rovnav_lab.faults.rig import Watch, fly, is_neutral, square_mission
 from rovnav_lab.faults.table import Row
 
@@ -30,9 +34,12 @@ NEUTRAL_HEX = rovcom.encode_command(rovcom.NEUTRAL).hex()
 
 def command_ages(watch: Watch, since: float) -> tuple[list[float], int]:
     """Ages (s) of the distinct non-neutral commands applied since monotonic ``since``, and
-    how many had no gateway write to match."""
+    how many no recent demand encodes to."""
+    thrust_map = ThrustMap(load_vehicle())
     with watch.lock:
-        writes = list(watch.writes)
+        demands = list(watch.demands)
+    encoded = [(d[0], thrust_map.encode(*d[1:]).hex()) for d in demands
+               if all(isinstance(v, (int, float)) and math.isfinite(v) for v in d)]
     applied, seen = [], set()
     for _, _, _, icb_t, hex_ in watch.truths_since(since):
         if icb_t and (icb_t, hex_) not in seen:
@@ -42,12 +49,11 @@ def command_ages(watch: Watch, since: float) -> tuple[list[float], int]:
     for icb_t, hex_ in applied:
         if hex_ == NEUTRAL_HEX or is_neutral(_decoded(hex_)):
             continue
-        match = [w for w in writes if w[1] == hex_ and w[0] <= icb_t + 0.01]
-        if not match:
+        made = [t for t, h in encoded if h == hex_ and icb_t - 5.0 <= t <= icb_t + 0.01]
+        if not made:
             unmatched += 1
             continue
-        write_t, _, demand_age_s = max(match, key=lambda w: w[0])
-        ages.append(icb_t - (write_t - demand_age_s))
+        ages.append(max(0.0, icb_t - max(made)))
     return ages, unmatched
 
 
