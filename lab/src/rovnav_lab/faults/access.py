@@ -14,7 +14,7 @@ from pathlib import Path
 import zenoh
 
 from rovnav.testing import free_port, listening, wait_for
-from rovnav_lab.faults.rig import Up, connect, rovnav_cmd
+from rovnav_lab.faults.rig import Up, Watch, connect, rovnav_cmd
 from rovnav_lab.faults.table import Row
 from rovnav_lab.procs import stop_process
 
@@ -33,10 +33,10 @@ def router_restart_row() -> Row:
     endpoint = f"tcp/127.0.0.1:{port}"
     router = _router("--listen", endpoint)
     up = Up("--no-router", "--without", "video,console,mavlink", endpoint=endpoint).start()
-    watch = None
+    watch: Watch | None = None
     try:
-        watch = connect(endpoint)
-        if not wait_for(lambda: watch.age_s("estimator/state") < 0.5, 90, period_s=0.2):
+        watch = first = connect(endpoint)
+        if not wait_for(lambda: first.age_s("estimator/state") < 0.5, 90, period_s=0.2):
             return Row(fault, goal, "system never came up", False)
         pids = up.service_pids()
         router.send_signal(signal.SIGKILL)
@@ -48,9 +48,9 @@ def router_restart_row() -> Row:
         t0 = time.monotonic()
         if not wait_for(lambda: listening(port), 10):
             return Row(fault, goal, "router did not restart", False)
-        watch = connect(endpoint)
-        fresh = wait_for(lambda: watch.age_s("estimator/state") < 0.5
-                         and watch.age_s("sim/truth") < 0.5, 20, period_s=0.1)
+        watch = second = connect(endpoint)
+        fresh = wait_for(lambda: second.age_s("estimator/state") < 0.5
+                         and second.age_s("sim/truth") < 0.5, 20, period_s=0.1)
         back_s = time.monotonic() - t0
         after = up.service_pids()
         moved = sorted(m.removeprefix("rovnav_") for m, p in pids.items() if after.get(m) != p)

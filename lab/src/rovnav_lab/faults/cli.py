@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import sys
 import time
+from functools import partial
 from typing import Callable
 
 from rovnav_lab.faults import access, fuzz, kills, links, soak, starve
@@ -47,6 +48,14 @@ class Systems:
         self.up = self.watch = None
 
 
+def _service_rows(systems: Systems, service: str, how: str) -> list[Row]:
+    return kills.rows(*systems.get(), services=(service,), hows=(how,))
+
+
+def _garbage_rows(systems: Systems, kind: str) -> list[Row]:
+    return [links.garbage_row(*systems.get(), kind)]
+
+
 def run(groups: list[str], services: list[str], soak_s: float, fuzz_n: int, hog_s: float,
         emit: Callable[[Row], None] = lambda row: None) -> list[Row]:
     systems = Systems()
@@ -68,16 +77,15 @@ def run(groups: list[str], services: list[str], soak_s: float, fuzz_n: int, hog_
         for group in groups:
             if group in ("kill", "stop"):
                 for service in services:
-                    guarded(f"{group} {service}", "service row", lambda s=service, g=group:
-                            kills.rows(*systems.get(), services=(s,), hows=(g,)))
+                    guarded(f"{group} {service}", "service row",
+                            partial(_service_rows, systems, service, group))
             elif group == "launcher":
                 guarded("kill -9 launcher", "children gone", lambda: [kills.launcher_row()])
             elif group == "router":
                 guarded("router restart", "reconnect", lambda: [access.router_restart_row()])
             elif group == "garbage":
                 for kind in ("can", "serial"):
-                    guarded(f"{kind} garbage", "counted", lambda k=kind:
-                            [links.garbage_row(*systems.get(), k)])
+                    guarded(f"{kind} garbage", "counted", partial(_garbage_rows, systems, kind))
             elif group == "silence":
                 guarded("ICB silence", "seen, survived", lambda: [links.icb_silence_row()])
             elif group == "rogue":
