@@ -111,13 +111,16 @@ def rpc_row(up: Up, watch: Watch, rpc: Rpc, n: int, seed: int) -> Row:
     accepted = 0
     t0 = time.monotonic()
     batch = payloads(rpc, n, seed)
+    previous = b""
     for raw in batch:
         reply = watch.rpc(rpc.service, rpc.name, raw=raw, timeout_s=TIMEOUT_S)
         verdict = judge(reply)
         accepted += bool(reply and reply.get("ok") is True)
         if verdict != "ok":
             counts[verdict] = counts.get(verdict, 0) + 1
-            examples.setdefault(verdict, f"{raw[:40]!r} -> {str(reply)[:80]}")
+            examples.setdefault(verdict, f"{raw[:40]!r} -> {str(reply)[:80]}"
+                                + (f" (after {previous[:60]!r})" if reply is None else ""))
+        previous = raw
     alive = up.service_pids().get(module) == pid
     bad = sum(counts.values())
     measured = (f"{len(batch)} sent in {time.monotonic() - t0:.0f} s, {accepted} ok, "

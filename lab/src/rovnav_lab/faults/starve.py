@@ -5,7 +5,7 @@ command older than 0.5 s reaches the vehicle.
 A command's age at the vehicle: the simulated ICB takes it into force at ``icb_command_t``
 (``sim/truth``, with its bytes ``icb_command_hex``); the newest pilot demand before then
 (``pilot/thrusters``, stamped ``t`` by the pilot) that the gateway's own thrust map encodes to
-those same bytes says when its content was made. Neutral commands are always safe and are not
+those thruster currents (within one wire step) says when its content was made. Neutral commands are always safe and are not
 aged; a non-neutral command no demand of the last 5 s encodes to counts as unmatched (a
 failure: nobody asked for it).
 """
@@ -29,16 +29,16 @@ MAX_AGE_S = 0.5
 HOGS_PER_CORE = 4
 HOG = ("import sys, time\nend = time.monotonic() + float(sys.argv[1])\n"
        "while time.monotonic() < end: pass\n")
-NEUTRAL_HEX = rovcom.encode_command(rovcom.NEUTRAL).hex()
 
 
 def command_ages(watch: Watch, since: float) -> tuple[list[float], int]:
     """Ages (s) of the distinct non-neutral commands applied since monotonic ``since``, and
-    how many no recent demand encodes to."""
+    how many no recent demand encodes to (within one wire step per thruster: a demand on a
+    rounding edge may land on either side)."""
     thrust_map = ThrustMap(load_vehicle())
     with watch.lock:
         demands = list(watch.demands)
-    encoded = [(d[0], thrust_map.encode(*d[1:]).hex()) for d in demands
+    encoded = [(d[0], _wire(thrust_map.encode(*d[1:]).hex())) for d in demands
                if all(isinstance(v, (int, float)) and math.isfinite(v) for v in d)]
     applied, seen = [], set()
     for _, _, _, icb_t, hex_ in watch.truths_since(since):
@@ -47,9 +47,11 @@ def command_ages(watch: Watch, since: float) -> tuple[list[float], int]:
             applied.append((icb_t, hex_))
     ages, unmatched = [], 0
     for icb_t, hex_ in applied:
-        if hex_ == NEUTRAL_HEX or is_neutral(_decoded(hex_)):
-            continue
-        made = [t for t, h in encoded if h == hex_ and icb_t - 5.0 <= t <= icb_t + 0.01]
+        wire = _wire(hex_)
+        if wire is None or all(abs(v) < 0.5 for v in wire):
+            continue  # neutral (or no command yet): always safe
+        made = [t for t, w in encoded if w is not None and icb_t - 5.0 <= t <= icb_t + 0.01
+                and all(abs(a - b) <= 1.0 for a, b in zip(w, wire))]
         if not made:
             unmatched += 1
             continue
@@ -57,12 +59,14 @@ def command_ages(watch: Watch, since: float) -> tuple[list[float], int]:
     return ages, unmatched
 
 
-def _decoded(hex_: str) -> dict:
+def _wire(hex_: str) -> tuple[float, float, float] | None:
+    """The three thruster currents of a command in signed wire steps (None if not one)."""
     try:
         cmd = rovcom.decode_command(bytes.fromhex(hex_))
     except (ValueError, rovcom.ProtocolError):
-        return {}
-    return {"port": cmd.port, "starboard": cmd.starboard, "vertical": cmd.vertical}
+        return None
+    return (cmd.port * rovcom.THRUST_MAX, cmd.starboard * rovcom.THRUST_MAX,
+            cmd.vertical * rovcom.THRUST_MAX)
 
 
 def starvation_row(watch: Watch, hog_s: float = 40.0, mission_s: float = 150.0) -> Row:
