@@ -5,9 +5,9 @@ command older than 0.5 s reaches the vehicle.
 A command's age at the vehicle: the simulated ICB takes it into force at ``icb_command_t``
 (``sim/truth``, with its bytes ``icb_command_hex``); the newest pilot demand before then
 (``pilot/thrusters``, stamped ``t`` by the pilot) that the gateway's own thrust map encodes to
-those thruster currents (within one wire step) says when its content was made. Neutral commands are always safe and are not
-aged; a non-neutral command no demand of the last 5 s encodes to counts as unmatched (a
-failure: nobody asked for it).
+those thruster currents (within one wire step) says when its content was made. Neutral
+commands are always safe and are not aged; a non-neutral command no demand of the last 5 s
+encodes to counts as unmatched (a failure: nobody asked for it).
 """
 
 from __future__ import annotations
