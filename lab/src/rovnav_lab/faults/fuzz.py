@@ -16,10 +16,12 @@ import time
 import msgpack
 
 from rovnav.registry import RPCS, Rpc
+from rovnav.testing import wait_for
 from rovnav_lab.faults.rig import Up, Watch
 from rovnav_lab.faults.table import Row
 
 TIMEOUT_S = 5.0
+RECOVER_S = 40.0
 BAD_VALUES: tuple = (math.nan, math.inf, -math.inf, 1e308, -1e308, 2 ** 63 - 1, -(2 ** 63),
                      -1, 0, "", "x" * 10_000, "\x00\xff", [], {}, None, True, [1.0] * 1000,
                      {"nested": {"deeper": [None]}}, b"\x00\x01", 0.5, -0.5, 1e-300)
@@ -135,6 +137,9 @@ def rpc_row(up: Up, watch: Watch, rpc: Rpc, n: int, seed: int) -> Row:
 def rows(up: Up, watch: Watch, n: int = 300, seed: int = 1) -> list[Row]:
     out = []
     for rpc in RPCS:
+        # a service an earlier RPC's fuzz killed is back before the next RPC is judged
+        wait_for(lambda: watch.age_s("estimator/state") < 0.5 and watch.age_s("sim/truth") < 0.5,
+                 RECOVER_S, period_s=0.2)
         out.append(rpc_row(up, watch, rpc, n, seed))
         # undo what accepted fuzz may have switched off, so the next RPC meets a live system
         watch.rpc("estimator", "run", {"running": True}, timeout_s=2.0)
