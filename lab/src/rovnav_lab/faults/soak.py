@@ -25,19 +25,23 @@ def soak_row(up: Up, watch: Watch, soak_s: float) -> Row:
     t0 = time.monotonic()
     missions, refused = 0, 0
     rss0: dict[str, int] = {}
+    gap_s = 0.0
     while time.monotonic() - t0 < soak_s:
+        # gaps are measured one mission at a time: the watch keeps the last arrivals only
+        lap0 = time.monotonic()
         if not rss0 and time.monotonic() - t0 >= min(WARMUP_S, soak_s / 4):
             rss0 = {m: rss_kib(p) for m, p in pids.items()}  # after imports and caches settle
         watch.rpc("pilot", "mode", {"mode": "idle"})
         if not fly(watch, square_mission(), 10.0):
             refused += 1
             time.sleep(1.0)
+            gap_s = max(gap_s, watch.max_gap_s("estimator/state", lap0))
             continue
         left = soak_s - (time.monotonic() - t0)
         if wait_for(lambda: watch.get("pilot/status").get("mission_complete"), max(left, 0.1),
                     period_s=0.25):
             missions += 1
-    gap_s = watch.max_gap_s("estimator/state", t0)
+        gap_s = max(gap_s, watch.max_gap_s("estimator/state", lap0))
     rss1 = {m: rss_kib(p) for m, p in pids.items()}
     growth = {m.removeprefix("rovnav_"): (rss1.get(m, 0) - rss0.get(m, 0)) / 1024.0
               for m in pids}
