@@ -101,13 +101,14 @@ def judge(reply: dict | None) -> str:
     return "ok"
 
 
-def rpc_row(up: Up, watch: Watch, rpc: Rpc, n: int, seed: int) -> Row:
+def rpc_row(up: Up, watch: Watch, rpc: Rpc, n: int, seed: int) -> Row | None:
+    """The row of ``rpc``; None when its service is not part of this system (not fuzzed)."""
     fault = f"fuzz @rpc/{rpc.service}/{rpc.name}"
     goal = f">= {n} payloads: refused with error or ok; none internal, none unanswered; alive"
     module = f"rovnav_{rpc.service}"
     pid = up.service_pids().get(module)
     if pid is None:
-        return Row(fault, goal, f"{rpc.service} not running (not in this rovnav up)", True)
+        return None
     counts: dict[str, int] = {}
     examples: dict[str, str] = {}
     accepted = 0
@@ -140,7 +141,9 @@ def rows(up: Up, watch: Watch, n: int = 300, seed: int = 1) -> list[Row]:
         # a service an earlier RPC's fuzz killed is back before the next RPC is judged
         wait_for(lambda: watch.age_s("estimator/state") < 0.5 and watch.age_s("sim/truth") < 0.5,
                  RECOVER_S, period_s=0.2)
-        out.append(rpc_row(up, watch, rpc, n, seed))
+        row = rpc_row(up, watch, rpc, n, seed)
+        if row is not None:
+            out.append(row)
         # undo what accepted fuzz may have switched off, so the next RPC meets a live system
         watch.rpc("estimator", "run", {"running": True}, timeout_s=2.0)
         watch.rpc("pilot", "mode", {"mode": "idle"}, timeout_s=2.0)
