@@ -65,8 +65,6 @@ def test_the_children_die_with_a_killed_launcher():
     assert row.passed, row
 
 
-@pytest.mark.xfail(reason="garbled SLCAN lines go uncounted when the flooded link is reopened, "
-                          "and states stop for over a second (issue 9 item 3)", strict=False)
 def test_can_garbage_is_counted_and_the_state_gap_bounded(system):
     row = links.garbage_row(*system, "can")
     assert row.passed, row
