@@ -51,15 +51,11 @@ def test_a_dead_or_frozen_link_of_the_command_chain_leaves_the_wire_neutral(syst
     assert row.passed, row
 
 
-@pytest.mark.xfail(reason="a dead gateway is restarted after the launcher's backoff and its "
-                          "first neutral comes ~1.1 s after the kill (issue 9 item 5)", strict=False)
 def test_a_killed_gateway_leaves_the_wire_neutral_within_a_second(system):
     row = kills.service_row(*system, "gateway", "kill")
     assert row.passed, row
 
 
-@pytest.mark.xfail(reason="children do not die with the launcher yet (issue 9 item 5)",
-                   strict=False)
 def test_the_children_die_with_a_killed_launcher():
     row = kills.launcher_row()
     assert row.passed, row

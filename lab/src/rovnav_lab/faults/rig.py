@@ -18,6 +18,8 @@ from pathlib import Path
 import msgpack
 import zenoh
 
+from rovnav.keys import VehicleKeys
+from rovnav.operator import Heartbeat
 from rovnav.testing import free_port, wait_for
 from rovnav_lab.procs import stop_process
 
@@ -49,6 +51,9 @@ class Watch:
         self.demands: deque = deque(maxlen=keep)
         self.subs = [self.session.declare_subscriber(f"{self.prefix}/{k}", self._on(k))
                      for k in WATCHED]
+        # the table commands the vehicle as an operator does: without heartbeats the pilot
+        # disarms after its operator timeout (ArduSub's FS_GCS)
+        self.heartbeat = Heartbeat(self.session, VehicleKeys(VEHICLE), "faults").start()
 
     def _on(self, suffix: str):
         def cb(sample) -> None:
@@ -122,6 +127,7 @@ class Watch:
         return {str(r.ok.key_expr).rsplit("/", 1)[-1] for r in replies if r.ok}
 
     def close(self) -> None:
+        self.heartbeat.stop()
         for s in self.subs:
             s.undeclare()
         self.session.close()
@@ -229,12 +235,14 @@ def square_mission(side_m: float = 1.5) -> dict:
 
 
 def fly(watch: Watch, mission: dict, timeout_s: float = 30.0) -> bool:
-    """Load ``mission``, arm when the pilot has ``arm`` (tolerated absent), AUTO; True once
+    """Load ``mission``, arm (heartbeats run from the watch), AUTO; True once
     AUTO was accepted."""
     def accepted() -> bool:
         if not (watch.rpc("pilot", "mission", mission) or {}).get("ok"):
             return False
-        watch.rpc("pilot", "arm", {}, timeout_s=2.0)  # absent before arming exists: no reply
+        # the pre-arm checks pass once the pilot has read the gateway's status (1/s)
+        if not (watch.rpc("pilot", "arm", {"operator": "faults"}, timeout_s=2.0) or {}).get("ok"):
+            return False
         return bool((watch.rpc("pilot", "mode", {"mode": "auto"}) or {}).get("ok"))
     if not wait_for(accepted, timeout_s, period_s=0.5):
         return False
