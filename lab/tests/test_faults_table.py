@@ -56,6 +56,12 @@ def test_a_killed_gateway_leaves_the_wire_neutral_within_a_second(system):
     assert row.passed, row
 
 
+def test_a_frozen_gateway_is_killed_by_the_watchdog_and_a_new_one_writes_neutral(system):
+    # SIGSTOP: the ICB would fly the last command for ever; rovnav up's watchdog replaces it
+    row = kills.service_row(*system, "gateway", "stop")
+    assert row.passed, row
+
+
 def test_the_children_die_with_a_killed_launcher():
     row = kills.launcher_row()
     assert row.passed, row

@@ -5,7 +5,10 @@ Before each row the vehicle flies AUTO on a long leg (thrusters on). A service i
 chain (gateway, estimator, pilot) that dies or freezes must leave the thrusters on the wire
 (the simulator's ICB, ``sim/truth``) neutral within 1 s; every service must come back (a new
 process after kill -9, the same one after SIGSTOP) with states flowing again, and no other
-service may restart.
+service may restart. A frozen gateway is the exception that proves the rule: the ICB keeps the
+last command, so only a watchdog helps; ``rovnav up``'s (as systemd's ``WatchdogSec``) kills it
+after 1 s without a ping and a new gateway writes neutral first, so its goal is 2 s and its
+pid changes.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ from rovnav_lab.faults.table import Row
 SERVICES = ("sim", "gateway", "estimator", "pilot", "video", "console", "mavlink")
 CHAIN = ("gateway", "estimator", "pilot")
 NEUTRAL_GOAL_S = 1.0
+WATCHDOG_GOAL_S = 2.0  # a frozen gateway: the watchdog's 1 s, then a new gateway's neutral
 STOP_S = 3.0
 RECOVER_S = 40.0
 AWAY = {"name": "faults-away", "waypoints": [{"x_m": 200.0, "y_m": 0.0, "z_m": 0.5,
@@ -49,7 +53,10 @@ def neutral_after(watch: Watch, t0_wall: float, timeout_s: float) -> float | Non
 def service_row(up: Up, watch: Watch, service: str, how: str) -> Row:
     module = f"rovnav_{service}"
     chain = service in CHAIN
-    goal = ("wire neutral <= 1 s; " if chain else "") + "back, states fresh <= 40 s; others kept"
+    watchdogged = how == "stop" and service == "gateway"
+    neutral_goal_s = WATCHDOG_GOAL_S if watchdogged else NEUTRAL_GOAL_S
+    goal = (f"wire neutral <= {neutral_goal_s:g} s; " if chain else "") + \
+        ("a new one" if watchdogged else "back") + ", states fresh <= 40 s; others kept"
     fault = f"{'kill -9' if how == 'kill' else 'SIGSTOP 3 s'} {service}"
     if not thrusting_in_auto(watch):
         return Row(fault, goal, "vehicle not thrusting in AUTO before the fault", False)
@@ -63,18 +70,22 @@ def service_row(up: Up, watch: Watch, service: str, how: str) -> Row:
     try:
         if chain:
             neutral_s = neutral_after(watch, t0_wall, STOP_S if how == "stop" else 20.0)
-            ok &= neutral_s is not None and neutral_s <= NEUTRAL_GOAL_S
+            ok &= neutral_s is not None and neutral_s <= neutral_goal_s
             notes.append("wire neutral never" if neutral_s is None
                          else f"wire neutral {neutral_s:.2f} s")
         if how == "stop":
             time.sleep(max(0.0, STOP_S - (time.monotonic() - t0)))
     finally:
         if how == "stop":
-            os.kill(pid, signal.SIGCONT)
+            try:
+                os.kill(pid, signal.SIGCONT)
+            except ProcessLookupError:
+                pass  # the watchdog killed it
 
     def back() -> bool:
         now = up.service_pids().get(module)
-        restarted = now is not None and (now != pid if how == "kill" else now == pid)
+        replaced = how == "kill" or watchdogged
+        restarted = now is not None and (now != pid if replaced else now == pid)
         return restarted and watch.age_s("estimator/state") < 0.5 and watch.age_s("sim/truth") < 0.5
     came_back = bool(wait_for(back, RECOVER_S, period_s=0.1))
     back_s = time.monotonic() - t0

@@ -27,6 +27,9 @@ OVERHEAD_PORT = 7605
 HTTP_PORT = 8080
 FOXGLOVE_PORT = 8765
 GATEWAY_RESTARTS_AT_ONCE = 5
+# A gateway that stops pinging (frozen, hung) for this long is killed and restarted at once
+# (systemd's WatchdogSec, done by rovnav up): its ICB keeps the last command meanwhile.
+GATEWAY_WATCHDOG_S = 1.0
 
 
 @dataclass(frozen=True)
@@ -38,7 +41,9 @@ class ServiceSpec:
     (and their ports accepting) before this one. ``optional`` services run only when asked.
     ``restart_at_once``: that many consecutive crashes are restarted with no delay before the
     backoff begins (the gateway: the ICB keeps the last command, so a dead gateway may leave
-    the thrusters running until the next one writes neutral).
+    the thrusters running until the next one writes neutral). ``watchdog_s`` (0: none): the
+    service pings over ``$NOTIFY_SOCKET`` and is killed and restarted when it stops for that
+    long (:mod:`rovnav_launcher.watchdog`).
     """
 
     name: str
@@ -51,6 +56,7 @@ class ServiceSpec:
     optional: bool = False
     devices: tuple[tuple[str, str], ...] = ()  # (host-override env var, device path template)
     restart_at_once: int = 0
+    watchdog_s: float = 0.0
 
 
 @dataclass
@@ -112,6 +118,7 @@ _GATEWAY_SIM = ServiceSpec(
     env=_CAN_ENV_SIM,
     depends_on=("sim",),
     restart_at_once=GATEWAY_RESTARTS_AT_ONCE,
+    watchdog_s=GATEWAY_WATCHDOG_S,
 )
 
 # On the vehicle the CAN adapter is chosen by python-can's own variables (pcan, kvaser,
@@ -125,6 +132,7 @@ _GATEWAY_HW = ServiceSpec(
          ("CAN_BITRATE", "{can_bitrate}")),
     devices=(("ROVNAV_SERIAL_DEVICE", "{serial_device}"), ("ROVNAV_CAN_DEVICE", "{can_device}")),
     restart_at_once=GATEWAY_RESTARTS_AT_ONCE,
+    watchdog_s=GATEWAY_WATCHDOG_S,
 )
 
 _ESTIMATOR = ServiceSpec(name="estimator", module="rovnav_estimator",
@@ -202,6 +210,7 @@ class Launch:
     ports: tuple[int, ...]
     depends_on: tuple[str, ...]
     restart_at_once: int = 0
+    watchdog_s: float = 0.0
 
     def argv(self, python: str = sys.executable) -> list[str]:
         return [python, "-m", self.module, *self.args]
@@ -217,6 +226,7 @@ def resolve(spec: ServiceSpec, target: Target) -> Launch:
         ports=tuple(int(target.fill(p)) for p in spec.ports),
         depends_on=spec.depends_on,
         restart_at_once=spec.restart_at_once,
+        watchdog_s=spec.watchdog_s,
     )
 
 

@@ -22,6 +22,7 @@ from rovnav import logs
 from rovnav.signals import PARENT_ENV
 from rovnav_launcher.backoff import Backoff
 from rovnav_launcher.services import Launch
+from rovnav_launcher.watchdog import NotifyWatchdog
 
 
 class PrefixedLog:
@@ -81,6 +82,7 @@ class Child:
     restarts: int = 0
     backoff: Backoff = field(default_factory=Backoff)
     pump: threading.Thread | None = None
+    watchdog: NotifyWatchdog | None = None
 
 
 def port_open(port: int, host: str = "127.0.0.1", timeout_s: float = 0.2) -> bool:
@@ -101,6 +103,8 @@ class Supervisor:
         self.children = [Child(launch, backoff=backoff()) for launch in launches]
         for child in self.children:
             child.backoff.at_once = child.launch.restart_at_once
+            if child.launch.watchdog_s > 0:
+                child.watchdog = NotifyWatchdog(child.launch.name, child.launch.watchdog_s)
         self.session_args = list(session_args)
         self.log = log
         self.python = python
@@ -114,7 +118,12 @@ class Supervisor:
 
     def environment(self, launch: Launch) -> dict[str, str]:
         env = dict(os.environ)
+        for name in ("NOTIFY_SOCKET", "WATCHDOG_USEC", "WATCHDOG_PID"):
+            env.pop(name, None)  # the launcher's own, when systemd runs it, are not the child's
         env.update(dict(launch.env))
+        watchdog = next((c.watchdog for c in self.children if c.launch is launch), None)
+        if watchdog is not None:
+            env.update(watchdog.environment())
         env["PYTHONUNBUFFERED"] = "1"  # children's lines reach the prefixed log at once
         env[PARENT_ENV] = str(os.getpid())  # children die with the launcher (PR_SET_PDEATHSIG)
         return env
@@ -127,6 +136,8 @@ class Supervisor:
             errors="replace")
         child.started_at = self.clock()
         child.restart_at = None
+        if child.watchdog is not None:
+            child.watchdog.restarted()
         child.pump = self.log.pump(launch.name, cast(TextIO, child.process.stdout))  # stdout=PIPE
         self.log.line("rovnav", f"started {launch.name} (pid {child.process.pid})")
 
@@ -167,6 +178,8 @@ class Supervisor:
                     child.restarts += 1
                     self._spawn(child)
                 continue
+            if proc is not None and proc.poll() is None and child.watchdog is not None:
+                self._check_watchdog(child, proc, now)
             if proc is None or proc.poll() is None:
                 continue
             delay = child.backoff.next_delay_s(now - child.started_at)
@@ -176,6 +189,25 @@ class Supervisor:
             if delay == 0.0:  # at once, not at the next poll
                 child.restarts += 1
                 self._spawn(child)
+
+    def _check_watchdog(self, child: Child, proc: subprocess.Popen, now: float) -> None:
+        """Kill a child whose watchdog pings stopped (frozen or hung); the exit is then
+        handled as a crash: restarted at once while its restarts at once last."""
+        watchdog = child.watchdog
+        if watchdog is None:
+            return
+        watchdog.drain(now)
+        if not watchdog.expired(now):
+            return
+        watchdog.expiries += 1
+        watchdog.restarted()
+        self.log.line("rovnav", f"{child.launch.name}: no watchdog ping for "
+                      f"{now - watchdog.last_ping_s:.1f} s (frozen or hung); killing it")
+        proc.kill()  # SIGKILL also ends a stopped process
+        try:
+            proc.wait(timeout=1.0)
+        except subprocess.TimeoutExpired:
+            pass
 
     # --- stop --------------------------------------------------------------------------------
     def stop_all(self, timeout_s: float = 5.0) -> None:
@@ -199,6 +231,8 @@ class Supervisor:
             names = ", ".join(c.launch.name for c, _ in running)
             self.log.line("rovnav", f"still running after {sig.name}: {names}")
         for child in self.children:
+            if child.watchdog is not None:
+                child.watchdog.close()
             if child.pump is not None:
                 child.pump.join(timeout=1.0)
             if child.process is not None:
