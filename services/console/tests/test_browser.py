@@ -9,43 +9,28 @@ from pathlib import Path
 import msgpack
 import pytest
 
-playwright_sync = pytest.importorskip("playwright.sync_api")
+from browser_util import launch, log_in, needs_chromium, open_page, playwright_sync
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync"]
 ARTIFACTS = Path(__file__).parent / "artifacts"
-PASSWORD = "test-operator-pw"
 
-pytestmark = [pytest.mark.browser,
-              pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="needs Debian chromium")]
+pytestmark = needs_chromium
 
 
 @pytest.fixture(scope="module")
 def browser():
     with playwright_sync.sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        b = launch(pw)
         yield b
         b.close()
 
 
 @pytest.fixture
 def page(browser, console, fake_vehicle):
-    url, _ = console
-    context = browser.new_context(viewport={"width": 1500, "height": 1000})
-    pg = context.new_page()
-    errors = []
-    pg.on("pageerror", lambda err: errors.append(str(err)))
-    pg.goto(url)
+    errors: list[str] = []
+    context, pg = open_page(browser, console[0], errors)
     yield pg
     context.close()
     assert errors == [], errors
-
-
-def log_in(page) -> None:
-    page.fill("#password", PASSWORD)
-    page.click("#login-form button")
-    page.wait_for_selector("#operator:not([hidden])")
 
 
 def test_live_values_video_health_and_vehicle_selector(page, session_factory):

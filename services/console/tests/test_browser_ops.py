@@ -5,37 +5,27 @@ from __future__ import annotations
 
 import math
 import re
-from pathlib import Path
 
 import pytest
 
 from rovnav.messages import pack
 
-playwright_sync = pytest.importorskip("playwright.sync_api")
+import browser_util
+from browser_util import PASSWORD, launch, log_in, needs_chromium, playwright_sync
 
-CHROMIUM = "/usr/bin/chromium"
-ARGS = ["--headless", "--no-sandbox", "--disable-gpu", "--disable-background-networking",
-        "--disable-component-update", "--disable-sync"]
-PASSWORD = "test-operator-pw"
-
-pytestmark = [pytest.mark.browser,
-              pytest.mark.skipif(not Path(CHROMIUM).exists(), reason="needs Debian chromium")]
+pytestmark = needs_chromium
 
 
 @pytest.fixture(scope="module")
 def browser():
     with playwright_sync.sync_playwright() as pw:
-        b = pw.chromium.launch(executable_path=CHROMIUM, args=ARGS)
+        b = launch(pw)
         yield b
         b.close()
 
 
 def open_page(browser, url, width=1500, height=1000, errors=None):
-    context = browser.new_context(viewport={"width": width, "height": height})
-    pg = context.new_page()
-    if errors is not None:
-        pg.on("pageerror", lambda err: errors.append(str(err)))
-    pg.goto(url)
+    _, pg = browser_util.open_page(browser, url, [] if errors is None else errors, width, height)
     return pg
 
 
@@ -47,12 +37,6 @@ def page(browser, console, fake_vehicle):
     yield pg
     pg.context.close()
     assert errors == [], errors
-
-
-def log_in(page) -> None:
-    page.fill("#password", PASSWORD)
-    page.click("#login-form button")
-    page.wait_for_selector("#operator:not([hidden])")
 
 
 def text(page, selector: str) -> str:
