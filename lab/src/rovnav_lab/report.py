@@ -38,11 +38,15 @@ def plot_track(log: dict, planned_xy: np.ndarray, radii_m: list[float], path: Pa
     plt.close(fig)
 
 
-def plot_attitude(log: dict, path: Path) -> None:
+# The attitude and depth plots also serve logs without truth (a real vehicle's CAN log,
+# ``rovnav replay-can``): a series absent from ``log`` is not drawn.
+
+def plot_attitude(log: dict, path: Path, t_label: str = "t [s]") -> None:
     t = log["t_s"]
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     for ax, name in zip(axes, ("roll", "pitch", "yaw")):
-        ax.plot(t, np.degrees(log[f"true_{name}_rad"]), color="black", lw=1, label="true")
+        if f"true_{name}_rad" in log:
+            ax.plot(t, np.degrees(log[f"true_{name}_rad"]), color="black", lw=1, label="true")
         ax.plot(t, np.degrees(log[f"est_{name}_rad"]), color="tab:blue", lw=1, label="estimated")
         if f"raw_{name}_rad" in log:
             ax.plot(t, np.degrees(log[f"raw_{name}_rad"]), color="tab:orange", lw=0.6, alpha=0.6,
@@ -50,21 +54,23 @@ def plot_attitude(log: dict, path: Path) -> None:
         ax.set_ylabel(f"{name} [deg]")
         ax.grid(alpha=0.3)
     axes[0].legend(loc="upper right", fontsize=8)
-    axes[-1].set_xlabel("t [s]")
+    axes[-1].set_xlabel(t_label)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
-def plot_depth(log: dict, path: Path) -> None:
+def plot_depth(log: dict, path: Path, t_label: str = "t [s]") -> None:
     t = log["t_s"]
     fig, ax = plt.subplots(figsize=(9, 3.5))
-    ax.plot(t, log["true_z_m"], color="black", lw=1, label="true")
+    if "true_z_m" in log:
+        ax.plot(t, log["true_z_m"], color="black", lw=1, label="true")
     ax.plot(t, log["est_z_m"], color="tab:blue", lw=1, label="estimated")
-    ax.plot(t, log["setpoint_z_m"], "--", color="tab:red", lw=1, label="setpoint")
+    if "setpoint_z_m" in log:
+        ax.plot(t, log["setpoint_z_m"], "--", color="tab:red", lw=1, label="setpoint")
     ax.invert_yaxis()
     ax.set_ylabel("depth [m]")
-    ax.set_xlabel("t [s]")
+    ax.set_xlabel(t_label)
     ax.grid(alpha=0.3)
     ax.legend(loc="best", fontsize=8)
     fig.tight_layout()
