@@ -25,7 +25,7 @@ STATE = "rov/videoray/estimator/state"
 def sample_set() -> list[tuple[str, bytes]]:
     state = EstimatorState(t=12.5, seq=3, roll_rad=0.1, pitch_rad=-0.05, yaw_rad=7.0, x_m=1.5,
                            y_m=-2.0, z_m=3.0, covariance_diag=[1.0, math.nan, 0.0, 0, 0, 0],
-                           extra={"lat_deg": 59.9, "lon_deg": 10.7})
+                           lat_deg=59.9, lon_deg=10.7)
     status = PilotStatus(t=12.5, seq=1, mode="idle", mission_name="", waypoint_index=0,
                          waypoints_total=0, mission_complete=False)  # state_age_s = inf
     frame = VideoFrame(t=12.5, seq=9, camera="front", width=4, height=2, jpeg=b"\xff\xd8\x00j")

@@ -1,9 +1,11 @@
 """Refuse a second ``rovnav up`` for a vehicle whose services are alive (Zenoh liveliness).
 
 Two pilots or two simulators on one vehicle fight over the thrusters. Before it starts a router,
-``rovnav up`` asks whoever answers at its endpoint which ``rov/<v>/@alive/*`` tokens exist; any
-token means a system (or an orphan of one) runs for that vehicle, and the new one refuses to
-start, naming what is running. Nothing answering is the normal case: a quick, silent check.
+``rovnav up`` asks whoever answers at its endpoint which ``rov/<v>/@alive/*`` tokens exist; a
+token of a service it is about to start means a system (or an orphan of one) runs it for that
+vehicle, and the new one refuses to start, naming what is running. Services of the same system
+started by other hosts on the same router (the estimator on the surface, the gateway at the
+ICB) are not a clash. Nothing answering is the normal case: a quick, silent check.
 """
 
 from __future__ import annotations

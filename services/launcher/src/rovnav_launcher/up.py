@@ -23,6 +23,7 @@ from rovnav_launcher.already import alive_in, alive_services, refusal
 from rovnav_launcher.supervisor import PrefixedLog, Supervisor
 
 DEFAULT_LISTEN = f"tcp/127.0.0.1:{table.ROUTER_PORT}"
+MAY_RUN_TWICE = {"console"}  # several consoles watch one vehicle; one of them holds control
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -209,7 +210,11 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
     stop = threading.Event()
     set_on_stop_signals(stop)
     vehicle, endpoint = args.vehicle or DEFAULT_VEHICLE, session_args[1]
-    running = alive_services(endpoint, vehicle, zenoh_config_file=_probe_config(launches))
+    # only the services this launcher starts clash: one system may be spread over hosts that
+    # each start a part of it on one router (and consoles may be many)
+    starting = {la.name for la in launches} - MAY_RUN_TWICE
+    running = [n for n in alive_services(endpoint, vehicle, zenoh_config_file=_probe_config(launches))
+               if n in starting]
     if running:
         print(refusal(vehicle, endpoint, running), file=sys.stderr)
         return 1
@@ -221,7 +226,7 @@ def run(args: argparse.Namespace, out: TextIO | None = None) -> int:
             print(f"rovnav up: {err}", file=sys.stderr)
             return 1
         # services that found this router at once (orphans of a system whose router was elsewhere)
-        running = alive_in(router, vehicle, timeout_s=0.3)
+        running = [n for n in alive_in(router, vehicle, timeout_s=0.3) if n in starting]
         if running:
             router.close()
             print(refusal(vehicle, endpoint, running), file=sys.stderr)
