@@ -22,7 +22,6 @@ from __future__ import annotations
 import argparse
 import json
 import sys
-import threading
 import time
 from pathlib import Path
 
@@ -68,13 +67,7 @@ def answer(client: ApiClient, msg: dict) -> dict:
             time.sleep(float(msg.get("period_s", 0.0)))
         return {"ok": True}
     if cmd == "heartbeat":  # the operator's 1 Hz heartbeat while it commands (arming)
-        def beat() -> None:
-            while True:
-                client.session.put(f"{client.prefix}/operator/heartbeat", msgpack.packb(
-                    {"t": time.time(), "operator": msg.get("operator", "")}, use_bin_type=True))
-                time.sleep(1.0)
-
-        threading.Thread(target=beat, daemon=True).start()
+        client.heartbeat(str(msg.get("operator", "")))  # the shared one: t, seq, operator
         return {"ok": True}
     if cmd == "alive":
         return {"alive": sorted(client.alive())}

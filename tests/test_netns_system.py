@@ -176,8 +176,9 @@ def fly_to_completion(operator: Agent, mission: dict, timeout_s: float) -> dict:
     start_mission(operator, mission)
     done = wait_for(lambda: (operator.latest("pilot/status")["value"] or {})
                     .get("mission_complete"), timeout_s, period_s=0.2)
-    status = operator.latest("pilot/status")["value"]
-    assert done, status
+    latest = operator.latest("pilot/status")
+    status = latest["value"]
+    assert done, (latest["age_s"], json.dumps(status))
     return status
 
 

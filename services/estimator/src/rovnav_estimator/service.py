@@ -13,7 +13,6 @@ import threading
 import time
 from typing import Callable
 
-import zenoh
 
 from rovnav.bounds import ClockGate
 from rovnav.errors import ConfigError, RequestError
@@ -172,9 +171,9 @@ def wire(shell: ServiceShell, estimator: Estimator,
          gateway_timeout_s: float = GATEWAY_TIMEOUT_S,
          max_clock_offset_s: float | None = MAX_CLOCK_OFFSET_S) -> EstimatorService:
     """Declare the estimator's publisher, subscriptions and RPCs on ``shell``."""
-    # BLOCK: under a stall the samples wait in the batch queue rather than states being dropped
-    pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True,
-                          congestion_control=zenoh.CongestionControl.BLOCK)
+    # Zenoh's default DROP, not BLOCK: a router forwarding BLOCK states to a slow subscriber
+    # (a console over a lossy link) would stall for every other link, the pilot's included
+    pub = shell.publisher(shell.keys.estimator_state, stamp_publish_time=True)
 
     def publish(state: EstimatorState) -> None:
         # the origin is read per state: a params RPC may set it at the dive site

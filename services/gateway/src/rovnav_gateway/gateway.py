@@ -12,7 +12,6 @@ import time
 from typing import Callable
 
 import can
-import zenoh
 
 from rovnav.errors import LinkError
 from rovnav.messages import NavModuleAck, ThrusterDemand
@@ -47,10 +46,10 @@ class Gateway:
         self.waiter = AckWaiter()
         self.thrust = ThrustLink(stale_after_s, None if vehicle is None else ThrustMap(vehicle))
         self._thrust_lock = threading.Lock()
-        # BLOCK, not Zenoh's default DROP for puts: a decoded sample is accepted and must not
-        # vanish when the router is briefly descheduled (the CAN side buffers meanwhile)
-        self._pub_sample = shell.publisher(keys.navmodule, stamp_publish_time=True,
-                                           congestion_control=zenoh.CongestionControl.BLOCK)
+        # Zenoh's default DROP, not BLOCK: a BLOCK message that a router forwards to a slow
+        # subscriber (a console over a lossy link) stalls the router for every other link,
+        # the operator's heartbeats and the pilot's demands included
+        self._pub_sample = shell.publisher(keys.navmodule, stamp_publish_time=True)
         self._pub_ack = shell.publisher(keys.navmodule_ack)
         self._pub_icb = shell.publisher(keys.icb)
         self._pub_written = shell.publisher(keys.gateway_thrusters)
