@@ -47,7 +47,9 @@ MISSION = REPO / "examples" / "missions" / "thesis-square.toml"
 SEED = 0
 CALIBRATE_S = 3.0
 SERVICES = {"sim", "gateway", "estimator", "pilot"}
-TOLERANCES = {"time_rms_m": 0.07, "path_rms_m": 0.05, "final_m": 0.15, "duration_diff_s": 0.35,
+# At equal times a live run may lag by what duration_diff_s allows: 0.35 s at the mission's
+# 0.3 m/s is 0.1 m, so the equal-time bound is the looser one; the path bound stays tight.
+TOLERANCES = {"time_rms_m": 0.12, "path_rms_m": 0.05, "final_m": 0.15, "duration_diff_s": 0.35,
               "yaw_rms_rad": 0.05}
 # A live flight counts only if no service stalled for long (the state goes stale at 0.5 s).
 HEALTHY = {"state_gap_max_s": 0.25, "demand_gap_max_s": 0.25, "state_age_max_s": 0.45,
