@@ -136,7 +136,9 @@ def test_progress_distance_eta_percent_and_reason(page, fake_vehicle):
     fake_vehicle.state_extra = {"speed_m_s": 0.5}
     fake_vehicle.status_extra = {"waypoint_index": 1, "distance_to_waypoint_m": 4.0,
                                  "reason": "heading for waypoint 1 on the thesis law"}
-    page.wait_for_function("document.getElementById('mission-progress').dataset.done === '30'")
+    # status and state arrive separately: the ETA needs the state's speed as well
+    page.wait_for_function("document.getElementById('mission-progress').dataset.done === '30'"
+                           " && document.getElementById('mission-progress').textContent.includes('ETA 0:')")
     text = page.text_content("#mission-progress")
     # 20 m of legs; 4 m to waypoint 1 then 10 m: 14 m left at 0.5 m/s = 28 s, 30 % done
     assert "4.0 m to it" in text and "14 m left" in text and "ETA 0:28" in text and "30 % done" in text

@@ -46,8 +46,10 @@ def test_apply_q_diag_with_the_values_read_back(console, estimator_params):
             assert page.input_value("#p-position_sigma_growth") == "0.2, 0.05"
             page.fill("#p-q_diag", "0.0002")
             page.click("#params-form button[type=submit]")
+            # 'estimator params read' is still shown until the Apply reply replaces it
             page.wait_for_function(
-                "document.getElementById('notice').textContent.includes('estimator params')")
+                "document.getElementById('notice').textContent.includes('estimator params applied')"
+                " || document.getElementById('notice').className === 'error'")
             notice = page.text_content("#notice")
             assert page.get_attribute("#notice", "class") == "ok", notice
             params = estimator_params.estimator.params
