@@ -41,7 +41,7 @@ def test_truth_rpcs_liveliness_and_clean_shutdown(sim_process, session_factory):
 
     sub = session.declare_subscriber(keys.sim_truth, on_sample)
     try:
-        end = time.monotonic() + 15.0
+        end = time.monotonic() + 40.0  # a loaded machine starts a process slowly
         while time.monotonic() < end and len(got) < 25:
             time.sleep(0.05)
         assert len(got) >= 25, sim_process.stderr.read1().decode() if sim_process.poll() else ""

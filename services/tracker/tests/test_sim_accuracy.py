@@ -59,33 +59,37 @@ def test_depth_off_the_calibration_plane_is_a_perspective_error(renderer, sim_ca
 
 def test_tracking_through_the_mjpeg_server(renderer, sim_calibration, square_path):
     """Loopback: the sim's server streams the rendered view, the tracker reads it with the
-    video service's OpenCV source, positions are compared with the pose shown."""
-    started = time.monotonic()
+    video service's OpenCV source, positions are compared with the poses shown."""
     path = square_path(2000, rate_hz=25.0)
     shown: list[dict] = []
 
-    def pose() -> dict:
-        k = int((time.monotonic() - started) * 25.0) % len(path)
-        shown.append(path[k])
-        return path[k]
+    def pose() -> dict:  # one path step per rendered frame, whatever the machine's load
+        shown.append(path[len(shown) % len(path)])
+        return shown[-1]
 
     server = CameraServer(pose, port=0, fps=25.0, renderer=renderer, name="overhead").start()
     source = OpenCvSource(server.url, timeout_s=5.0)
     try:
         source.open()
         tracker = PositionTracker(sim_calibration)
-        errors = []
+        errors, matched = [], [0]
         for k in range(40):
             image = source.read()
             n = len(shown)
             pos = tracker.process(image, float(k))
-            # The frame read is one of the last poses rendered (the stream may lag a frame).
-            truth = [shown[i] for i in range(max(0, n - 3), n)]
-            errors.append(min(math.hypot(pos.x_m - p["x_m"], pos.y_m - p["y_m"]) for p in truth))
+            # The frame read was rendered at or after the previous frame's pose and before this
+            # read returned; how many frames the stream buffers depends on the machine's load.
+            window = range(matched[-1], n)
+            best = min(window, key=lambda i: math.hypot(pos.x_m - shown[i]["x_m"],
+                                                        pos.y_m - shown[i]["y_m"]))
+            matched.append(best)
+            errors.append(math.hypot(pos.x_m - shown[best]["x_m"], pos.y_m - shown[best]["y_m"]))
     finally:
         source.close()
         server.stop()
     assert rms(errors[5:]) < TARGET_RMS_M, f"RMS {rms(errors[5:]):.4f} m"
+    # it followed the vehicle along the path, not one spot of it
+    assert matched[-1] - matched[5] >= 30
 
 
 def test_offline_cli_tracks_a_recorded_video(tmp_path, renderer, sim_calibration, capsys, square_path):

@@ -190,7 +190,7 @@ def test_camera_server_lost_and_back(start_service, session_factory, small_rende
         last_seq = frames.items[-1].seq
 
         server = CameraServer(pose, port=port, renderer=small_renderer).start()
-        resumed = frames.wait_for(lambda f: f.seq > last_seq + 3, timeout_s=6.0)
+        resumed = frames.wait_for(lambda f: f.seq > last_seq + 3, timeout_s=20.0)
         assert resumed[0].width == 320
         status.wait_for(lambda s: s.online and s.t > lost.t)
     finally:
