@@ -7,11 +7,9 @@ import math
 import random
 from dataclasses import dataclass
 
-import numpy as np
-
 from rovnav.protocol import adis16354 as adis
 from rovnav.protocol import os4000, pressure
-from rovnav.protocol.frames import r_body_from_sensor
+from rovnav.protocol import rotation
 
 ACCEL_NOISE_M_S2_RMS = 4.7e-3 * adis.STANDARD_GRAVITY_M_S2  # 4.7 mg rms (thesis 5.1)
 GYRO_IN_RUN_BIAS_RAD_S = math.radians(0.015)  # 1 sigma (thesis 5.1)
@@ -24,6 +22,7 @@ SENS_AVG_RANGE_BITS = {0: 0x4, 1: 0x2, 2: 0x1}  # range code -> bits 10:8
 SENS_AVG_DEFAULT = 0x0402  # +-300 deg/s, 4 taps (datasheet default)
 SMPL_PRD_DEFAULT = 0x0001  # 819.2 Hz
 GLOB_CMD_AUTONULL, GLOB_CMD_RESET = 0x01, 0x80
+_OUTPUTS = frozenset(adis.BURST_ORDER)
 
 
 @dataclass
@@ -53,7 +52,10 @@ class Adis16354Registers:
     def __init__(self, rng: random.Random, noise: SensorNoise | None = None):
         self._rng = rng
         self.noise = noise or SensorNoise()
-        self._r_sensor_from_body = r_body_from_sensor().T
+        # R_sensor_from_body as rows (plain floats: no numpy per sample)
+        self._r_sensor_from_body = tuple(zip(*rotation.mounting_rows()))
+        self._config_key: tuple[int, int] | None = None
+        self._config_figures: tuple = ()
         self.t = 0.0
         self._gyro_body = (0.0, 0.0, 0.0)
         self._accel_body = (0.0, 0.0, -adis.STANDARD_GRAVITY_M_S2)
@@ -105,28 +107,40 @@ class Adis16354Registers:
         self._gyro_body = tuple(gyro_body_rad_s)
         self._accel_body = tuple(specific_force_body_m_s2)
 
+    def _config(self) -> tuple:
+        """Figures of the configuration in force, worked out once per SENS_AVG/SMPL_PRD (the
+        firmware reads the registers hundreds of times a second)."""
+        key = (self.sens_avg, self.smpl_prd)
+        if key != self._config_key:
+            code = self.gyro_range_code
+            range_deg_s = adis.gyro_range_deg_s(code)
+            avg = 1.0 / math.sqrt(2 ** self.filter_taps_log2)
+            self._config_key = key
+            self._config_figures = (
+                self.sample_period_s, code,
+                math.radians(adis.GYRO_NOISE_DEG_S_RMS[range_deg_s]) * avg,  # gyro sigma
+                ACCEL_NOISE_M_S2_RMS * avg,  # accel sigma
+                math.radians(range_deg_s),  # gyro limit (rad/s)
+                round(range_deg_s / adis.GYRO_RANGES[code][1]),  # gyro limit (counts)
+                adis.ACCEL_RANGE_G * adis.STANDARD_GRAVITY_M_S2)  # accel limit (m/s^2)
+        return self._config_figures
+
     def _make_sample(self) -> None:
         R = self._r_sensor_from_body
-        gyro_s = R @ np.asarray(self._gyro_body, dtype=float)
-        accel_s = R @ np.asarray(self._accel_body, dtype=float)
-        code = self.gyro_range_code
-        taps = 2 ** self.filter_taps_log2
-        avg = 1.0 / math.sqrt(taps)
-        g_sigma = math.radians(adis.GYRO_NOISE_DEG_S_RMS[adis.gyro_range_deg_s(code)]) * avg
-        a_sigma = ACCEL_NOISE_M_S2_RMS * avg
+        gyro_s = rotation.apply(R, self._gyro_body)
+        accel_s = rotation.apply(R, self._accel_body)
+        _, code, g_sigma, a_sigma, gyro_limit, gyro_limit_counts, accel_limit = self._config()
         bias = self.gyro_bias_rad_s()
         noisy = self.noise.imu_noise
-        gyro_limit = math.radians(adis.gyro_range_deg_s(code))
-        gyro_limit_counts = round(adis.gyro_range_deg_s(code) / adis.GYRO_RANGES[code][1])
-        accel_limit = adis.ACCEL_RANGE_G * adis.STANDARD_GRAVITY_M_S2
+        gauss = self._rng.gauss
         sample: dict[int, int] = {}
         for i, addr in enumerate(adis.BURST_ORDER[:3]):
-            rate = gyro_s[i] + bias[i] + (self._rng.gauss(0.0, g_sigma) if noisy else 0.0)
+            rate = gyro_s[i] + bias[i] + (gauss(0.0, g_sigma) if noisy else 0.0)
             # the output saturates at the selected range, and the alarm says so
             counts = max(-gyro_limit_counts, min(gyro_limit_counts, adis.gyro_counts(rate, code)))
             sample[addr] = adis.encode_word(counts, True, abs(rate) > gyro_limit)
         for i, addr in enumerate(adis.BURST_ORDER[3:]):
-            f = accel_s[i] + (self._rng.gauss(0.0, a_sigma) if noisy else 0.0)
+            f = accel_s[i] + (gauss(0.0, a_sigma) if noisy else 0.0)
             sample[addr] = adis.encode_word(adis.accel_counts(f), True, abs(f) > accel_limit)
         self._sample = sample
 
@@ -138,9 +152,9 @@ class Adis16354Registers:
             return self.sens_avg
         if addr == adis.SMPL_PRD:
             return self.smpl_prd
-        if addr not in adis.BURST_ORDER:
+        if addr not in _OUTPUTS:
             return 0
-        index = int(self.t / self.sample_period_s)
+        index = int(self.t / self._config()[0])
         if index != self._sample_index:
             self._sample_index = index
             self._make_sample()

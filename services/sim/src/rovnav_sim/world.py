@@ -118,13 +118,18 @@ class World:
         if not math.isfinite(dt_s) or dt_s < 0:
             raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
         end = self.t + dt_s
-        plant, cmd, h = self.plant, self.icb.command, self.config.plant_dt_s
-        while self.t < end - _EPS_S:
+        plant_step, cmd, h = self.plant.step, self.icb.command, self.config.plant_dt_s
+        port, starboard, vertical = cmd.port, cmd.starboard, cmd.vertical
+        t = self.t
+        while t < end - _EPS_S:
             # end each substep exactly on the next master-routine run
-            sub = min(h, end - self.t, max(self._next_tick_t - self.t, _EPS_S))
-            plant.step(sub, cmd.port, cmd.starboard, cmd.vertical)
-            self.t += sub
-            if self.t >= self._next_tick_t - _EPS_S:
+            next_tick_t = self._next_tick_t
+            to_tick = next_tick_t - t
+            sub = min(h, end - t, to_tick if to_tick > _EPS_S else _EPS_S)
+            plant_step(sub, port, starboard, vertical)
+            t += sub
+            self.t = t
+            if t >= next_tick_t - _EPS_S:
                 self._tick()
         self.icb.update_mode(self.t)
         out, self._out = self._out, []

@@ -30,6 +30,9 @@ XACCL_OUT, YACCL_OUT, ZACCL_OUT = 0x0A, 0x0C, 0x0E
 SMPL_PRD, SENS_AVG, GLOB_CMD = 0x36, 0x38, 0x3E
 BURST_ORDER = (XGYRO_OUT, YGYRO_OUT, ZGYRO_OUT, XACCL_OUT, YACCL_OUT, ZACCL_OUT)
 MAX_INTERNAL_RATE_HZ = 819.2
+# worked out once: the simulator quantizes six words per IMU sample
+_GYRO_SCALE_RAD_S = {code: math.radians(scale) for code, (_, scale) in GYRO_RANGES.items()}
+_ACCEL_LIMIT_COUNTS = round(ACCEL_RANGE_G * 1000 / ACCEL_MG_PER_LSB)
 FILTER_TAPS_LOG2_MAX = 4
 
 
@@ -52,7 +55,7 @@ def encode_word(value_counts: int, new_data: bool = True, alarm: bool = False) -
 def gyro_scale_rad_s(range_code: int) -> float:
     """rad/s per LSB for a gyro range code; ProtocolError for an unknown code."""
     try:
-        return math.radians(GYRO_RANGES[range_code][1])
+        return _GYRO_SCALE_RAD_S[range_code]
     except KeyError as err:
         raise ProtocolError(f"unknown gyro range code {range_code}") from err
 
@@ -66,7 +69,7 @@ def gyro_range_deg_s(range_code: int) -> int:
 
 def accel_counts(accel_m_s2: float) -> int:
     """Quantize a specific force to counts (saturating at the 1.7 g range)."""
-    limit = round(ACCEL_RANGE_G * 1000 / ACCEL_MG_PER_LSB)
+    limit = _ACCEL_LIMIT_COUNTS
     return max(-limit, min(limit, round(accel_m_s2 / ACCEL_M_S2_PER_LSB)))
 
 
