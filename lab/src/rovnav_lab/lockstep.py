@@ -123,6 +123,13 @@ class _GatewayIcb:
         self.thrust_map = link.thrust_map
         self.written = link.thrust_map.to_force(rovcom.NEUTRAL)
         self._next_publish_s = 0.0
+        self._forces: dict[bytes, ForceCommand] = {}  # force_from_bytes is pure: once per command
+
+    def _force(self, written: bytes) -> ForceCommand:
+        force = self._forces.get(written)
+        if force is None:
+            force = self._forces[written] = self.thrust_map.force_from_bytes(written)
+        return force
 
     def step(self, t: float) -> ForceCommand | None:
         """One step of the link thread at ``t``; the report when one is published."""
@@ -131,7 +138,7 @@ class _GatewayIcb:
         if step.write is not None:
             self.line.arrive(t, step.write)
             # force terms, after quantization, as the gateway reports it
-            self.written = self.thrust_map.force_from_bytes(step.write)
+            self.written = self._force(step.write)
         if t < self._next_publish_s:
             return None
         self._next_publish_s = t + PUBLISH_PERIOD_S

@@ -60,6 +60,14 @@ def test_adis_scales_from_thesis():
     # 1 g is about 2162 counts; the 1.7 g range saturates
     assert adis16354.accel_counts(9.80665) == 2162
     assert adis16354.accel_counts(100.0) == round(1700 / 0.4625)
+    assert adis16354.accel_counts(-100.0) == -round(1700 / 0.4625)
+    # words and gyro counts saturate at the 14-bit range; an unknown range code is refused
+    assert adis16354.decode_word(adis16354.encode_word(9000))[0] == 8191
+    assert adis16354.decode_word(adis16354.encode_word(-9000))[0] == -8192
+    assert adis16354.gyro_counts(math.radians(0.07326) * 100.4, 0) == 100
+    assert adis16354.gyro_counts(-1e3, 0) == -8192 and adis16354.gyro_counts(1e3, 2) == 8191
+    with pytest.raises(ProtocolError):
+        adis16354.gyro_counts(0.1, 3)
 
 
 def test_sensor_to_body_flips_x_and_z():
@@ -154,6 +162,22 @@ def test_commands_and_ack_round_trip():
         navmodule.decode(0x101, b"\x00" * 8)
     with pytest.raises(ProtocolError):
         navmodule.decode(0x555, b"")
+
+
+def test_decode_gives_what_cantools_gives_for_every_frame_and_payload():
+    # decode() reads the DBC's little-endian signals with shifts and masks; cantools, which
+    # walks the DBC per frame, is the reference for random payloads and the extremes
+    import random
+
+    rng = random.Random(5)
+    for msg in navmodule.database().messages:
+        payloads = [bytes(msg.length), b"\xff" * msg.length]
+        payloads += [bytes(rng.getrandbits(8) for _ in range(msg.length)) for _ in range(300)]
+        for data in payloads:
+            want = msg.decode(data, scaling=False, decode_choices=False)
+            got = navmodule.decode(msg.frame_id, data)
+            assert got == want and list(got) == list(want), (msg.name, data.hex())
+            assert all(type(v) is int for v in got.values())
 
 
 # --- VideoRay RS-232 (Appendix A) -----------------------------------------------------------

@@ -42,6 +42,16 @@ class IcbExchange:
         self.last_written: tuple[Decision, bytes] | None = None
         self.encode_errors = 0
         self._first = True
+        # the command holds between demands (a step every few ms, a demand every 0.1 s):
+        # encoded once (Command is frozen)
+        self._encoded: tuple[rovcom.Command, bytes] | None = None
+
+    def _encode(self, command: rovcom.Command) -> bytes:
+        if self._encoded is not None and self._encoded[0] is command:
+            return self._encoded[1]
+        raw = rovcom.encode_command(command)
+        self._encoded = (command, raw)
+        return raw
 
     def opened(self) -> None:
         """The port was (re)opened: forget the exchange in flight; the next write is neutral."""
@@ -56,7 +66,7 @@ class IcbExchange:
             reason = "startup" if decision.reason == "demand" else decision.reason
             decision = Decision(rovcom.NEUTRAL, reason, decision.demand_age_s)
         try:
-            command = rovcom.encode_command(decision.command)
+            command = self._encode(decision.command)
         except ProtocolError:  # ThrustLink refuses NaN, so this means a bug: stay safe
             self.encode_errors += 1
             command, decision = NEUTRAL_BYTES, Decision(rovcom.NEUTRAL, "stale", decision.demand_age_s)

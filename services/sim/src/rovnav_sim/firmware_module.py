@@ -165,11 +165,12 @@ class _SpiBridge:
 
     def __init__(self, imu: Imu):
         self._imu = imu
+        self._read = imu.read  # hot: seven transfers per master-routine run
         self._pending: int | None = None
         self._low: dict[int, int] = {}
 
     def transfer(self, out: int) -> int:
-        answer = self._imu.read(self._pending) & 0xFFFF if self._pending is not None else 0
+        answer = self._read(self._pending) & 0xFFFF if self._pending is not None else 0
         addr = (out >> 8) & 0x3F
         if out & 0x8000:
             byte = out & 0xFF
@@ -197,6 +198,7 @@ class FirmwareNavModule:
                  send_compass: Callable[[bytes], None], storage_path: str | os.PathLike | None = None):
         self._lib = _load()
         self._spi_bridge = _SpiBridge(imu)
+        self._transfer = self._spi_bridge.transfer
         self._read_adc = read_adc
         self._send_frame = send_frame
         self._send_compass = send_compass
@@ -209,6 +211,9 @@ class FirmwareNavModule:
             self._h = self._lib.nmh_create(*self._callbacks, None)
             if not self._h:
                 raise LinkError("nmh_create failed (out of memory)")
+            # the handle as its ctypes argument, built once: tick runs hundreds of times a second
+            self._h_arg = ctypes.c_void_p(self._h)
+            self._nmh_tick = self._lib.nmh_tick
             if storage_path is not None and self._lib.nmh_attach_storage(
                     self._h, os.fsencode(storage_path)) != 0:
                 self.close()
@@ -217,7 +222,7 @@ class FirmwareNavModule:
     # --- callbacks from the C HAL: a Python error must not unwind through C ----------------
     def _on_spi(self, _user, out: int) -> int:
         try:
-            return self._spi_bridge.transfer(out)
+            return self._transfer(out)
         except Exception:  # noqa: BLE001 - counted and logged; the firmware reads 0
             self.callback_errors += 1
             log.exception("IMU model failed")
@@ -261,6 +266,7 @@ class FirmwareNavModule:
             if getattr(self, "_h", None):
                 self._lib.nmh_destroy(self._h)
                 self._h = None
+                self._h_arg = None
 
     def __del__(self) -> None:
         try:
@@ -272,7 +278,7 @@ class FirmwareNavModule:
     def tick(self) -> None:
         """One master-routine period (in the bootloader: 1/rate_hz of its timeouts)."""
         with _LOCK:
-            self._lib.nmh_tick(self._h)
+            self._nmh_tick(self._h_arg)
 
     def on_can_frame(self, frame_id: int, data: bytes) -> None:
         data = bytes(data)

@@ -64,7 +64,7 @@ def thrust_n(command: float, forward_max_n: float = THRUST_FORWARD_MAX_N,
     return -forward_max_n * reverse_ratio * c * c
 
 
-@dataclass
+@dataclass(slots=True)  # read and written 1000 times a simulated second
 class PlantParams:
     """Physical parameters (SI). Defaults: see the module constants for their sources."""
 
@@ -96,7 +96,7 @@ class PlantParams:
     tether: TetherParams = field(default_factory=TetherParams)
 
 
-@dataclass
+@dataclass(slots=True)  # read and written 1000 times a simulated second
 class PlantState:
     x_m: float = 0.0
     y_m: float = 0.0
@@ -116,7 +116,7 @@ class PlantState:
     w_dot: float = 0.0
 
 
-@dataclass
+@dataclass(slots=True)  # read and written 1000 times a simulated second
 class Environment:
     current_north_m_s: float = 0.0
     current_east_m_s: float = 0.0

@@ -48,7 +48,9 @@ def decode_word(word: int) -> tuple[int, bool, bool]:
 
 def encode_word(value_counts: int, new_data: bool = True, alarm: bool = False) -> int:
     """The 16-bit word the IMU would shift out for ``value_counts`` (saturating)."""
-    value = max(COUNT_MIN, min(COUNT_MAX, int(value_counts)))
+    # (clamps as conditionals, not max/min: the simulator codes six words per IMU sample)
+    value = int(value_counts)
+    value = COUNT_MIN if value < COUNT_MIN else COUNT_MAX if value > COUNT_MAX else value
     return (value & VALUE_MASK) | (ND_BIT if new_data else 0) | (EA_BIT if alarm else 0)
 
 
@@ -70,8 +72,14 @@ def gyro_range_deg_s(range_code: int) -> int:
 def accel_counts(accel_m_s2: float) -> int:
     """Quantize a specific force to counts (saturating at the 1.7 g range)."""
     limit = _ACCEL_LIMIT_COUNTS
-    return max(-limit, min(limit, round(accel_m_s2 / ACCEL_M_S2_PER_LSB)))
+    counts = round(accel_m_s2 / ACCEL_M_S2_PER_LSB)
+    return -limit if counts < -limit else limit if counts > limit else counts
 
 
 def gyro_counts(rate_rad_s: float, range_code: int) -> int:
-    return max(COUNT_MIN, min(COUNT_MAX, round(rate_rad_s / gyro_scale_rad_s(range_code))))
+    try:
+        scale = _GYRO_SCALE_RAD_S[range_code]
+    except KeyError as err:
+        raise ProtocolError(f"unknown gyro range code {range_code}") from err
+    counts = round(rate_rad_s / scale)
+    return COUNT_MIN if counts < COUNT_MIN else COUNT_MAX if counts > COUNT_MAX else counts

@@ -62,6 +62,23 @@ def encode(frame_id: int, signals: dict) -> bytes:
         raise ProtocolError(f"cannot encode frame 0x{frame_id:03x}: {err}") from err
 
 
+# (name, start bit, mask, sign bit or 0) of each signal, from the DBC
+_Layout = tuple[tuple[str, int, int, int], ...]
+
+
+@functools.cache
+def _layout(frame_id: int) -> _Layout | None:
+    """The frame's signals as shifts and masks when all are little-endian integers (every
+    frame of this DBC), else None (cantools decodes it). cantools walks its signal objects
+    per frame; the gateway decodes three frames per sample, up to 3 620 samples a second."""
+    msg = _message(frame_id)
+    if msg.is_multiplexed() or any(sig.byte_order != "little_endian" or sig.conversion.is_float
+                                   for sig in msg.signals):
+        return None
+    return tuple((sig.name, sig.start, (1 << sig.length) - 1,
+                  1 << (sig.length - 1) if sig.is_signed else 0) for sig in msg.signals)
+
+
 def decode(frame_id: int, data: bytes | bytearray) -> dict:
     """Raw (unscaled) signals of one frame; ProtocolError for unknown id or wrong length."""
     try:
@@ -70,6 +87,14 @@ def decode(frame_id: int, data: bytes | bytearray) -> dict:
         raise ProtocolError(f"unknown frame id 0x{frame_id:03x}") from err
     if len(data) != msg.length:
         raise ProtocolError(f"frame 0x{frame_id:03x} must have {msg.length} bytes, got {len(data)}")
+    layout = _layout(frame_id)
+    if layout is not None:  # what cantools gives (tests/test_protocol_numbers.py compares)
+        bits = int.from_bytes(data, "little")
+        out = {}
+        for name, start, mask, sign in layout:
+            value = (bits >> start) & mask
+            out[name] = value - (sign << 1) if value & sign else value
+        return out
     try:
         return msg.decode(bytes(data), scaling=False, decode_choices=False)
     except cantools.database.errors.DecodeError as err:
