@@ -213,7 +213,7 @@ class FirmwareNavModule:
                 raise LinkError("nmh_create failed (out of memory)")
             # the handle as its ctypes argument, built once: tick runs hundreds of times a second
             self._h_arg = ctypes.c_void_p(self._h)
-            self._nmh_tick = self._lib.nmh_tick
+            self._nmh_tick, self._nmh_rate_hz = self._lib.nmh_tick, self._lib.nmh_rate_hz
             if storage_path is not None and self._lib.nmh_attach_storage(
                     self._h, os.fsencode(storage_path)) != 0:
                 self.close()
@@ -237,7 +237,7 @@ class FirmwareNavModule:
             return 0
 
     def _on_can(self, _user, frame_id: int, data, length: int) -> None:
-        payload = ctypes.string_at(data, length)
+        payload = bytes(data[:length])  # (half the cost of ctypes.string_at, three per tick)
         if frame_id == 0x021:
             self.boots += 1
         elif frame_id == ACK_ID and length >= 3 and payload[2] == ACK_BAD_LENGTH:
@@ -250,7 +250,7 @@ class FirmwareNavModule:
 
     def _on_uart(self, _user, data, length: int) -> None:
         try:
-            self._send_compass(ctypes.string_at(data, length))
+            self._send_compass(bytes(data[:length]))
         except Exception:  # noqa: BLE001
             self.callback_errors += 1
             log.exception("send_compass failed")
@@ -301,7 +301,7 @@ class FirmwareNavModule:
     @property
     def rate_hz(self) -> float:
         with _LOCK:
-            return float(self._lib.nmh_rate_hz(self._h))
+            return float(self._nmh_rate_hz(self._h_arg))
 
     @rate_hz.setter
     def rate_hz(self, value: float) -> None:

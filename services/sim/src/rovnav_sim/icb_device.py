@@ -55,6 +55,8 @@ class IcbDevice:
             self.bytes_ignored += len(data)
             return b""
         self._buf += data
+        if len(self._buf) < rovcom.COMMAND_LEN and rovcom.COMMAND_HEADER.startswith(self._buf[:2]):
+            return b""  # a command's head, still collecting (the line delivers byte by byte)
         out = bytearray()
         while True:
             start = self._buf.find(rovcom.COMMAND_HEADER)

@@ -62,6 +62,8 @@ class Adis16354Registers:
         b0 = self.noise.gyro_turn_on_bias_rad_s if self.noise.imu_bias else 0.0
         self.turn_on_bias_rad_s = [rng.gauss(0.0, b0) for _ in range(3)]  # S frame
         self._walk_rad_s = [0.0, 0.0, 0.0]
+        self._walk_dt_s = math.nan  # the step _walk_a_q is for
+        self._walk_a_q = (1.0, 0.0)
         self.null_offset_rad_s = [0.0, 0.0, 0.0]
         self._reset_registers()
 
@@ -100,9 +102,13 @@ class Adis16354Registers:
         """Advance the bias wander to ``t_s`` and hold the true rate and specific force."""
         dt = t_s - self.t
         if dt > 0 and self.noise.imu_bias:
-            a = math.exp(-dt / BIAS_CORRELATION_TIME_S)
-            q = GYRO_IN_RUN_BIAS_RAD_S * math.sqrt(max(0.0, 1.0 - a * a))
-            self._walk_rad_s = [a * w + self._rng.gauss(0.0, q) for w in self._walk_rad_s]
+            if dt != self._walk_dt_s:  # the module's period, nearly always: worked out once
+                a = math.exp(-dt / BIAS_CORRELATION_TIME_S)
+                self._walk_dt_s, self._walk_a_q = dt, (
+                    a, GYRO_IN_RUN_BIAS_RAD_S * math.sqrt(max(0.0, 1.0 - a * a)))
+            a, q = self._walk_a_q
+            gauss = self._rng.gauss
+            self._walk_rad_s = [a * w + gauss(0.0, q) for w in self._walk_rad_s]
         self.t = t_s
         self._gyro_body = tuple(gyro_body_rad_s)
         self._accel_body = tuple(specific_force_body_m_s2)

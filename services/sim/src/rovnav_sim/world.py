@@ -16,8 +16,8 @@ import random
 from typing import Any
 
 from rovnav.errors import RequestError
-from rovnav.protocol import pressure, rovcom
-from rovnav.protocol.frames import r_body_from_sensor, wrap_pi
+from rovnav.protocol import pressure, rotation, rovcom
+from rovnav.protocol.frames import wrap_pi
 
 from rovnav_sim.aiding import (DvlConfig, DvlMeasurement, DvlModel, UsblConfig, UsblMeasurement,
                                UsblModel)
@@ -69,7 +69,7 @@ class World:
                                        tether_length_m=config.tether_length_m,
                                        tether_enabled=config.tether_enabled,
                                        deploy_x_m=config.deploy_x_m, deploy_y_m=config.deploy_y_m))
-        self._r_body_from_sensor = r_body_from_sensor()
+        self._r_body_from_sensor = rotation.mounting_rows()  # rows: no numpy per truth()
         self.t = 0.0
         self._out: list[tuple[float, int, bytes]] = []
         # software in the loop: the module is the C firmware, built for the host
@@ -207,7 +207,7 @@ class World:
             "current_north_m_s": e.current_north_m_s, "current_east_m_s": e.current_east_m_s,
             "tether_length_m": self.plant.tether_deployed_m, "tether_force_n": [tn, te],
             "yaw_wrapped_rad": wrap_pi(s.yaw_rad), "icb_mode": self.icb.mode,
-            "gyro_bias_body_rad_s": (self._r_body_from_sensor @ self.imu.gyro_bias_rad_s()).tolist(),
+            "gyro_bias_body_rad_s": rotation.apply(self._r_body_from_sensor, self.imu.gyro_bias_rad_s()),
             "pressure_pa": self.pressure.surface_pa + pressure.SEAWATER_GAMMA_N_M3 * s.z_m,
         }
 

@@ -36,4 +36,6 @@ def mounting_rows(mounting_rpy_rad: tuple[float, float, float] = THESIS_MOUNTING
 
 def apply(r: Sequence[Sequence[float]], v: Sequence[float]) -> list[float]:
     """R v for a 3x3 R (rows) and a 3-vector."""
-    return [r[i][0] * v[0] + r[i][1] * v[1] + r[i][2] * v[2] for i in range(3)]
+    (r0, r1, r2), (x, y, z) = r, v  # unrolled: two calls per navigation-module sample
+    return [r0[0] * x + r0[1] * y + r0[2] * z, r1[0] * x + r1[1] * y + r1[2] * z,
+            r2[0] * x + r2[1] * y + r2[2] * z]
