@@ -14,7 +14,8 @@
 4. Video: frames per second end to end from the simulator's camera through the video service.
 5. Estimator: microseconds per sample in one process, the old way and the new way side by side
    (:mod:`rovnav_lab.estimator_bench`).
-6. CPU: the gateway's decoder, the lockstep world and the camera renderer in one process
+6. CPU: the gateway's decoder, the lockstep world, a whole lockstep mission run (simulated
+   seconds per CPU second; ``--only lockstep`` alone) and the camera renderer in one process
    (:mod:`rovnav_lab.cpu_bench`): the speed figures that tests do not assert.
 
 Machines are shared and noisy: read the ratios (achieved / offered) more than the absolutes.
@@ -334,6 +335,18 @@ def bench_estimator() -> dict:
     return r
 
 
+def _print_mission(m: dict) -> None:
+    print(f"lockstep mission: {m['sim_s']:.0f} s of {m['mission']} (world, firmware, gateway, "
+          f"estimator, pilot) in {m['cpu_s']:.2f} CPU s ({m['wall_s']:.1f} s wall): "
+          f"{m['x_real_time']:.1f} simulated s per CPU s (goal {m['goal_x']:.0f}x)", flush=True)
+
+
+def bench_lockstep() -> dict:
+    r = cpu_bench.measure_mission()
+    _print_mission(r)
+    return r
+
+
 def bench_cpu() -> dict:
     r = cpu_bench.measure()
     d, ls, rn = r["decode"], r["lockstep"], r["render"]
@@ -341,6 +354,7 @@ def bench_cpu() -> dict:
           flush=True)
     print(f"lockstep: {ls['sim_s']:.0f} s of world with the firmware in {ls['wall_s']:.1f} s "
           f"({ls['x_real_time']:.0f}x real time)", flush=True)
+    _print_mission(r["mission"])
     print(f"render: {rn['width']}x{rn['height']} camera frame {rn['cpu_ms_per_frame']:.1f} ms of CPU "
           f"({rn['of_pal_period']:.0%} of the 40 ms PAL period)", flush=True)
     return r
@@ -351,7 +365,9 @@ def main(argv: list[str] | None = None) -> int:
                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--seconds", type=float, default=60.0, help="duration of each CAN run")
     p.add_argument("--probe-seconds", type=float, default=8.0, help="duration of each rate probe")
-    p.add_argument("--only", choices=("can", "estimator", "console", "video", "cpu"), action="append")
+    p.add_argument("--only", choices=("can", "estimator", "console", "video", "cpu", "lockstep"),
+                   action="append", help="run only these parts (repeatable; lockstep: the mission "
+                   "run of the cpu part alone)")
     p.add_argument("--json", type=Path, help="also write the figures here")
     args = p.parse_args(argv)
     only = set(args.only or ("can", "estimator", "console", "video", "cpu"))
@@ -367,6 +383,8 @@ def main(argv: list[str] | None = None) -> int:
             results["video"] = bench_video(min(args.seconds, 10.0))
         if "cpu" in only:
             results["cpu"] = bench_cpu()
+        elif "lockstep" in only:
+            results["lockstep"] = bench_lockstep()
     if args.json:
         args.json.write_text(json.dumps(results, indent=2, default=str) + "\n")
     return 0

@@ -7,6 +7,9 @@ what is computed; here we measure how fast):
   microseconds per triplet and as a multiple of the 905 triplets/s bus limit.
 - **lockstep**: simulated seconds of the world (plant, sensors, the real firmware) per wall
   second; a 10-minute mission should take well under a minute (20x real time or more).
+- **mission**: a whole lockstep mission run (the world plus the gateway, estimator and pilot
+  cores and glue), 120 simulated seconds of ``lawnmower-40x30``, in simulated seconds per CPU
+  second: 50x or more makes Monte-Carlo tables routine (``--only lockstep`` runs it alone).
 - **render**: CPU milliseconds per 720x576 camera frame, against the 40 ms PAL frame period.
 
     frames = triplet_frames(905)
@@ -19,8 +22,10 @@ Run it alone with ``python -m rovnav_lab.cpu_bench``.
 from __future__ import annotations
 
 import json
+import math
 import time
 from dataclasses import dataclass
+from pathlib import Path
 from typing import Callable
 
 from rovnav.messages import NavModuleSample
@@ -101,6 +106,36 @@ def measure_lockstep(sim_s: float = 120.0, step_s: float = 0.05) -> dict:
             "x_real_time": round(sim_s / wall_s, 1) if wall_s > 0 else float("inf")}
 
 
+MISSION_FILE = Path(__file__).resolve().parents[3] / "examples" / "missions" / "lawnmower-40x30.toml"
+MISSION_SIM_S = 120.0
+LOCKSTEP_GOAL_X = 50.0  # issue 8: Monte-Carlo tables over seeds x missions x conditions
+
+
+def measure_mission(sim_s: float = MISSION_SIM_S, seed: int = 0, repeats: int = 3,
+                    mission_file: Path = MISSION_FILE) -> dict:
+    """A whole lockstep mission run (``rovnav mission run``: world with the firmware, gateway
+    decoder and ICB exchange, estimator and pilot with the services' glue), ``sim_s`` simulated
+    seconds of the lawnmower: simulated seconds per CPU second of this process (CPU time, so
+    other processes on a shared machine count less than in wall time; best of ``repeats``)."""
+    from rovnav.mission.document import load_mission_file
+    from rovnav_lab.lockstep import RunOptions, run_mission
+
+    mission = load_mission_file(mission_file)
+    opts = RunOptions(seed=seed, max_duration_s=sim_s)
+    best_cpu_s, wall_s, simulated_s = math.inf, 0.0, 0.0
+    for _ in range(max(1, repeats)):
+        c0, w0 = time.process_time(), time.perf_counter()
+        result = run_mission(mission, opts)
+        cpu_s = time.process_time() - c0
+        if cpu_s < best_cpu_s:
+            best_cpu_s, wall_s = cpu_s, time.perf_counter() - w0
+            simulated_s = float(result.log["t_s"][-1])
+    return {"mission": mission_file.stem, "sim_s": round(simulated_s, 1),
+            "cpu_s": round(best_cpu_s, 2), "wall_s": round(wall_s, 2),
+            "x_real_time": round(simulated_s / best_cpu_s, 1) if best_cpu_s > 0 else math.inf,
+            "goal_x": LOCKSTEP_GOAL_X}
+
+
 def measure_render(frames: int = 10) -> dict:
     """CPU ms per frame of the simulator's 720x576 camera (process time: load does not count)."""
     from rovnav_sim.camera import CameraRenderer
@@ -117,7 +152,8 @@ def measure_render(frames: int = 10) -> dict:
 
 
 def measure() -> dict:
-    return {"decode": measure_decode(), "lockstep": measure_lockstep(), "render": measure_render()}
+    return {"decode": measure_decode(), "lockstep": measure_lockstep(), "mission": measure_mission(),
+            "render": measure_render()}
 
 
 def main() -> int:
