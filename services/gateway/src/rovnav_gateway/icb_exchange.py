@@ -11,7 +11,7 @@ flies the same logic as the gateway.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from rovnav.errors import ProtocolError
 from rovnav.protocol import rovcom
@@ -22,8 +22,7 @@ from rovnav_gateway.thrust_link import Decision, ThrustLink
 NEUTRAL_BYTES = rovcom.encode_command(rovcom.NEUTRAL)
 
 
-@dataclass(frozen=True)
-class ExchangeStep:
+class ExchangeStep(NamedTuple):  # immutable, one per step (cheaper than a frozen dataclass)
     """What the shell does now: with ``discard_pending`` reset the port's output and input
     buffers, then write ``write`` (None: nothing to write, a reply is due)."""
 

@@ -16,7 +16,7 @@ can turn a propeller.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from typing import NamedTuple
 
 from rovnav.messages import ThrusterDemand
 from rovnav.protocol import rovcom
@@ -28,8 +28,7 @@ STALE_AFTER_S = 0.5
 REASONS = ("demand", "disarmed", "stale", "startup", "shutdown")
 
 
-@dataclass(frozen=True)
-class Decision:
+class Decision(NamedTuple):  # immutable; one per exchange step (cheaper than a frozen dataclass)
     command: rovcom.Command  # direction-bit terms, ready for rovcom.encode_command
     reason: str  # demand | disarmed | stale | startup | shutdown
     demand_age_s: float  # since the last good demand arrived; inf before the first

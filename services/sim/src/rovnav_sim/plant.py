@@ -13,6 +13,7 @@ at a fixed small step, cheap in plain floats.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 from rovnav_sim.tether import TetherParams, tether_force_t_n
@@ -171,74 +172,85 @@ class Plant:
                 "vertical": thrust_n(vertical, p.vertical_thrust_max_n, p.reverse_ratio)}
 
     def step(self, dt_s: float, port: float, starboard: float, vertical: float) -> None:
-        # Hot: 1000 calls per simulated second. Plain locals and no helper calls per step;
-        # the arithmetic (and its order) is the model's as written in the comments.
-        p, s = self.p, self.s
-        # The tether is quasi-static: its force changes slowly, so refresh it at 50 Hz.
-        self._tether_age_s += dt_s
-        if self._tether_age_s >= self.tether_period_s:
-            self._tether_age_s = 0.0
-            self._update_tether()
+        self.steps((dt_s,), port, starboard, vertical)
+
+    def steps(self, dts_s: Sequence[float], port: float, starboard: float, vertical: float) -> None:
+        """``step`` for each of ``dts_s`` in turn, with one command (the same arithmetic, in
+        the same order). Hot: 1000 steps per simulated second, so the state and parameters
+        live in locals for the whole run of steps and go back to ``s`` at the end."""
+        p, s, e = self.p, self.s, self.env
         command = (port, starboard, vertical)
         if command != self._forces_for:  # the command holds for many steps: map it once
             forces = self.thrust_n(port, starboard, vertical)
             self._forces = (forces["port"], forces["starboard"], forces["vertical"])
             self._forces_for = command
         f_port, f_stbd, f_vert = self._forces
-
-        # tether pull, T frame -> BODY (yaw only: roll/pitch are a few degrees)
-        tn, te, td = self.tether_force_t_n
-        yaw = s.yaw_rad
-        c, sn = math.cos(yaw), math.sin(yaw)
-        tx, ty = c * tn + sn * te, -sn * tn + c * te
-        # it pulls at the attachment point behind the centre, so a side pull also yaws
-        n_tether = p.tether.attach_x_m * ty
-
-        u, v, w, r = s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s
-        m_surge, m_sway = p.m_surge_kg, p.m_sway_kg
-        x_force = f_port + f_stbd + tx
-        n_moment = p.half_spacing_m * (f_port - f_stbd) + n_tether
-        z_force = f_vert - p.buoyancy_n + td
-        # m_u du/dt = m_v v r - (Xu + Xuu|u|) u + X ; m_v dv/dt = -m_u u r - (Yv + Yvv|v|) v + Y
-        u_dot = (m_sway * v * r - (p.xu + p.xuu * abs(u)) * u + x_force) / m_surge
-        v_dot = (-m_surge * u * r - (p.yv + p.yvv * abs(v)) * v + ty) / m_sway
-        w_dot = (-(p.zw + p.zww * abs(w)) * w + z_force) / p.m_heave_kg
-        r_dot = (-(p.nr + p.nrr * abs(r)) * r + n_moment) / p.izz_kg_m2
-        u1, v1, w1, r1 = u + u_dot * dt_s, v + v_dot * dt_s, w + w_dot * dt_s, r + r_dot * dt_s
-        s.u_m_s, s.v_m_s, s.r_rad_s = u1, v1, r1
-        s.u_dot, s.v_dot = u_dot, v_dot
-
-        # roll/pitch pendulum modes, excited by turning and surge acceleration (each
-        # equilibrium clamped to +-lim, as max(-lim, min(lim, x)) would)
-        lim = p.roll_pitch_max_rad
-        roll_eq = p.roll_per_lateral_accel * u * r  # the velocities before this step
-        roll_eq = roll_eq if roll_eq < lim else lim
-        roll_eq = roll_eq if roll_eq > -lim else -lim
-        pitch_eq = -p.pitch_per_surge_accel * u_dot
-        pitch_eq = pitch_eq if pitch_eq < lim else lim
-        pitch_eq = pitch_eq if pitch_eq > -lim else -lim
+        m_surge, m_sway, m_heave, izz = p.m_surge_kg, p.m_sway_kg, p.m_heave_kg, p.izz_kg_m2
+        xu, xuu, yv, yvv, zw, zww, nr, nrr = p.xu, p.xuu, p.yv, p.yvv, p.zw, p.zww, p.nr, p.nrr
+        attach_x, half_spacing, buoyancy = p.tether.attach_x_m, p.half_spacing_m, p.buoyancy_n
+        lim, k_roll, k_pitch = p.roll_pitch_max_rad, p.roll_per_lateral_accel, p.pitch_per_surge_accel
         wn, z2 = p.roll_pitch_wn_rad_s, 2.0 * p.roll_pitch_zeta * p.roll_pitch_wn_rad_s
-        roll_rate = s.roll_rate_rad_s + (-wn * wn * (s.roll_rad - roll_eq) - z2 * s.roll_rate_rad_s) * dt_s
-        pitch_rate = s.pitch_rate_rad_s + (-wn * wn * (s.pitch_rad - pitch_eq)
-                                           - z2 * s.pitch_rate_rad_s) * dt_s
-        s.roll_rate_rad_s, s.pitch_rate_rad_s = roll_rate, pitch_rate
-        s.roll_rad += roll_rate * dt_s
-        s.pitch_rad += pitch_rate * dt_s
+        current_n, current_e = e.current_north_m_s, e.current_east_m_s
+        x, y, z, yaw = s.x_m, s.y_m, s.z_m, s.yaw_rad
+        roll, pitch, roll_rate, pitch_rate = s.roll_rad, s.pitch_rad, s.roll_rate_rad_s, s.pitch_rate_rad_s
+        u, v, w, r = s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s
+        u_dot, v_dot, w_dot = s.u_dot, s.v_dot, s.w_dot
+        cos, sin = math.cos, math.sin
+        for dt_s in dts_s:
+            # The tether is quasi-static: its force changes slowly, so refresh it at 50 Hz.
+            self._tether_age_s += dt_s
+            if self._tether_age_s >= self.tether_period_s:
+                self._tether_age_s = 0.0
+                s.x_m, s.y_m, s.z_m, s.yaw_rad = x, y, z, yaw
+                s.u_m_s, s.v_m_s, s.w_m_s = u, v, w
+                self._update_tether()
 
-        yaw += r1 * dt_s
-        s.yaw_rad = yaw
-        # ground velocity (as ground_velocity_t) with the new yaw and velocities
-        e = self.env
-        c, sn = math.cos(yaw), math.sin(yaw)
-        s.x_m += (c * u1 - sn * v1 + e.current_north_m_s) * dt_s
-        s.y_m += (sn * u1 + c * v1 + e.current_east_m_s) * dt_s
-        z = s.z_m + w1 * dt_s
-        if z < 0.0:  # the surface: the vehicle floats there, it cannot fly
-            z = 0.0
-            if w1 < 0.0:
-                w1 = 0.0
-                w_dot = 0.0
-        s.z_m, s.w_m_s, s.w_dot = z, w1, w_dot
+            # tether pull, T frame -> BODY (yaw only: roll/pitch are a few degrees)
+            tn, te, td = self.tether_force_t_n
+            c, sn = cos(yaw), sin(yaw)
+            tx, ty = c * tn + sn * te, -sn * tn + c * te
+            # it pulls at the attachment point behind the centre, so a side pull also yaws
+            n_tether = attach_x * ty
+
+            x_force = f_port + f_stbd + tx
+            n_moment = half_spacing * (f_port - f_stbd) + n_tether
+            z_force = f_vert - buoyancy + td
+            # m_u du/dt = m_v v r - (Xu + Xuu|u|) u + X ; m_v dv/dt = -m_u u r - (Yv + Yvv|v|) v + Y
+            u_dot = (m_sway * v * r - (xu + xuu * abs(u)) * u + x_force) / m_surge
+            v_dot = (-m_surge * u * r - (yv + yvv * abs(v)) * v + ty) / m_sway
+            w_dot = (-(zw + zww * abs(w)) * w + z_force) / m_heave
+            r_dot = (-(nr + nrr * abs(r)) * r + n_moment) / izz
+
+            # roll/pitch pendulum modes, excited by turning and surge acceleration (with the
+            # velocities before this step; each equilibrium clamped to +-lim, as
+            # max(-lim, min(lim, x)) would)
+            roll_eq = k_roll * u * r
+            roll_eq = roll_eq if roll_eq < lim else lim
+            roll_eq = roll_eq if roll_eq > -lim else -lim
+            pitch_eq = -k_pitch * u_dot
+            pitch_eq = pitch_eq if pitch_eq < lim else lim
+            pitch_eq = pitch_eq if pitch_eq > -lim else -lim
+            roll_rate += (-wn * wn * (roll - roll_eq) - z2 * roll_rate) * dt_s
+            pitch_rate += (-wn * wn * (pitch - pitch_eq) - z2 * pitch_rate) * dt_s
+            roll += roll_rate * dt_s
+            pitch += pitch_rate * dt_s
+
+            u, v, w, r = u + u_dot * dt_s, v + v_dot * dt_s, w + w_dot * dt_s, r + r_dot * dt_s
+            yaw += r * dt_s
+            # ground velocity (as ground_velocity_t) with the new yaw and velocities
+            c, sn = cos(yaw), sin(yaw)
+            x += (c * u - sn * v + current_n) * dt_s
+            y += (sn * u + c * v + current_e) * dt_s
+            z += w * dt_s
+            if z < 0.0:  # the surface: the vehicle floats there, it cannot fly
+                z = 0.0
+                if w < 0.0:
+                    w = 0.0
+                    w_dot = 0.0
+        s.x_m, s.y_m, s.z_m, s.yaw_rad = x, y, z, yaw
+        s.roll_rad, s.pitch_rad, s.roll_rate_rad_s, s.pitch_rate_rad_s = roll, pitch, roll_rate, pitch_rate
+        s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s = u, v, w, r
+        s.u_dot, s.v_dot, s.w_dot = u_dot, v_dot, w_dot
 
     def body_rates_rad_s(self) -> tuple[float, float, float]:
         """(p, q, r) BODY angular rates from the Euler rates (inverse of T(Theta))."""

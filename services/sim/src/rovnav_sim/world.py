@@ -118,16 +118,22 @@ class World:
         if not math.isfinite(dt_s) or dt_s < 0:
             raise ValueError(f"dt_s must be finite and >= 0, got {dt_s!r}")
         end = self.t + dt_s
-        plant_step, cmd, h = self.plant.step, self.icb.command, self.config.plant_dt_s
+        plant_steps, cmd, h = self.plant.steps, self.icb.command, self.config.plant_dt_s
         port, starboard, vertical = cmd.port, cmd.starboard, cmd.vertical
         t = self.t
         while t < end - _EPS_S:
-            # end each substep exactly on the next master-routine run
+            # the substeps up to the next master-routine run (or the end), each ending exactly
+            # on it; the plant runs them in one call
             next_tick_t = self._next_tick_t
-            to_tick = next_tick_t - t
-            sub = min(h, end - t, to_tick if to_tick > _EPS_S else _EPS_S)
-            plant_step(sub, port, starboard, vertical)
-            t += sub
+            subs = []
+            while t < end - _EPS_S:
+                to_tick = next_tick_t - t
+                sub = min(h, end - t, to_tick if to_tick > _EPS_S else _EPS_S)
+                subs.append(sub)
+                t += sub
+                if t >= next_tick_t - _EPS_S:
+                    break
+            plant_steps(subs, port, starboard, vertical)
             self.t = t
             if t >= next_tick_t - _EPS_S:
                 self._tick()
