@@ -23,6 +23,7 @@ SENS_AVG_DEFAULT = 0x0402  # +-300 deg/s, 4 taps (datasheet default)
 SMPL_PRD_DEFAULT = 0x0001  # 819.2 Hz
 GLOB_CMD_AUTONULL, GLOB_CMD_RESET = 0x01, 0x80
 _OUTPUTS = frozenset(adis.BURST_ORDER)
+_GYRO_OUTPUTS, _ACCEL_OUTPUTS = adis.BURST_ORDER[:3], adis.BURST_ORDER[3:]
 
 
 @dataclass
@@ -139,36 +140,42 @@ class Adis16354Registers:
         bias = self.gyro_bias_rad_s()
         noisy = self.noise.imu_noise
         gauss = self._rng.gauss
+        gyro_counts, accel_counts, encode_word = adis.gyro_counts, adis.accel_counts, adis.encode_word
         sample: dict[int, int] = {}
-        for i, addr in enumerate(adis.BURST_ORDER[:3]):
-            rate = gyro_s[i] + bias[i] + (gauss(0.0, g_sigma) if noisy else 0.0)
+        for addr, rate_s, b in zip(_GYRO_OUTPUTS, gyro_s, bias):
+            rate = rate_s + b + (gauss(0.0, g_sigma) if noisy else 0.0)
             # the output saturates at the selected range, and the alarm says so
-            counts = max(-gyro_limit_counts, min(gyro_limit_counts, adis.gyro_counts(rate, code)))
-            sample[addr] = adis.encode_word(counts, True, abs(rate) > gyro_limit)
-        for i, addr in enumerate(adis.BURST_ORDER[3:]):
-            f = accel_s[i] + (gauss(0.0, a_sigma) if noisy else 0.0)
-            sample[addr] = adis.encode_word(adis.accel_counts(f), True, abs(f) > accel_limit)
+            counts = gyro_counts(rate, code)
+            counts = -gyro_limit_counts if counts < -gyro_limit_counts else \
+                gyro_limit_counts if counts > gyro_limit_counts else counts
+            sample[addr] = encode_word(counts, True, abs(rate) > gyro_limit)
+        for addr, f_s in zip(_ACCEL_OUTPUTS, accel_s):
+            f = f_s + (gauss(0.0, a_sigma) if noisy else 0.0)
+            sample[addr] = encode_word(accel_counts(f), True, abs(f) > accel_limit)
         self._sample = sample
 
     # --- SPI -----------------------------------------------------------------------------
     def read(self, addr: int) -> int:
         """16-bit word of an output register (ND/EA included); config registers read back;
         anything else reads 0."""
+        if addr in _OUTPUTS:
+            key = (self.sens_avg, self.smpl_prd)
+            period_s = (self._config_figures if key == self._config_key else self._config())[0]
+            index = int(self.t / period_s)
+            if index != self._sample_index:
+                self._sample_index = index
+                self._make_sample()
+            word = self._sample[addr]
+            last = self._last_read_index
+            if last.get(addr) == index:
+                word &= ~adis.ND_BIT
+            last[addr] = index
+            return word
         if addr == adis.SENS_AVG:
             return self.sens_avg
         if addr == adis.SMPL_PRD:
             return self.smpl_prd
-        if addr not in _OUTPUTS:
-            return 0
-        index = int(self.t / self._config()[0])
-        if index != self._sample_index:
-            self._sample_index = index
-            self._make_sample()
-        word = self._sample[addr]
-        if self._last_read_index.get(addr) == index:
-            word &= ~adis.ND_BIT
-        self._last_read_index[addr] = index
-        return word
+        return 0
 
     def write(self, addr: int, value: int) -> None:
         """Write a 16-bit register: SENS_AVG, SMPL_PRD, GLOB_CMD; other writes are ignored."""
