@@ -169,6 +169,9 @@ def _aiding_source(world: World, opts: RunOptions):
     seq = [0]
     start_s = opts.idle_s + opts.calibrate_s
 
+    if world.dvl is None and world.usbl is None:
+        return lambda t: []  # nothing to report, ever (checked 200 times a simulated second)
+
     def poll(t: float) -> list:
         due = world.poll_aiding()
         if t < start_s:

@@ -49,7 +49,8 @@ class IcbDevice:
         """Bytes from the PC at time ``t_s``; returns the reply bytes (0, 7, 14, ...)."""
         if not data:
             return b""
-        if self.update_mode(t_s) == WAITING:
+        # (in computer control, the usual case byte after byte, the mode cannot change)
+        if self.mode != COMPUTER and self.update_mode(t_s) == WAITING:
             self.mode = COMPUTER
         if self.mode == PANEL:
             self.bytes_ignored += len(data)

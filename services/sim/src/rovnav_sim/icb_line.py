@@ -102,12 +102,14 @@ class IcbLine:
         return out
 
     def _complete(self, now_s: float) -> None:
-        while self._pending:
-            arrival_s, byte = self._pending[0]
-            done_s = max(self._line_free_s, arrival_s) + BYTE_S
+        pending = self._pending
+        while pending:
+            arrival_s, byte = pending[0]
+            line_free_s = self._line_free_s
+            done_s = (line_free_s if line_free_s >= arrival_s else arrival_s) + BYTE_S  # max()
             if done_s > now_s:
                 return
-            self._pending.popleft()
+            pending.popleft()
             self._line_free_s = done_s
             self.receiving_s = done_s
             reply = self._receive(bytes([byte]))

@@ -190,6 +190,7 @@ class Plant:
         attach_x, half_spacing, buoyancy = p.tether.attach_x_m, p.half_spacing_m, p.buoyancy_n
         lim, k_roll, k_pitch = p.roll_pitch_max_rad, p.roll_per_lateral_accel, p.pitch_per_surge_accel
         wn, z2 = p.roll_pitch_wn_rad_s, 2.0 * p.roll_pitch_zeta * p.roll_pitch_wn_rad_s
+        neg_wn2 = -wn * wn  # (-wn) * wn, as -wn * wn * x groups it
         current_n, current_e = e.current_north_m_s, e.current_east_m_s
         x, y, z, yaw = s.x_m, s.y_m, s.z_m, s.yaw_rad
         roll, pitch, roll_rate, pitch_rate = s.roll_rad, s.pitch_rad, s.roll_rate_rad_s, s.pitch_rate_rad_s
@@ -230,8 +231,8 @@ class Plant:
             pitch_eq = -k_pitch * u_dot
             pitch_eq = pitch_eq if pitch_eq < lim else lim
             pitch_eq = pitch_eq if pitch_eq > -lim else -lim
-            roll_rate += (-wn * wn * (roll - roll_eq) - z2 * roll_rate) * dt_s
-            pitch_rate += (-wn * wn * (pitch - pitch_eq) - z2 * pitch_rate) * dt_s
+            roll_rate += (neg_wn2 * (roll - roll_eq) - z2 * roll_rate) * dt_s
+            pitch_rate += (neg_wn2 * (pitch - pitch_eq) - z2 * pitch_rate) * dt_s
             roll += roll_rate * dt_s
             pitch += pitch_rate * dt_s
 
