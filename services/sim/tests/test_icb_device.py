@@ -51,3 +51,16 @@ def test_resynchronises_on_the_header_after_garbage():
     assert dev.bytes_discarded >= len(garbage) - 1 and dev.bad_commands == 1
     assert len(dev.receive(0.2, cmd(port=1.0)[5:])) == 7 and dev.command.port == -1.0
     assert dev.exchanges == 2
+
+
+def test_byte_by_byte_is_the_same_as_whole_chunks():
+    # the RS-232 line model delivers one byte at a time: the same replies, commands and
+    # counters as the stream in one piece, garbage, a lone header byte and a cut command included
+    stream = (b"\x23" + cmd(port=0.3) + b"\x00\x23\x23\x31\x07" + cmd(starboard=-0.6, lights=0.5)
+              + cmd(vertical=0.2)[:5] + b"\xff" + cmd(port=-0.1))
+    whole, single = make(), make()
+    replies_whole = whole.receive(0.5, stream)
+    replies_single = b"".join(single.receive(0.5, bytes([b])) for b in stream)
+    assert replies_single == replies_whole and len(replies_whole) >= 3 * rovcom.REPLY_LEN
+    for name in ("command", "raw_command", "exchanges", "bytes_discarded", "bad_commands", "mode"):
+        assert getattr(single, name) == getattr(whole, name), name

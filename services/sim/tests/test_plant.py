@@ -118,3 +118,22 @@ def test_tether_drag_grows_with_distance():
 def test_nan_command_is_no_thrust():
     assert thrust_n(float("nan")) == 0.0
     assert thrust_n(5.0) == thrust_n(1.0)
+
+
+def test_a_run_of_steps_in_one_call_is_the_same_as_one_call_per_step():
+    # World.step hands the plant a master-routine period's substeps at once; the state lives in
+    # locals meanwhile and must come back exactly, across tether refreshes and the surface
+    def fresh() -> Plant:
+        return Plant(state=PlantState(z_m=0.002, yaw_rad=0.3, u_m_s=0.2, w_m_s=-0.5),
+                     env=Environment(current_north_m_s=0.1, current_east_m_s=-0.05,
+                                     tether_length_m=20.0))
+
+    dts = [0.001, 0.0007, 0.001, 0.0003] * 30  # 60 ms: three tether refreshes
+    one_by_one, batched = fresh(), fresh()
+    for k in range(0, len(dts), 10):
+        command = (0.6 - 0.01 * k, -0.4, 0.2 if k < 60 else -0.3)
+        for dt in dts[k:k + 10]:
+            one_by_one.step(dt, *command)
+        batched.steps(dts[k:k + 10], *command)
+    assert batched.s == one_by_one.s and batched.tether_force_t_n == one_by_one.tether_force_t_n
+    assert one_by_one.s.z_m == 0.0 and one_by_one.tether_force_t_n != (0.0, 0.0, 0.0)
