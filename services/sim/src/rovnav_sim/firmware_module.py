@@ -212,7 +212,7 @@ class FirmwareNavModule:
             if not self._h:
                 raise LinkError("nmh_create failed (out of memory)")
             # the handle as its ctypes argument, built once: tick runs hundreds of times a second
-            self._h_arg = ctypes.c_void_p(self._h)
+            self._h_arg: ctypes.c_void_p | None = ctypes.c_void_p(self._h)
             self._nmh_tick, self._nmh_rate_hz = self._lib.nmh_tick, self._lib.nmh_rate_hz
             if storage_path is not None and self._lib.nmh_attach_storage(
                     self._h, os.fsencode(storage_path)) != 0:
