@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Callable
 
 import cantools
 
@@ -62,39 +63,47 @@ def encode(frame_id: int, signals: dict) -> bytes:
         raise ProtocolError(f"cannot encode frame 0x{frame_id:03x}: {err}") from err
 
 
-# (name, start bit, mask, sign bit or 0) of each signal, from the DBC
-_Layout = tuple[tuple[str, int, int, int], ...]
+_FAST: dict[int, tuple[int, Callable[[int], dict]]] = {}  # frame id -> (length, decoder) once seen
 
 
 @functools.cache
-def _layout(frame_id: int) -> _Layout | None:
-    """The frame's signals as shifts and masks when all are little-endian integers (every
-    frame of this DBC), else None (cantools decodes it). cantools walks its signal objects
-    per frame; the gateway decodes three frames per sample, up to 3 620 samples a second."""
+def _fast_decoder(frame_id: int) -> Callable[[int], dict] | None:
+    """``f(int.from_bytes(data, "little")) -> signals`` for a frame whose signals are all
+    little-endian integers (every frame of this DBC), else None (cantools decodes it).
+    cantools walks its signal objects per frame; the gateway decodes three frames per sample,
+    up to 3 620 samples a second. The function is generated from the DBC's start bits,
+    lengths and signedness, with one shift and mask per signal."""
     msg = _message(frame_id)
     if msg.is_multiplexed() or any(sig.byte_order != "little_endian" or sig.conversion.is_float
                                    for sig in msg.signals):
         return None
-    return tuple((sig.name, sig.start, (1 << sig.length) - 1,
-                  1 << (sig.length - 1) if sig.is_signed else 0) for sig in msg.signals)
+    lines, fields = [], []
+    for i, sig in enumerate(msg.signals):
+        lines.append(f"    v{i} = (bits >> {sig.start}) & {(1 << sig.length) - 1:#x}")
+        # two's complement: a set sign bit means value - 2^length
+        fields.append(f"{sig.name!r}: v{i} - {1 << sig.length:#x} if v{i} & {1 << (sig.length - 1):#x} "
+                      f"else v{i}" if sig.is_signed else f"{sig.name!r}: v{i}")
+    source = "def decode(bits):\n" + "\n".join(lines) + "\n    return {" + ", ".join(fields) + "}\n"
+    namespace: dict = {}
+    exec(compile(source, f"<decode 0x{frame_id:03x}>", "exec"), namespace)  # noqa: S102 - our DBC
+    return namespace["decode"]
 
 
 def decode(frame_id: int, data: bytes | bytearray) -> dict:
     """Raw (unscaled) signals of one frame; ProtocolError for unknown id or wrong length."""
+    fast = _FAST.get(frame_id)
+    if fast is not None and len(data) == fast[0]:  # (what cantools gives: a test compares)
+        return fast[1](int.from_bytes(data, "little"))
     try:
         msg = _message(frame_id)
     except KeyError as err:
         raise ProtocolError(f"unknown frame id 0x{frame_id:03x}") from err
     if len(data) != msg.length:
         raise ProtocolError(f"frame 0x{frame_id:03x} must have {msg.length} bytes, got {len(data)}")
-    layout = _layout(frame_id)
-    if layout is not None:  # what cantools gives (tests/test_protocol_numbers.py compares)
-        bits = int.from_bytes(data, "little")
-        out = {}
-        for name, start, mask, sign in layout:
-            value = (bits >> start) & mask
-            out[name] = value - (sign << 1) if value & sign else value
-        return out
+    decoder = _fast_decoder(frame_id)
+    if decoder is not None:
+        _FAST[frame_id] = (msg.length, decoder)
+        return decoder(int.from_bytes(data, "little"))
     try:
         return msg.decode(bytes(data), scaling=False, decode_choices=False)
     except cantools.database.errors.DecodeError as err:
