@@ -197,6 +197,7 @@ class Plant:
         u, v, w, r = s.u_m_s, s.v_m_s, s.w_m_s, s.r_rad_s
         u_dot, v_dot, w_dot = s.u_dot, s.v_dot, s.w_dot
         cos, sin = math.cos, math.sin
+        c, sn = cos(yaw), sin(yaw)  # of the yaw at the start of each step (the last one's end)
         for dt_s in dts_s:
             # The tether is quasi-static: its force changes slowly, so refresh it at 50 Hz.
             self._tether_age_s += dt_s
@@ -208,7 +209,6 @@ class Plant:
 
             # tether pull, T frame -> BODY (yaw only: roll/pitch are a few degrees)
             tn, te, td = self.tether_force_t_n
-            c, sn = cos(yaw), sin(yaw)
             tx, ty = c * tn + sn * te, -sn * tn + c * te
             # it pulls at the attachment point behind the centre, so a side pull also yaws
             n_tether = attach_x * ty
