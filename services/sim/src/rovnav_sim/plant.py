@@ -261,14 +261,17 @@ class Plant:
         dphi, dth, dpsi = s.roll_rate_rad_s, s.pitch_rate_rad_s, s.r_rad_s
         return (dphi - dpsi * sp, dth * cr + dpsi * cp * sr, -dth * sr + dpsi * cp * cr)
 
-    def specific_force_body_m_s2(self, gravity_m_s2: float = 9.80665) -> tuple[float, float, float]:
+    def specific_force_body_m_s2(self, gravity_m_s2: float = 9.80665,
+                                 body_rates_rad_s: tuple[float, float, float] | None = None
+                                 ) -> tuple[float, float, float]:
         """What an ideal accelerometer at the centre reads: a - g in BODY (m/s^2).
 
         At rest and level this is (0, 0, -g). The current is constant, so the inertial
         acceleration is that of the through-water velocities plus the turning terms.
+        ``body_rates_rad_s``: :meth:`body_rates_rad_s` of this state, if the caller has it.
         """
         s = self.s
-        p_, q_, r_ = self.body_rates_rad_s()
+        p_, q_, r_ = self.body_rates_rad_s() if body_rates_rad_s is None else body_rates_rad_s
         u, v, w = s.u_m_s, s.v_m_s, s.w_m_s
         ax = s.u_dot + q_ * w - r_ * v
         ay = s.v_dot + r_ * u - p_ * w

@@ -146,7 +146,8 @@ class World:
         sentence = self.compass.poll(self.t, s.yaw_rad)
         if sentence:
             self.navmodule.on_compass_bytes(sentence)
-        self.imu.update(self.t, self.plant.body_rates_rad_s(), self.plant.specific_force_body_m_s2())
+        rates = self.plant.body_rates_rad_s()
+        self.imu.update(self.t, rates, self.plant.specific_force_body_m_s2(body_rates_rad_s=rates))
         self.navmodule.tick()
         if self.dvl is not None or self.usbl is not None:
             self._sample_aiding()
