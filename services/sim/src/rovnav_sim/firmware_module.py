@@ -165,12 +165,11 @@ class _SpiBridge:
 
     def __init__(self, imu: Imu):
         self._imu = imu
-        self._read = imu.read  # hot: seven transfers per master-routine run
         self._pending: int | None = None
         self._low: dict[int, int] = {}
 
     def transfer(self, out: int) -> int:
-        answer = self._read(self._pending) & 0xFFFF if self._pending is not None else 0
+        answer = self._imu.read(self._pending) & 0xFFFF if self._pending is not None else 0
         addr = (out >> 8) & 0x3F
         if out & 0x8000:
             byte = out & 0xFF
