@@ -1,4 +1,6 @@
-"""Navigation-module CAN frames, defined in ``navmodule.dbc`` and coded with cantools.
+"""Navigation-module CAN frames, defined in ``navmodule.dbc`` and coded with cantools
+(:func:`decode` reads the DBC's little-endian integer frames with a function generated from
+it, the same values as cantools gives at a fraction of the cost).
 
 One sample is a triplet of 6-byte frames (NAV_ACCEL, NAV_GYRO, NAV_AUX) that share a 4-bit
 ``SEQ``. Six data bytes keep each frame at the thesis's 92 bits, so 250 kbit/s still carries
