@@ -55,7 +55,8 @@ def tether_force_t_n(params: TetherParams, rel_pos_t_m: tuple[float, float, floa
         nx, ny, nz = ux - ut * tx, uy - ut * ty, uz - ut * tz
         un = math.sqrt(nx * nx + ny * ny + nz * nz)
         w = s * ds * length  # moment share carried by the vehicle end, times segment length
-        fx += w * (kn * un * nx + kt * abs(ut) * ut * tx)
-        fy += w * (kn * un * ny + kt * abs(ut) * ut * ty)
-        fz += w * (kn * un * nz + kt * abs(ut) * ut * tz)
+        normal, tangential = kn * un, kt * abs(ut) * ut  # (the products as the terms group them)
+        fx += w * (normal * nx + tangential * tx)
+        fy += w * (normal * ny + tangential * ty)
+        fz += w * (normal * nz + tangential * tz)
     return (fx, fy, fz), length
