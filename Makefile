@@ -42,9 +42,12 @@ typecheck: bootstrap
 bench: bootstrap
 	$(BIN)/python -m rovnav_lab.bench
 
-# Navigation benchmarks (BROAD: thesis filter vs ESKF vs VQF), one table per function.
+# Navigation benchmarks (BROAD: thesis filter vs ESKF vs VQF; Monte-Carlo thesis vs new with the
+# verdict on the defaults), one table per function.
+# e.g. make bench-nav BENCH_NAV_ARGS="--table montecarlo --seeds 2 --duration 300"
+BENCH_NAV_ARGS ?=
 bench-nav: bootstrap
-	$(BIN)/python -m rovnav_lab.bench_nav
+	$(BIN)/python -m rovnav_lab.bench_nav $(BENCH_NAV_ARGS)
 
 # The fault table (kills, freezes, garbage, silence, rogue client, starvation, fuzzing, soak):
 # e.g. make faults FAULTS_ARGS="--rows kill,stop --soak-s 120"

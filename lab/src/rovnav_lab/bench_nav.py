@@ -5,6 +5,11 @@ new table (say, a Monte-Carlo one) is one more pair of functions and one line in
 
 - :func:`broad_table`: BROAD (real IMU data with optical truth), mean total RMSE per trial for
   the thesis filter, the ESKF and VQF (the reference), BROAD's own metric.
+- :mod:`rovnav_lab.navcompare`: the Monte-Carlo table, thesis vs new estimator and guidance, each
+  flying its own lockstep runs per condition and seed, and the verdict line that decides the
+  defaults ("new better on every row").
+
+Default (5 seeds x 600 s, 4 conditions, 2 variants: 40 runs) on 2 cores: see lab/README.md.
 """
 
 from __future__ import annotations
@@ -12,12 +17,13 @@ from __future__ import annotations
 import argparse
 import glob
 import sys
+import time
 from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 
-from rovnav_lab import broad
+from rovnav_lab import broad, navcompare
 
 
 def broad_table(paths: list[str], engines: tuple[str, ...] = broad.ENGINES) -> list[dict]:
@@ -57,7 +63,20 @@ def _broad(args: argparse.Namespace) -> None:
     print_broad_table(broad_table(paths))
 
 
-TABLES: dict[str, Callable[[argparse.Namespace], None]] = {"broad": _broad}
+def _montecarlo(args: argparse.Namespace) -> None:
+    seeds = list(range(args.seeds))
+    started = time.monotonic()
+    summary = navcompare.run(args.mission, seeds, args.duration, args.jobs, args.conditions,
+                             args.new_guidance)
+    print(f"Monte-Carlo: thesis vs new ({len(seeds) * len(args.conditions) * 2} lockstep runs in "
+          f"{time.monotonic() - started:.0f} s)")
+    print(navcompare.table(summary))
+    print(navcompare.legend(args.new_guidance, seeds, args.duration, args.mission))
+    print(navcompare.verdict_line(summary))
+
+
+TABLES: dict[str, Callable[[argparse.Namespace], None]] = {"broad": _broad,
+                                                           "montecarlo": _montecarlo}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -66,7 +85,20 @@ def main(argv: list[str] | None = None) -> int:
                         help="run only these tables (default: all)")
     parser.add_argument("--broad", nargs="*", default=None, metavar="TRIAL",
                         help=f"BROAD trial files (default: all in {broad.DEFAULT_DATA})")
+    mc = parser.add_argument_group("Monte-Carlo table")
+    mc.add_argument("--mission", default=navcompare.DEFAULT_MISSION)
+    mc.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    mc.add_argument("--duration", type=float, default=600.0, metavar="S",
+                    help="simulated seconds of AUTO per run (default 600)")
+    mc.add_argument("--jobs", type=int, default=None,
+                    help="worker processes (default: one per core)")
+    mc.add_argument("--conditions", nargs="+", default=list(navcompare.CONDITIONS),
+                    choices=list(navcompare.CONDITIONS))
+    mc.add_argument("--new-guidance", default="ilos", choices=navcompare.NEW_GUIDANCE,
+                    help="the new variant's guidance law (default ilos)")
     args = parser.parse_args(argv)
+    if args.seeds < 1 or args.duration <= 0 or (args.jobs is not None and args.jobs < 1):
+        parser.error("--seeds and --jobs must be at least 1, --duration more than 0")
     for name in args.table or list(TABLES):
         TABLES[name](args)
         print()
