@@ -1,7 +1,7 @@
 """``make bench-nav``: the navigation benchmarks, one table per function, printed in one run.
 
 Each table function returns rows (dicts) and has a matching ``print_*`` that formats them, so a
-new table (say, a Monte-Carlo one) is one more pair of functions and one line in :data:`TABLES`.
+new table is one more pair of functions and one line in :data:`TABLES`.
 
 - :func:`broad_table`: BROAD (real IMU data with optical truth), mean total RMSE per trial for
   the thesis filter, the ESKF and VQF (the reference), BROAD's own metric.
@@ -9,7 +9,7 @@ new table (say, a Monte-Carlo one) is one more pair of functions and one line in
   flying its own lockstep runs per condition and seed, and the verdict line that decides the
   defaults ("new better on every row").
 
-Default (5 seeds x 600 s, 4 conditions, 2 variants: 40 runs) on 2 cores: see lab/README.md.
+Default Monte-Carlo: 5 seeds x 600 s x 4 conditions x 2 variants = 40 runs.
 """
 
 from __future__ import annotations

@@ -57,8 +57,14 @@ BUILTIN_CONDITIONS = {
     "dvl": Condition("dvl", {"dvl_enabled": True}),
     "usbl": Condition("usbl", {"usbl_enabled": True}),
 }
-BUILTIN_VARIANTS = {"thesis": Variant("thesis"),
-                    "model": Variant("model", {"position": "model"})}  # the navigation filter
+# thesis: the thesis's estimator and guidance, spelled out so the row stays the thesis's when the
+# defaults change; new: ESKF attitude, the navigation filter and integral LOS (bench-nav compares
+# the two, rovnav_lab.navcompare); model: the navigation filter alone
+BUILTIN_VARIANTS = {
+    "thesis": Variant("thesis", {"attitude": "thesis", "position": "thesis"}, {"guidance": "thesis"}),
+    "new": Variant("new", {"attitude": "eskf", "position": "model"}, {"guidance": "ilos"}),
+    "model": Variant("model", {"position": "model"}),
+}
 
 
 @dataclass(frozen=True)

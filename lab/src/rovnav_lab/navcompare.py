@@ -18,20 +18,23 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from dataclasses import replace
 
 from rovnav_lab import montecarlo as mc
 from rovnav_lab import navtable
 
 DEFAULT_MISSION = "examples/missions/lawnmower-40x30.toml"
 CONDITIONS = ("calm", "current+tether", "dvl", "usbl")
-THESIS = mc.Variant("thesis", {"attitude": "thesis", "position": "thesis"}, {"guidance": "thesis"})
+THESIS = mc.BUILTIN_VARIANTS["thesis"]
 NEW_GUIDANCE = ("ilos", "los")
 
 
 def new_variant(guidance: str = "ilos") -> mc.Variant:
+    """``rovnav lab montecarlo``'s ``new`` variant, with ILOS or plain LOS."""
     if guidance not in NEW_GUIDANCE:
         raise ValueError(f"guidance for the new variant must be one of {NEW_GUIDANCE}, got {guidance!r}")
-    return mc.Variant("new", {"attitude": "eskf", "position": "model"}, {"guidance": guidance})
+    new = mc.BUILTIN_VARIANTS["new"]
+    return replace(new, gains={**new.gains, "guidance": guidance})
 
 
 # 2-D Gaussian: the share of errors inside the 1- and 2-sigma ellipse, and the NEES mean
