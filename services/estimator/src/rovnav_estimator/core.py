@@ -27,7 +27,8 @@ from rovnav.protocol.pressure import depth_m
 from rovnav_estimator.attitude import EskfAttitude, make_attitude
 from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
 from rovnav_estimator.deadreckoning import PositionTracker
-from rovnav_estimator.health import MAX_YAW_RAD, sample_in_range, unhealthy_reason
+from rovnav_estimator.health import (MAX_ACCEL_M_S2, MAX_GYRO_RAD_S, MAX_YAW_RAD, sample_in_range,
+                                      unhealthy_reason)
 from rovnav_estimator.navfilter.tracker import ModelPositionTracker
 from rovnav_estimator.rest import RestDetector
 from rovnav_estimator.thesis_filter import ThesisFilter, euler_rates, tangent_rates
@@ -54,11 +55,13 @@ class Estimator:
         self._starboard = 0.0
         self._depth_m = 0.0
         self._yaw_unfiltered_rad = 0.0
-        self._roll_meas_rad = 0.0
-        self._pitch_meas_rad = 0.0
+        # the latest accepted specific force, and the (roll, pitch) it gives (None: not yet
+        # computed); a level (0, 0) before any sample
+        self._accel_meas: tuple[float, float, float] = (0.0, 0.0, 0.0)
+        self._tilt_meas: tuple[float, float] | None = (0.0, 0.0)
         self._compass_used = False
         self._eskf_yaw_rad = 0.0  # the ESKF's yaw, continuous (unwrapped)
-        self._eskf_euler = (0.0, 0.0, 0.0)  # the ESKF's (roll, pitch, yaw) of the latest step
+        self._depth_key: tuple | None = None  # (adc, surface_pa, gamma) of _depth_m
         self._last_state: EstimatorState | None = None
         self.resets = 0  # re-alignments after a non-finite or diverged state
         self.reset_reason = ""  # why the latest one: non_finite | diverged | filter_error
@@ -105,29 +108,61 @@ class Estimator:
         non-finite or diverged is caught when the next state is built (:meth:`state`), so no
         such state is ever published."""
         t = float(sample.t)
-        if not math.isfinite(t) or not sample_is_finite(sample):
+        accel, gyro = sample.accel_body_m_s2, sample.gyro_body_rad_s
+        # The common case in one sum (finite unless a value is NaN/inf, or all overflow); a
+        # non-finite sum takes the element-wise checks, which tell the two apart.
+        if len(accel) == 3 and len(gyro) == 3 and math.isfinite(
+                t + accel[0] + accel[1] + accel[2] + gyro[0] + gyro[1] + gyro[2]):
+            in_range = (abs(gyro[0]) <= MAX_GYRO_RAD_S and abs(gyro[1]) <= MAX_GYRO_RAD_S
+                        and abs(gyro[2]) <= MAX_GYRO_RAD_S and abs(accel[0]) <= MAX_ACCEL_M_S2
+                        and abs(accel[1]) <= MAX_ACCEL_M_S2 and abs(accel[2]) <= MAX_ACCEL_M_S2)
+        elif not math.isfinite(t) or not sample_is_finite(sample):
             self.dropped["non_finite"] += 1
             return False
-        if not sample_in_range(sample.gyro_body_rad_s, sample.accel_body_m_s2):
+        else:
+            in_range = sample_in_range(gyro, accel)
+        if not in_range:
             self.dropped["out_of_range"] += 1
             return False
-        if self._last_t is not None and t <= self._last_t:
+        last_t = self._last_t
+        if last_t is not None and t <= last_t:
             self.dropped["time_not_increasing"] += 1
             return False
-        dt_s = 0.0 if self._last_t is None else min(t - self._last_t, self.params.max_dt_s)
+        dt_s = 0.0 if last_t is None else min(t - last_t, self.params.max_dt_s)
         self._last_t = t
 
         try:
-            self._roll_meas_rad, self._pitch_meas_rad = tilt_from_specific_force(sample.accel_body_m_s2)
+            # roll/pitch from this specific force (eqs. 2.5, 2.6) when first needed: the thesis
+            # filter needs them per sample, the ESKF only in the published state
+            self._accel_meas = (accel[0], accel[1], accel[2])
+            self._tilt_meas = None
             self._update_depth(sample)
             if not self.filter_ready:
                 self._align_step(sample, t)
+            elif self.attitude is not None:
+                self._eskf_step(self.attitude, sample, dt_s)
             else:
                 self._filter_step(sample, dt_s)
-            self._step_position(sample, t, dt_s)
+            self._step_position(gyro, accel, t, dt_s)
         except (ArithmeticError, ValueError):  # numpy's LinAlgError is a ValueError
             self._realign("filter_error", t, self._last_state)
         return True
+
+    @property
+    def _roll_meas_rad(self) -> float:
+        return self._tilt()[0]
+
+    @property
+    def _pitch_meas_rad(self) -> float:
+        return self._tilt()[1]
+
+    def _tilt(self) -> tuple[float, float]:
+        """(roll, pitch) of the latest accepted specific force, eqs. 2.5 and 2.6 (computed once
+        per sample, on first use)."""
+        tilt = self._tilt_meas
+        if tilt is None:
+            tilt = self._tilt_meas = tilt_from_specific_force(self._accel_meas)
+        return tilt
 
     def state(self) -> EstimatorState:
         """The state after the latest accepted sample; a non-finite or diverged one re-aligns
@@ -153,9 +188,12 @@ class Estimator:
         self._align_buffer = []
         self.kf = ThesisFilter()
         self.attitude = make_attitude(self.params)
-        self._eskf_yaw_rad, self._eskf_euler = 0.0, (0.0, 0.0, 0.0)
+        self._eskf_yaw_rad = 0.0
         self._compass_used = False
-        for name in ("_yaw_unfiltered_rad", "_roll_meas_rad", "_pitch_meas_rad", "_depth_m"):
+        roll, pitch = self._tilt()
+        if not (math.isfinite(roll) and math.isfinite(pitch)):
+            self._tilt_meas = (0.0, 0.0)
+        for name in ("_yaw_unfiltered_rad", "_depth_m"):
             value = getattr(self, name)
             if not (math.isfinite(value) and abs(value) <= MAX_YAW_RAD):
                 setattr(self, name, 0.0)  # the next compass heading sets the yaw again
@@ -270,23 +308,24 @@ class Estimator:
             self._init_filter(Alignment(state.roll_rad, state.pitch_rad, state.yaw_rad,
                                         list(state.gyro_bias_rad_s), None, 0, True))
 
-    def _step_position(self, sample: NavModuleSample, t: float, dt_s: float) -> None:
+    def _step_position(self, g: list[float], accel: list[float], t: float, dt_s: float) -> None:
+        p = self.params
         rest = self._rest
-        rest.hold_s, rest.gyro_rad_s = self.params.rest_hold_s, self.params.rest_gyro_rad_s
-        rest.accel_m_s2 = self.params.rest_accel_m_s2
+        rest.hold_s, rest.gyro_rad_s, rest.accel_m_s2 = p.rest_hold_s, p.rest_gyro_rad_s, p.rest_accel_m_s2
         # the rate less the estimated bias (an uncalibrated ADIS16354 may read 0.05 rad/s still);
         # the thesis filter's bias is in the eq. 2.7 channels, close to BODY near level
-        g = sample.gyro_body_rad_s
-        b: list[float] = [0.0, 0.0, 0.0]
-        if self.filter_ready and self.attitude is not None:
+        if not self.filter_ready:
+            rate = (g[0] - 0.0, g[1] - 0.0, g[2] - 0.0)
+        elif self.attitude is not None:
             b = self.attitude.b
-        elif self.filter_ready:
-            b = [-self.kf.x[1], -self.kf.x[3], -self.kf.x[5]]
-        at_rest = rest.observe((g[0] - b[0], g[1] - b[1], g[2] - b[2]), sample.accel_body_m_s2,
-                               self._port, self._starboard, dt_s)
-        if self.params.position == "model":
+            rate = (g[0] - b[0], g[1] - b[1], g[2] - b[2])
+        else:
+            x = self.kf.x
+            rate = (g[0] - -x[1], g[1] - -x[3], g[2] - -x[5])
+        at_rest = rest.observe(rate, accel, self._port, self._starboard, dt_s)
+        if p.position == "model":
             # yaw rate: the BODY z gyro (small roll/pitch), only for the turning coupling terms
-            self.nav.step(t, dt_s, self.yaw_rad, float(sample.gyro_body_rad_s[2]), self._port,
+            self.nav.step(t, dt_s, self.yaw_rad, float(g[2]), self._port,
                           self._starboard, self._depth_m, at_rest)
         else:
             self.position.step(self.speed_m_s, self.yaw_rad, dt_s, at_rest)
@@ -296,7 +335,11 @@ class Estimator:
         if isinstance(adc, bool) or not isinstance(adc, int) or not 0 <= adc <= 1023:
             self.dropped["pressure"] += 1  # keep the last depth
             return
-        self._depth_m = depth_m(adc, self.params.surface_pa, self.params.gamma_n_m3)
+        p = self.params
+        key = (adc, p.surface_pa, p.gamma_n_m3)  # the count changes far less often than 905/s
+        if key != self._depth_key:
+            self._depth_m = depth_m(adc, p.surface_pa, p.gamma_n_m3)
+            self._depth_key = key
 
     def _compass_yaw(self, sample: NavModuleSample, reference_rad: float) -> float | None:
         """The compass heading as a continuous yaw near ``reference_rad``, None if unusable."""
@@ -324,7 +367,6 @@ class Estimator:
         if self.attitude is not None:
             self.attitude.reset(a.roll_rad, a.pitch_rad, yaw, a.gyro_bias_body_rad_s)
             self._eskf_yaw_rad = yaw
-            self._eskf_euler = self.attitude.euler()
         # The thesis state b is added to the gyro rate, so it starts at minus the sensor bias.
         self.kf.reset([a.roll_rad, -bias_t[0], a.pitch_rad, -bias_t[1], yaw, -bias_t[2]],
                       self.params.p0_diag)
@@ -333,15 +375,15 @@ class Estimator:
         self.filter_ready = True
 
     def _eskf_step(self, att: EskfAttitude, sample: NavModuleSample, dt_s: float) -> None:
-        mag = self._mag_body(sample)
+        mag = self._mag_body(sample) if sample.extra else None
         heading = None
         if mag is None and sample.compass_fresh and heading_usable(sample):
             heading = math.radians(sample.heading_deg)  # a new reading, not the held one
             self._yaw_unfiltered_rad = unwrap_to(heading, self._yaw_unfiltered_rad)
         att.step(sample.gyro_body_rad_s, sample.accel_body_m_s2, dt_s, heading, mag)
         self._compass_used = att.heading_used
-        self._eskf_euler = att.euler()
-        self._eskf_yaw_rad = unwrap_to(self._eskf_euler[2], self._eskf_yaw_rad)  # continuous
+        # only the yaw per sample (to keep it continuous); roll and pitch when a state is built
+        self._eskf_yaw_rad = unwrap_to(att.yaw(), self._eskf_yaw_rad)
 
     def _mag_body(self, sample: NavModuleSample) -> list[float] | None:
         """The optional raw field ``extra["mag_body"]``; a malformed one is counted and unused."""
@@ -358,9 +400,7 @@ class Estimator:
         return mag
 
     def _filter_step(self, sample: NavModuleSample, dt_s: float) -> None:
-        if self.attitude is not None:
-            self._eskf_step(self.attitude, sample, dt_s)
-            return
+        """The thesis filter's step (the ESKF's is :meth:`_eskf_step`)."""
         p = self.params
         tau = p.bias_time_constant_s
         kf = self.kf
@@ -373,8 +413,8 @@ class Estimator:
         self._compass_used = yaw_meas is not None
         # Measurements unwrapped next to the prediction, so the innovation y = z - Hx is the
         # short way round (roll near +-180 deg, yaw through 0/360).
-        roll_z = unwrap_to(self._roll_meas_rad, kf.x[0])
-        pitch_z = self._pitch_meas_rad
+        roll_meas, pitch_z = self._tilt()
+        roll_z = unwrap_to(roll_meas, kf.x[0])
         use_tilt = True
         if p.accel_gate_m_s2 > 0.0:
             norm = math.sqrt(sum(v * v for v in sample.accel_body_m_s2))
@@ -401,11 +441,18 @@ class Estimator:
     def _snapshot(self, t: float) -> EstimatorState:
         p = self.params
         att = self.attitude
-        innovations = _thesis_innovations(self.kf, self._compass_used) if att is None else (
-            att.accel_innovation, att.accel_innovation_var, att.heading_innovation,
-            att.heading_innovation_var)
+        roll_meas, pitch_meas = self._tilt()
+        if att is not None:
+            accel_y, accel_s = list(att.accel_innovation), list(att.accel_innovation_var)
+            heading_y, heading_s = att.heading_innovation, att.heading_innovation_var
+        else:
+            # the thesis filter's compass innovation y[2] and S[2, 2] (its tilt innovations are
+            # angles, not the specific force, so the accelerometer fields stay zero)
+            accel_y, accel_s = [0.0, 0.0, 0.0], [0.0, 0.0, 0.0]
+            heading_y, heading_s = ((self.kf.yaw_innovation, self.kf.yaw_innovation_var)
+                                    if self._compass_used else (0.0, 0.0))
         if self.filter_ready and att is not None:
-            roll, pitch, _ = self._eskf_euler
+            roll, pitch, _ = att.euler()  # of the latest step: R changes only in step and reset
             yaw = self._eskf_yaw_rad
             bias = list(att.b)
             cov = att.covariance_diag()
@@ -415,37 +462,28 @@ class Estimator:
             bias = [-x[1], -x[3], -x[5]]
             cov = self.kf.covariance_diag()
         else:
-            roll, pitch, yaw = self._roll_meas_rad, self._pitch_meas_rad, self._yaw_unfiltered_rad
+            roll, pitch, yaw = roll_meas, pitch_meas, self._yaw_unfiltered_rad
             bias = [0.0, 0.0, 0.0]
             cov = [float(v) for v in p.p0_diag]
-        k_dist, k_time = p.position_sigma_growth
-        sigma = self.position.sigma_m(k_dist, k_time)
-        position: dict[str, Any] = {
-            "x_m": self.position.x_m, "y_m": self.position.y_m, "position_sigma_m": sigma,
-            "position_cov_m2": [sigma * sigma, 0.0, sigma * sigma],
-            "time_since_fix_s": self.position.time_since_fix_s, "speed_m_s": self.speed_m_s}
         if p.position == "model":
-            position = self.nav.state_fields()
+            position: dict[str, Any] = self.nav.state_fields()
+        else:
+            k_dist, k_time = p.position_sigma_growth
+            pos = self.position
+            sigma = pos.sigma_m(k_dist, k_time)
+            position = {"x_m": pos.x_m, "y_m": pos.y_m, "position_sigma_m": sigma,
+                        "position_cov_m2": [sigma * sigma, 0.0, sigma * sigma],
+                        "time_since_fix_s": pos.time_since_fix_s, "speed_m_s": self.speed_m_s}
         return EstimatorState(
             t=t, seq=0, roll_rad=roll, pitch_rad=pitch, yaw_rad=yaw,
             z_m=self._depth_m,
-            roll_unfiltered_rad=self._roll_meas_rad, pitch_unfiltered_rad=self._pitch_meas_rad,
+            roll_unfiltered_rad=roll_meas, pitch_unfiltered_rad=pitch_meas,
             yaw_unfiltered_rad=self._yaw_unfiltered_rad,
             gyro_bias_rad_s=bias, covariance_diag=cov,
             calibrated=self.calibrated, source_t=t, **position,
-            accel_innovation_m_s2=list(innovations[0]), accel_innovation_var=list(innovations[1]),
-            heading_innovation_rad=innovations[2], heading_innovation_var_rad2=innovations[3],
+            accel_innovation_m_s2=accel_y, accel_innovation_var=accel_s,
+            heading_innovation_rad=heading_y, heading_innovation_var_rad2=heading_s,
             aligned=self.filter_ready, compass_used=self._compass_used,
-            samples_dropped=self.samples_dropped, resets=self.resets, reset_reason=self.reset_reason,
+            samples_dropped=sum(self.dropped.values()), resets=self.resets,
+            reset_reason=self.reset_reason,
         )
-
-
-_NO_INNOVATION = ([0.0, 0.0, 0.0], [0.0, 0.0, 0.0])
-
-
-def _thesis_innovations(kf: ThesisFilter, compass_used: bool) -> tuple:
-    """The thesis filter's compass innovation y[2] and S[2, 2] (its tilt innovations are angles,
-    not the specific force, so the accelerometer fields stay zero)."""
-    if not compass_used:
-        return (*_NO_INNOVATION, 0.0, 0.0)
-    return (*_NO_INNOVATION, kf.yaw_innovation, kf.yaw_innovation_var)

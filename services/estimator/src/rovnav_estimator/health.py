@@ -41,13 +41,21 @@ def sample_in_range(gyro_body_rad_s: Iterable[float], accel_body_m_s2: Iterable[
 
 def unhealthy_reason(state: EstimatorState) -> str:
     """Why ``state`` must not be used (``""`` if it may): ``non_finite`` or ``diverged``."""
-    scalars = (state.roll_rad, state.pitch_rad, state.yaw_rad, state.yaw_unfiltered_rad,
-               state.x_m, state.y_m, state.z_m, state.position_sigma_m)
-    if not (_all_finite(scalars) and _all_finite(state.covariance_diag)
-            and _all_finite(state.gyro_bias_rad_s) and _all_finite(state.position_cov_m2)):
-        return "non_finite"
-    if max(abs(v) for v in state.covariance_diag) > MAX_VARIANCE \
-            or max(abs(v) for v in state.gyro_bias_rad_s) > MAX_GYRO_BIAS_RAD_S \
+    cov, bias, pos_cov = state.covariance_diag, state.gyro_bias_rad_s, state.position_cov_m2
+    # Built for every published state (up to 3 620/s), so the common case is one sum: a sum
+    # of finite numbers is finite unless it overflows, and any NaN or inf makes it non-finite.
+    # Only a non-finite sum needs the element-wise look (an overflow alone is not a NaN).
+    total = (state.roll_rad + state.pitch_rad + state.yaw_rad + state.yaw_unfiltered_rad
+             + state.x_m + state.y_m + state.z_m + state.position_sigma_m
+             + sum(cov) + sum(bias) + sum(pos_cov))
+    if not math.isfinite(total):
+        scalars = (state.roll_rad, state.pitch_rad, state.yaw_rad, state.yaw_unfiltered_rad,
+                   state.x_m, state.y_m, state.z_m, state.position_sigma_m)
+        if not (_all_finite(scalars) and _all_finite(cov) and _all_finite(bias)
+                and _all_finite(pos_cov)):
+            return "non_finite"
+    if max(map(abs, cov)) > MAX_VARIANCE \
+            or max(map(abs, bias)) > MAX_GYRO_BIAS_RAD_S \
             or max(abs(state.x_m), abs(state.y_m)) > MAX_POSITION_M \
             or max(abs(state.yaw_rad), abs(state.yaw_unfiltered_rad)) > MAX_YAW_RAD:
         return "diverged"

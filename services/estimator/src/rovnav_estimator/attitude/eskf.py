@@ -47,6 +47,28 @@ def _wrap_pi(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
+def _inv3(S: np.ndarray) -> np.ndarray:
+    """S^-1 of a 3x3 matrix by its adjugate, in floats (numpy.linalg.inv's call costs more than
+    the arithmetic at this size); numpy's LinAlgError if singular."""
+    (a, b, c), (d, e, f), (g, h, i) = S.tolist()
+    A, B, C = e * i - f * h, f * g - d * i, d * h - e * g
+    det = a * A + b * B + c * C
+    if det == 0.0 or not math.isfinite(det):
+        return np.linalg.inv(S)  # its LinAlgError (or the same NaNs) for such an S
+    return np.array(((A, c * h - b * i, b * f - c * e),
+                     (B, a * i - c * g, c * d - a * f),
+                     (C, b * g - a * h, a * e - b * d))) / det
+
+
+def _normalized(w: float, x: float, y: float, z: float) -> quat.Quat:
+    """quaternion.normalized for four floats (w >= 0; ValueError if zero or not finite)."""
+    n = math.sqrt(w * w + x * x + y * y + z * z)
+    if not n > 0.0 or not math.isfinite(n):
+        raise ValueError(f"cannot normalise quaternion {(w, x, y, z)!r}")
+    s = (1.0 if w >= 0.0 else -1.0) / n
+    return (w * s, x * s, y * s, z * s)
+
+
 class EskfAttitude:
     """Quaternion attitude and gyro bias. :meth:`step` per IMU sample; angles with :meth:`euler`.
 
@@ -109,6 +131,11 @@ class EskfAttitude:
         """(roll, pitch, yaw) rad, zyx; yaw in (-pi, pi]."""
         return quat.euler_zyx(self._R)
 
+    def yaw(self) -> float:
+        """The yaw of :meth:`euler` alone (rad, in (-pi, pi])."""
+        R = self._R
+        return math.atan2(R[3], R[0])
+
     def covariance_diag(self) -> list[float]:
         """diag(P) in the thesis's interleaved order [th_x, b_x, th_y, b_y, th_z, b_z]."""
         d = self.P.diagonal().tolist()
@@ -120,28 +147,51 @@ class EskfAttitude:
         """One IMU sample over ``dt_s``; ``heading_rad`` a fresh compass reading (0 north,
         clockwise), ``mag_body`` a raw field (BODY, any unit). A filter step runs when
         ``1 / eskf_update_hz`` has passed."""
+        # Runs at the full IMU rate (905-3 620/s): the quaternion algebra of .quaternion is
+        # written out here in local floats, the same operations in the same order.
         self.accel_used = self.heading_used = False
+        p = self.params
         if dt_s > 0.0:
             b = self.b
-            dq = quat.from_rotation_vector((gyro_body_rad_s[0] - b[0]) * dt_s,
-                                           (gyro_body_rad_s[1] - b[1]) * dt_s,
-                                           (gyro_body_rad_s[2] - b[2]) * dt_s)
-            # q <- q ⊗ q{(omega_m - b) dT}
-            self.q = quat.normalized(quat.multiply(self.q, dq))
-            self._dq = quat.multiply(self._dq, dq)
-            self._R = quat.rotation_matrix(self.q)
+            # dq = q{(omega_m - b) dT}  (quaternion.from_rotation_vector)
+            rx = (gyro_body_rad_s[0] - b[0]) * dt_s
+            ry = (gyro_body_rad_s[1] - b[1]) * dt_s
+            rz = (gyro_body_rad_s[2] - b[2]) * dt_s
+            angle = math.sqrt(rx * rx + ry * ry + rz * rz)
+            if angle < 1e-9:
+                dw, dx, dy, dz = _normalized(1.0 - angle * angle / 8.0, 0.5 * rx, 0.5 * ry, 0.5 * rz)
+            else:
+                sa = math.sin(0.5 * angle) / angle
+                dw, dx, dy, dz = math.cos(0.5 * angle), rx * sa, ry * sa, rz * sa
+            # q <- normalized(q ⊗ dq) ;  the interval's rotation dq_i <- dq_i ⊗ dq
+            aw, ax, ay, az = self.q
+            w, x, y, z = _normalized(aw * dw - ax * dx - ay * dy - az * dz,
+                                     aw * dx + ax * dw + ay * dz - az * dy,
+                                     aw * dy - ax * dz + ay * dw + az * dx,
+                                     aw * dz + ax * dy - ay * dx + az * dw)
+            self.q = (w, x, y, z)
+            aw, ax, ay, az = self._dq
+            self._dq = (aw * dw - ax * dx - ay * dy - az * dz,
+                        aw * dx + ax * dw + ay * dz - az * dy,
+                        aw * dy - ax * dz + ay * dw + az * dx,
+                        aw * dz + ax * dy - ay * dx + az * dw)
+            # R(q) (quaternion.rotation_matrix)
+            self._R = R = (1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y),
+                           2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x),
+                           2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y))
             self._interval_s += dt_s
             self._heading_age_s += dt_s
             self._f_window_s += dt_s
-        R = self._R
+        else:
+            R = self._R
         fx, fy, fz = accel_body_m_s2
         excess = math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2
         # The vehicle's own acceleration, as a peak of (|f| - g)^2 that decays with
         # eskf_accel_dynamic_s: it raises the accelerometer's R for a while after any shaking.
-        tau = self.params.eskf_accel_dynamic_s
+        tau = p.eskf_accel_dynamic_s
         if tau > 0.0:
             self._dyn_m2_s4 = max(excess * excess, self._dyn_m2_s4 * (1.0 - min(1.0, dt_s / tau)))
-        if abs(excess) > self.params.eskf_accel_reject_m_s2:
+        if abs(excess) > p.eskf_accel_reject_m_s2:
             self.rejected["accel_norm"] += 1  # translating: the reading is not gravity
             self._accel_reject_s += dt_s
         else:
@@ -150,7 +200,7 @@ class EskfAttitude:
             f[1] += (R[3] * fx + R[4] * fy + R[5] * fz) * dt_s
             f[2] += (R[6] * fx + R[7] * fy + R[8] * fz) * dt_s
             self._f_s += dt_s
-        if self.params.eskf_rest_s > 0.0:
+        if p.eskf_rest_s > 0.0:
             self._detect_rest(gyro_body_rad_s, excess, dt_s)
         if mag_body is not None:
             self._add_mag(mag_body, dt_s)
@@ -158,7 +208,7 @@ class EskfAttitude:
             yaw = math.atan2(R[3], R[0])
             self._heading_y = _wrap_pi(heading_rad - yaw)
             self._heading_y_age_s, self._heading_age_s = self._heading_age_s, 0.0
-        if self._interval_s * self.params.eskf_update_hz >= 1.0:
+        if self._interval_s * p.eskf_update_hz >= 1.0:
             self._filter_step()
 
     def _detect_rest(self, gyro_body_rad_s: list[float], accel_excess_m_s2: float, dt_s: float) -> None:
@@ -223,9 +273,13 @@ class EskfAttitude:
         # F = [[dR', -dT (I + dR') / 2], [0, I]]  (dR: the BODY rotation over the interval;
         # the bias term at the interval's midpoint)
         r = quat.rotation_matrix(self._dq)
-        F = np.eye(6)
-        F[:3, :3] = ((r[0], r[3], r[6]), (r[1], r[4], r[7]), (r[2], r[5], r[8]))
-        F[:3, 3:] = -0.5 * dt * (F[:3, :3] + _I6[:3, :3])
+        c = -0.5 * dt
+        F = np.array(((r[0], r[3], r[6], c * (r[0] + 1.0), c * r[3], c * r[6]),
+                      (r[1], r[4], r[7], c * r[1], c * (r[4] + 1.0), c * r[7]),
+                      (r[2], r[5], r[8], c * r[2], c * r[5], c * (r[8] + 1.0)),
+                      (0.0, 0.0, 0.0, 1.0, 0.0, 0.0),
+                      (0.0, 0.0, 0.0, 0.0, 1.0, 0.0),
+                      (0.0, 0.0, 0.0, 0.0, 0.0, 1.0)))
         # P = F P F' + Q,  Q = diag(N_g^2 dT I, N_b^2 dT I)
         P = F @ self.P @ F.T
         qg = p.eskf_gyro_noise_rad_s_sqrt_hz ** 2 * dt
@@ -256,9 +310,13 @@ class EskfAttitude:
         w = 1.0 / self._f_s
         vx, vy, vz = self._f_sum[0] * w, self._f_sum[1] * w, self._f_sum[2] * w
         # z = mean(R f_b) ;  h(x) = [0, 0, -g] ;  y = z - h(x)
-        y = np.array((vx, vy, vz + GRAVITY_M_S2))
+        y_list = [vx, vy, vz + GRAVITY_M_S2]
+        y = np.array(y_list)
         # R_true f = (I + [R dtheta]x) R f  =>  z = h + [z]x R dtheta:  H = [[z]x R, 0]
-        Ht = np.array(((0.0, -vz, vy), (vz, 0.0, -vx), (-vy, vx, 0.0))) @ np.array(R).reshape(3, 3)
+        # ([z]x R written out: its rows are z x (the columns of R))
+        Ht = np.array(((vy * R[6] - vz * R[3], vy * R[7] - vz * R[4], vy * R[8] - vz * R[5]),
+                       (vz * R[0] - vx * R[6], vz * R[1] - vx * R[7], vz * R[2] - vx * R[8]),
+                       (vx * R[3] - vy * R[0], vx * R[4] - vy * R[1], vx * R[5] - vy * R[2])))
         # The mean over f_s seconds of white noise N_a^2 plus the vehicle's own acceleration
         # A^2 correlated over tau: R = (N_a^2 + A^2 tau) / f_s (adaptive R)
         r = (p.eskf_accel_noise_m_s2_sqrt_hz ** 2 + self._dyn_m2_s4 * p.eskf_accel_dynamic_s) / self._f_s
@@ -268,10 +326,10 @@ class EskfAttitude:
         S[0, 0] += r
         S[1, 1] += r
         S[2, 2] += r
-        S_inv = np.linalg.inv(S)
+        S_inv = _inv3(S)
         nis = float(y @ S_inv @ y)
-        self.accel_innovation = [float(v) for v in y]
-        self.accel_innovation_var = [float(S[0, 0]), float(S[1, 1]), float(S[2, 2])]
+        self.accel_innovation = y_list
+        self.accel_innovation_var = S.diagonal().tolist()
         if 0.0 < p.eskf_accel_gate_nis < nis and self._accel_reject_s < p.eskf_reject_max_s:
             self.rejected["accel_gate"] += 1
             self._accel_reject_s += self._interval_s
@@ -321,9 +379,12 @@ class EskfAttitude:
         self.P = IKH @ self.P @ IKH.T + KRKt
         # Inject: q <- q ⊗ q{dtheta}, b <- b + db; the error resets to zero. The reset's
         # Jacobian G = I - [dtheta / 2]x is left out: dtheta is small at every step here.
-        self.q = quat.normalized(quat.multiply(self.q, quat.from_rotation_vector(x[0], x[1], x[2])))
+        # (plain floats: numpy scalars in q would make every later per-sample step several
+        # times slower, for the same IEEE arithmetic)
+        dtheta = x.tolist()
+        self.q = quat.normalized(quat.multiply(self.q, quat.from_rotation_vector(*dtheta[:3])))
         self._R = quat.rotation_matrix(self.q)
         b = self.b
-        b[0] += float(x[3])
-        b[1] += float(x[4])
-        b[2] += float(x[5])
+        b[0] += dtheta[3]
+        b[1] += dtheta[4]
+        b[2] += dtheta[5]

@@ -139,7 +139,7 @@ class NavFilter:
     def _propagate(self, x: np.ndarray, P: np.ndarray, inp: StepInputs
                    ) -> tuple[np.ndarray, np.ndarray]:
         m, n, dt = self.model, self.noise, inp.dt_s
-        pn, pe, u, v, cn, ce = (float(a) for a in x)
+        pn, pe, u, v, cn, ce = x.tolist()
         c, s = math.cos(inp.yaw_rad), math.sin(inp.yaw_rad)
         r = inp.yaw_rate_rad_s
         # at rest (rest.py) the vehicle goes where the water goes: u, v do not move it
@@ -165,7 +165,7 @@ class NavFilter:
                       n.q_current_m2_s3, n.q_current_m2_s3]) * dt
         # P = F P F' + Q
         P_new = F @ P @ F.T
-        P_new[np.diag_indices(N_STATES)] += q
+        P_new.flat[::N_STATES + 1] += q  # the diagonal
         return x_new, P_new
 
     # --- measurements -----------------------------------------------------------------------
@@ -207,7 +207,7 @@ class NavFilter:
         entry.updates.append((z, H, R))
         # re-run the predictions since measured_t with the inputs they had, and the
         # measurements taken since (already gated once: applied as they were)
-        for later in list(hist)[k + 1:]:
+        for later in (list(hist)[k + 1:] if k + 1 < len(hist) else ()):
             if later.inputs is None:  # only a reset has none, and a reset ends the history
                 continue
             x, P = self._propagate(x, P, later.inputs)
@@ -222,7 +222,7 @@ class NavFilter:
         # y = z - H x ;  S = H P H' + R
         y = z - H @ x
         S = H @ P @ H.T + R
-        nis = float(y @ np.linalg.solve(S, y))
+        nis = float(y @ _solve(S, y))
         self.last_nis[source] = nis
         if nis > self.gate_chi2:
             self._consecutive_rejects[source] += 1
@@ -245,12 +245,24 @@ def _kalman_update(x: np.ndarray, P: np.ndarray, z: np.ndarray, H: np.ndarray, R
     # y = z - H x ;  S = H P H' + R ;  K = P H' S^-1 ;  x = x + K y
     y = z - H @ x
     S = H @ P @ H.T + R
-    K = np.linalg.solve(S, H @ P).T
+    K = _solve(S, H @ P).T
     x = x + K @ y
     # P = (I - K H) P (I - K H)' + K R K'   (Joseph form: stays symmetric positive)
-    I_KH = np.eye(N_STATES) - K @ H
+    I_KH = _EYE - K @ H
     P = I_KH @ P @ I_KH.T + K @ R @ K.T
     return x, P
+
+
+def _solve(S: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """S^-1 b. Every measurement here is 2-D: the 2x2 inverse written out costs a fraction of
+    numpy.linalg.solve's call (whose checks dominate at this size); LinAlgError if singular."""
+    if S.shape != (2, 2):
+        return np.linalg.solve(S, b)
+    (a, c), (d, e) = S.tolist()
+    det = a * e - c * d
+    if det == 0.0 or not math.isfinite(det):
+        return np.linalg.solve(S, b)  # its LinAlgError (or the same NaNs) for such an S
+    return np.array(((e / det, -c / det), (-d / det, a / det))) @ b
 
 
 def _h_dvl(inputs: StepInputs | None) -> np.ndarray:

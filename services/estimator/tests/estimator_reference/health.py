@@ -1,0 +1,54 @@
+"""The estimator watching itself: is a state one the vehicle may act on?
+
+A Kalman filter fed a parameter at the edge of its range, or a sensor gone wild, can run its
+covariance to infinity and its state to NaN; from then on every later state is NaN too (NaN
+never leaves a filter). :func:`unhealthy_reason` tells such a state from a sound one, and the
+core (:meth:`rovnav_estimator.core.Estimator.update`) then drops the filter and re-aligns from
+the next samples, as at start-up, instead of needing a process restart. A filter step that
+raises on such numbers (a rotation by an infinite angle) is handled the same way
+(``filter_error``). :func:`sample_in_range` keeps samples the module cannot produce out of the
+filter in the first place.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Iterable
+
+from rovnav.messages import EstimatorState
+
+# Bounds far outside anything a working filter reaches: an attitude variance of 1e4 rad^2 means
+# nothing is known; a gyro bias of 10 rad/s is 570 deg/s, above the ADIS16354's 300 deg/s range.
+MAX_VARIANCE = 1e4
+MAX_GYRO_BIAS_RAD_S = 10.0
+MAX_POSITION_M = 1e6  # a dead reckoning this far out has diverged (the tether is 76 m)
+MAX_YAW_RAD = 1e6  # the yaw is continuous (unwrapped), but 160 000 turns is not a heading
+# What the navigation module can report at all, with margin: the ADIS16354 reads at most
+# 300 deg/s (5.2 rad/s) and 1.7 g (17 m/s^2). A sample beyond these was never a measurement.
+MAX_GYRO_RAD_S = 20.0
+MAX_ACCEL_M_S2 = 100.0
+
+
+def _all_finite(values: Iterable[float]) -> bool:
+    return all(math.isfinite(v) for v in values)
+
+
+def sample_in_range(gyro_body_rad_s: Iterable[float], accel_body_m_s2: Iterable[float]) -> bool:
+    """The IMU values are ones the module can produce (finite ones are checked before)."""
+    return all(abs(v) <= MAX_GYRO_RAD_S for v in gyro_body_rad_s) \
+        and all(abs(v) <= MAX_ACCEL_M_S2 for v in accel_body_m_s2)
+
+
+def unhealthy_reason(state: EstimatorState) -> str:
+    """Why ``state`` must not be used (``""`` if it may): ``non_finite`` or ``diverged``."""
+    scalars = (state.roll_rad, state.pitch_rad, state.yaw_rad, state.yaw_unfiltered_rad,
+               state.x_m, state.y_m, state.z_m, state.position_sigma_m)
+    if not (_all_finite(scalars) and _all_finite(state.covariance_diag)
+            and _all_finite(state.gyro_bias_rad_s) and _all_finite(state.position_cov_m2)):
+        return "non_finite"
+    if max(abs(v) for v in state.covariance_diag) > MAX_VARIANCE \
+            or max(abs(v) for v in state.gyro_bias_rad_s) > MAX_GYRO_BIAS_RAD_S \
+            or max(abs(state.x_m), abs(state.y_m)) > MAX_POSITION_M \
+            or max(abs(state.yaw_rad), abs(state.yaw_unfiltered_rad)) > MAX_YAW_RAD:
+        return "diverged"
+    return ""
