@@ -91,13 +91,20 @@ class ThrusterSelection:
         """The thrusters to assume at ``now_s``."""
         if self._fresh(self._written, now_s):
             port, starboard, _ = self._written  # type: ignore[misc]
-            self._last = Thrusters(port, starboard, "written")
+            self._keep(port, starboard, "written")
         elif self._fresh(self._demand, now_s):
             port, starboard, _ = self._demand  # type: ignore[misc]
-            self._last = Thrusters(port, starboard, "demand")
+            self._keep(port, starboard, "demand")
         elif self._last.source != "none":
-            self._last = Thrusters(self._last.port, self._last.starboard, "held")
+            self._keep(self._last.port, self._last.starboard, "held")
         return self._last
+
+    def _keep(self, port: float, starboard: float, source: str) -> None:
+        # asked per navmodule sample: the same (frozen) selection is not built again (the
+        # same float objects: identity, so even a -0.0 for a 0.0 makes a new one)
+        last = self._last
+        if last.port is not port or last.starboard is not starboard or last.source != source:
+            self._last = Thrusters(port, starboard, source)
 
 
 class CalibrationWindow:

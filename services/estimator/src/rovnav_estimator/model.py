@@ -74,7 +74,8 @@ def tilt_from_specific_force(accel_body_m_s2) -> tuple[float, float]:
     The equations are written for the gravity vector g_b; the accelerometer gives specific
     force f_b = a - g, which at rest is -g_b (level: [0, 0, -9.81] in BODY, z down).
     """
-    gx, gy, gz = (-float(v) for v in accel_body_m_s2)
+    a = accel_body_m_s2
+    gx, gy, gz = -float(a[0]), -float(a[1]), -float(a[2])  # per sample: no generator
     roll = math.atan2(gy, gz)
     pitch = math.atan2(-gx, math.hypot(gy, gz))
     return roll, pitch

@@ -35,14 +35,17 @@ class RestDetector:
         # the IMU's readings low-passed over SMOOTHING_S: single noisy samples (a MEMS gyro's
         # 0.6 deg/s) must not break a rest, a real turn or push still does within a second
         a = min(1.0, dt_s / SMOOTHING_S) if dt_s > 0.0 else 0.0
-        g = self._gyro
-        for i in range(3):
-            g[i] += (float(gyro_rad_s[i]) - g[i]) * a
+        g = self._gyro  # (per sample, up to 3 620/s: the three axes written out)
+        g0, g1, g2 = g
+        g[0] = g0 = g0 + (float(gyro_rad_s[0]) - g0) * a
+        g[1] = g1 = g1 + (float(gyro_rad_s[1]) - g1) * a
+        g[2] = g2 = g2 + (float(gyro_rad_s[2]) - g2) * a
         fx, fy, fz = accel_m_s2
-        self._excess += (abs(math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2) - self._excess) * a
+        self._excess = excess = self._excess + (
+            abs(math.sqrt(fx * fx + fy * fy + fz * fz) - GRAVITY_M_S2) - self._excess) * a
         quiet = (abs(port) <= self.thrust_deadband and abs(starboard) <= self.thrust_deadband
-                 and g[0] * g[0] + g[1] * g[1] + g[2] * g[2] <= self.gyro_rad_s ** 2
-                 and self._excess <= self.accel_m_s2)
+                 and g0 * g0 + g1 * g1 + g2 * g2 <= self.gyro_rad_s ** 2
+                 and excess <= self.accel_m_s2)
         self.quiet_s = self.quiet_s + dt_s if quiet else 0.0
         self.at_rest = self.hold_s > 0.0 and self.quiet_s >= self.hold_s
         return self.at_rest

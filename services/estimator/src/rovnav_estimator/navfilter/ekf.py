@@ -96,6 +96,8 @@ class NavFilter:
         self.last_nis: dict[str, float] = {}
         self._consecutive_rejects: Counter[str] = Counter()
         self.t = 0.0
+        # x and P are replaced on every change, never modified in place once published here
+        # (the tracker keeps the state's numbers for the arrays they came from)
         self.x = np.zeros(N_STATES)
         self.P = np.zeros((N_STATES, N_STATES))
         self._history: deque[_Entry] = deque()

@@ -29,6 +29,11 @@ class ModelPositionTracker:
         self.configure(params)
         self.time_since_fix_s = 0.0
         self._pending_dt_s = 0.0
+        # state_fields' numbers for the filter's (x, P) objects they came from: the filter
+        # replaces both arrays on every change (predict, update, reset) and a state is built
+        # per sample, up to 18 times per prediction
+        self._fields_of: tuple = (None, None)
+        self._fields: dict = {}
 
     def configure(self, params: NavFilterParams) -> None:
         """Take new parameters; the state and covariance are kept."""
@@ -97,22 +102,30 @@ class ModelPositionTracker:
 
     # --- output -------------------------------------------------------------------------------
     def state_fields(self) -> dict:
-        """The EstimatorState fields this tracker owns."""
+        """The EstimatorState fields this tracker owns (a new map, and a new covariance list,
+        per call)."""
         f = self.filter
-        # plain floats in two conversions: built per published state (up to 3 620/s)
-        x, var = f.x.tolist(), f.P.diagonal().tolist()
-        sd = [math.sqrt(v) if v > 0.0 else 0.0 for v in var]
-        pxy = float(f.P[PN, PE])
-        return {
-            "x_m": x[PN], "y_m": x[PE],
-            "position_sigma_m": math.sqrt(max(0.0, 0.5 * (var[PN] + var[PE]))),
-            "position_cov_m2": [var[PN], pxy, var[PE]],
-            "time_since_fix_s": self.time_since_fix_s, "speed_m_s": x[U],
-            "u_water_m_s": x[U], "v_water_m_s": x[V],
-            "u_water_sigma_m_s": sd[U], "v_water_sigma_m_s": sd[V],
-            "current_north_m_s": x[CN], "current_east_m_s": x[CE],
-            "current_north_sigma_m_s": sd[CN], "current_east_sigma_m_s": sd[CE],
-        }
+        fields = self._fields
+        if self._fields_of[0] is not f.x or self._fields_of[1] is not f.P:
+            # plain floats in two conversions: built per published state (up to 3 620/s)
+            x, var = f.x.tolist(), f.P.diagonal().tolist()
+            sd = [math.sqrt(v) if v > 0.0 else 0.0 for v in var]
+            pxy = float(f.P[PN, PE])
+            fields = self._fields = {
+                "x_m": x[PN], "y_m": x[PE],
+                "position_sigma_m": math.sqrt(max(0.0, 0.5 * (var[PN] + var[PE]))),
+                "position_cov_m2": (var[PN], pxy, var[PE]),
+                "speed_m_s": x[U],
+                "u_water_m_s": x[U], "v_water_m_s": x[V],
+                "u_water_sigma_m_s": sd[U], "v_water_sigma_m_s": sd[V],
+                "current_north_m_s": x[CN], "current_east_m_s": x[CE],
+                "current_north_sigma_m_s": sd[CN], "current_east_sigma_m_s": sd[CE],
+            }
+            self._fields_of = (f.x, f.P)
+        out = dict(fields)
+        out["position_cov_m2"] = list(fields["position_cov_m2"])
+        out["time_since_fix_s"] = self.time_since_fix_s
+        return out
 
     def counters(self) -> dict:
         return {**dict(self.filter.counters), **dict(self.dropped)}
