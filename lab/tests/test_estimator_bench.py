@@ -9,7 +9,8 @@ from rovnav_lab import estimator_bench as eb
 def test_in_process_measures_every_stage():
     r = eb.in_process(n=200)
     assert set(r) >= {"decode_generic_us", "decode_msgspec_us", "thesis_filterpy_us",
-                      "thesis_floats_us", "update_thesis_us", "step_eskf_model_us", "encode_state_us"}
+                      "thesis_floats_us", "update_thesis_us", "step_eskf_model_us", "encode_state_us",
+                      "update_eskf_model_cpu_us", "step_thesis_cpu_us"}
     assert all(v > 0.0 for v in r.values())
 
 

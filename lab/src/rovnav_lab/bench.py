@@ -332,6 +332,10 @@ def bench_estimator() -> dict:
     print(f"  Estimator.update (state per sample) thesis {r['update_thesis_us']:.1f}, eskf+model "
           f"{r['update_eskf_model_us']:.1f}; Estimator.step (state_rate_hz) thesis "
           f"{r['step_thesis_us']:.1f}, eskf+model {r['step_eskf_model_us']:.1f}", flush=True)
+    print(f"  the same in CPU time of the thread (best of 5): update thesis "
+          f"{r['update_thesis_cpu_us']:.1f}, eskf+model {r['update_eskf_model_cpu_us']:.1f}; step "
+          f"thesis {r['step_thesis_cpu_us']:.1f}, eskf+model {r['step_eskf_model_cpu_us']:.1f}",
+          flush=True)
     return r
 
 

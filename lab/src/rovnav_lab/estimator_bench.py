@@ -36,13 +36,16 @@ def _samples(n: int, rate_hz: float = 905.0) -> list[NavModuleSample]:
         compass_valid=True, publish_t=1.0e9 + i / rate_hz) for i in range(n)]
 
 
-def _us_per(fn: Callable[[], object], n: int, repeats: int = 3) -> float:
-    """Best of ``repeats`` (the shared machine's noise only ever adds), us per item."""
+def _us_per(fn: Callable[[], object], n: int, repeats: int = 3,
+            clock: Callable[[], float] = time.perf_counter) -> float:
+    """Best of ``repeats`` (the shared machine's noise only ever adds), us per item. With
+    ``clock=time.thread_time``: this thread's CPU time, which other processes on a busy
+    machine do not inflate (caches shared with them still do)."""
     best = float("inf")
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        best = min(best, time.perf_counter() - t0)
+        best = min(best, clock() - t0)
     return best / n * 1e6
 
 
@@ -108,6 +111,8 @@ def in_process(n: int = 4000) -> dict:
 
         out[f"update_{name}_us"] = _us_per(update_all, n)
         out[f"step_{name}_us"] = _us_per(step_all, n)
+        out[f"update_{name}_cpu_us"] = _us_per(update_all, n, 5, time.thread_time)
+        out[f"step_{name}_cpu_us"] = _us_per(step_all, n, 5, time.thread_time)
     est = Estimator(EstimatorParams())
     states = [est.update(s) for s in samples]
     out["encode_state_us"] = _us_per(lambda: [encode(s) for s in states], n)
