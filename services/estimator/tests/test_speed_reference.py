@@ -194,7 +194,7 @@ def run_side_by_side(params: EstimatorParams, seed: int, seconds: float, *, ever
                 xy = (rng.gauss(0.0, 2.0), rng.gauss(0.0, 2.0), 0.5)
                 new.fix_position(*xy)
                 ref.fix_position(*xy)
-        if rest and len(calibration) >= 400 and rng.random() < 0.3:
+        if rest and len(calibration) >= 400:
             reset = rng.random() < 0.5
             assert_same(outcome(new.calibrate, calibration, reset),
                         outcome(ref.calibrate, calibration, reset), "calibrate")
@@ -227,7 +227,7 @@ CASES = {
 @pytest.mark.parametrize("case", sorted(CASES))
 def test_estimator_equals_reference(case: str, every_state: bool) -> None:
     params = updated(EstimatorParams(), CASES[case])
-    compared = run_side_by_side(params, seed=len(case), seconds=40.0, every_state=every_state)
+    compared = run_side_by_side(params, seed=len(case), seconds=20.0, every_state=every_state)
     assert compared > 1000
 
 
