@@ -7,7 +7,7 @@ import math
 import pytest
 
 from rovnav_pilot.guidance import Guidance, leg_position
-from rovnav_pilot.los import LosGuidance
+from rovnav_pilot.los import LosGuidance, crab_angle_rad
 from rovnav_pilot.mission import Mission, Waypoint
 
 GATE = math.radians(45.0)
@@ -74,18 +74,76 @@ def test_integral_los_removes_the_offset_a_cross_current_leaves():
     assert max(abs(e) for e in thesis[-200:]) > max(abs(e) for e in integral[-200:])
 
 
-def test_waypoint_is_reached_only_inside_its_radius_and_a_missed_one_is_turned_back_for():
+def test_waypoint_is_passed_inside_its_radius_or_past_the_finish_line():
     mission = Mission("two", (Waypoint(10.0, 0.0, 1.0, 1.0), Waypoint(10.0, 10.0, 1.0, 1.0)))
     g = LosGuidance(mission, lookahead_m=3.0)
-    out = g.step(11.0, 5.0, 0.0, GATE)  # past the first leg's end, 5 m to starboard of it
-    assert g.index == 0
-    # it aims at the waypoint, not along the line beyond it: back (south) and to port (west)
-    assert math.degrees(out.yaw_setpoint_rad) == pytest.approx(
-        math.degrees(math.atan2(-5.0, -1.0)), abs=1e-6)
-    out = g.step(10.2, 0.5, 0.0, GATE)
+    out = g.step(8.5, 2.0, 0.0, GATE)  # 1.5 m short of the first leg's end, 2 m to starboard
+    assert g.index == 0 and not out.switched
+    assert out.yaw_setpoint_rad == pytest.approx(-math.atan(2.0 / 3.0))
+    # across the line through the waypoint square to the leg, 2 m outside its circle: passed
+    # (Fossen's along-track switching, ArduPilot's finish line), no loop back for it
+    out = g.step(10.1, 2.0, 0.0, GATE)
     assert out.switched and g.index == 1
-    # the second leg starts at the first waypoint: (10.2, 0.5) is 0.2 m to port of it
-    assert out.cross_track_m == pytest.approx(-0.2)
+    # the second leg starts at the first waypoint: (10.1, 2.0) is 0.1 m to port of it
+    assert out.cross_track_m == pytest.approx(-0.1)
+    assert out.along_track_remaining_m == pytest.approx(8.0)
+    # the thesis's law keeps turning back for a waypoint it has not been inside
+    thesis = Guidance(mission)
+    out = thesis.step(10.1, 2.0, 0.0, GATE)
+    assert thesis.index == 0 and math.cos(out.yaw_setpoint_rad) < 0.0
+
+
+def test_the_finish_line_passes_several_waypoints_at_once_and_completes():
+    mission = Mission("three", (Waypoint(10.0, 0.0, 1.0, 0.5), Waypoint(10.0, 0.0, 1.0, 0.5),
+                                Waypoint(20.0, 0.0, 1.0, 0.5)))
+    g = LosGuidance(mission, lookahead_m=3.0)
+    out = g.step(12.0, 1.0, 0.0, GATE)  # past the first (and the zero-length second) leg
+    assert out.switched and g.index == 2
+    assert g.step(20.5, 3.0, 0.0, GATE) is None and g.complete
+
+
+def test_crab_angle_makes_the_ground_velocity_follow_the_course():
+    course = math.radians(30.0)
+    u, v, cn, ce = 0.5, 0.05, -0.1, 0.15
+    psi = course + crab_angle_rad(course, u, v, cn, ce)
+    ground_n = u * math.cos(psi) - v * math.sin(psi) + cn
+    ground_e = u * math.sin(psi) + v * math.cos(psi) + ce
+    assert math.atan2(ground_e, ground_n) == pytest.approx(course, abs=1e-9)
+    # a current from port (pushing east across a northbound course) needs the bow to port
+    assert crab_angle_rad(0.0, 0.5, 0.0, 0.0, 0.1) == pytest.approx(-math.asin(0.2))
+    assert crab_angle_rad(0.0, 0.5, 0.0, 0.2, 0.0) == 0.0  # along the course: no crab
+
+
+@pytest.mark.parametrize("u, v, cn, ce", [(0.05, 0.0, 0.0, 0.1), (math.nan, 0.0, 0.0, 0.1),
+                                          (0.5, 0.0, math.nan, 0.0), (0.2, 0.0, 0.0, 5.0)])
+def test_crab_angle_is_bounded_and_zero_without_a_course(u, v, cn, ce):
+    crab = crab_angle_rad(0.0, u, v, cn, ce)
+    assert math.isfinite(crab) and abs(crab) <= math.asin(0.9) + 1e-12
+    if not (u >= 0.1):
+        assert crab == 0.0
+
+
+def test_los_with_a_known_current_holds_the_line_from_the_start_of_the_leg():
+    """With the current given (as the navigation filter estimates it when aided), plain LOS has
+    no steady offset and needs no integral: its heading holds the course."""
+    current = 0.1
+
+    def fly_known(seconds: float) -> list[float]:
+        g = LosGuidance(north_leg(), lookahead_m=3.0)
+        x, y, yaw, dt, errors = 0.0, 2.0, 0.0, 0.05, []
+        for _ in range(int(seconds / dt)):
+            out = g.step(x, y, yaw, GATE, dt, (0.5, 0.0, 0.0, current))
+            errors.append(out.cross_track_m)
+            yaw += (out.yaw_setpoint_rad - yaw) * dt / 1.0
+            u = 0.5 if out.surge_allowed else 0.0
+            x += u * math.cos(yaw) * dt
+            y += (u * math.sin(yaw) + current) * dt
+        return errors
+
+    known = fly_known(120.0)
+    unknown = fly(LosGuidance(north_leg(), lookahead_m=3.0), current, 120.0)
+    assert max(abs(e) for e in known[-200:]) < 0.02
+    assert sum(unknown[-200:]) / 200 > 0.5  # the same law without it: the offset of the test above
 
 
 def test_integral_is_reset_on_a_new_leg_and_frozen_while_turning_on_the_spot():
@@ -129,3 +187,29 @@ def test_pilot_flies_the_chosen_law_and_reports_cross_track(armed_pilot, make_mi
     _, status = p.step(0.3)
     assert status.waypoint_index == 1 and status.cross_track_error_m == pytest.approx(0.0)
     assert status.yaw_setpoint_rad == pytest.approx(math.pi / 2)
+
+
+def test_line_laws_hold_the_yaw_integral_while_turning_on_the_spot(armed_pilot, make_mission,
+                                                                  make_state):
+    """A 90 deg turn on the spot is not a steady yaw bias: the line laws do not wind the yaw
+    integral up during it (it would hold the heading off the next leg for tens of seconds); the
+    thesis's law integrates as the thesis wrote it."""
+    integrals = {}
+    for law in ("thesis", "ilos"):
+        p = armed_pilot()
+        p.set_gains({"guidance": law})
+        p.set_mission(make_mission((0.0, 20.0)))  # due east; the vehicle faces north
+        p.on_state(make_state(), 0.0)
+        p.set_mode("auto", 0.0)
+        for i in range(1, 41):  # 2 s of turning, the surge gate closed
+            p.on_state(make_state(yaw_rad=0.01 * i), 0.05 * i)
+            _, status = p.step(0.05 * i)
+            assert status.surge == 0.0
+        integrals[law] = status.yaw_integral
+    assert integrals["thesis"] > 0.05
+    assert integrals["ilos"] == 0.0
+    # once the surge gate is open the integral works again (a tether's pull is a steady bias)
+    p.on_state(make_state(yaw_rad=math.radians(80.0)), 2.1)
+    p.step(2.1)
+    p.on_state(make_state(yaw_rad=math.radians(80.0)), 2.2)
+    assert p.step(2.2)[1].yaw_integral > 0.0

@@ -74,12 +74,12 @@ class PI:
         self.integral = 0.0
 
     def update(self, error: float, dt_s: float, kp: float, ki: float, limit: float,
-               u_max: float = 1.0) -> float:
+               u_max: float = 1.0, integrate: bool = True) -> float:
         """The output for ``error`` after ``dt_s`` seconds; ``u_max`` is the output magnitude at
         which the actuator downstream saturates (integration stops there if the error pushes
-        further the same way)."""
+        further the same way); ``integrate`` False holds the integral where it is."""
         p = kp * error
-        candidate = clamp(self.integral + ki * error * dt_s, -limit, limit)
+        candidate = clamp(self.integral + ki * error * dt_s * integrate, -limit, limit)
         u = p + candidate
         pushing_out = (u > u_max and error > 0.0) or (u < -u_max and error < 0.0)
         if not pushing_out:

@@ -309,7 +309,15 @@ class Pilot:
         if untrusted is not None:
             return untrusted
         self._hold = None
-        out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, math.radians(g.yaw_gate_deg), dt_s)
+        gate_rad = math.radians(g.yaw_gate_deg)
+        if isinstance(self._guidance, LosGuidance):
+            # The navigation filter's surge and current (zero from the thesis dead reckoning,
+            # which knows no current): the line laws hold the course, not only the heading.
+            # Its sway is left out: a model estimate that is not better than the ILOS integral.
+            water = (state.u_water_m_s, 0.0, state.current_north_m_s, state.current_east_m_s)
+            out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, gate_rad, dt_s, water)
+        else:
+            out = self._guidance.step(state.x_m, state.y_m, state.yaw_rad, gate_rad, dt_s)
         if out is None:
             # Mission complete: keep the last waypoint's depth and the present heading.
             self.mode = "hold"
@@ -323,7 +331,12 @@ class Pilot:
                       cross_track_error_m=out.cross_track_m, surge=surge)
         verb = "heading to" if out.surge_allowed else "turning to"
         report["reason"] = f"{verb} waypoint {self._guidance.index}"
-        return self._control(surge, out.yaw_error_rad, out.depth_setpoint_m - state.z_m, dt_s, report)
+        # The line-following laws hold the yaw integral while turning on the spot: a turn's
+        # large error is not a steady bias (tether, trim), and the windup of a 90 deg turn takes
+        # tens of seconds of heading offset on the next leg to unwind. The thesis's law as written.
+        integrate = out.surge_allowed or not isinstance(self._guidance, LosGuidance)
+        return self._control(surge, out.yaw_error_rad, out.depth_setpoint_m - state.z_m, dt_s,
+                             report, integrate)
 
     def _hold_step(self, dt_s: float, report: dict) -> tuple[float, float, float]:
         state = self._state
@@ -338,10 +351,10 @@ class Pilot:
         return self._control(0.0, error, depth_sp - state.z_m, dt_s, report)
 
     def _control(self, surge: float, yaw_error_rad: float, depth_error_m: float, dt_s: float,
-                 report: dict) -> tuple[float, float, float]:
+                 report: dict, integrate_yaw: bool = True) -> tuple[float, float, float]:
         g = self.gains
         u_yaw = self._yaw_pi.update(yaw_error_rad, dt_s, g.yaw_kp, g.yaw_ki, g.integral_limit,
-                                    yaw_headroom(surge))
+                                    yaw_headroom(surge), integrate_yaw)
         u_z = self._depth_pi.update(depth_error_m, dt_s, g.depth_kp, g.depth_ki, g.integral_limit)
         report["depth_error_m"] = depth_error_m
         return mix(surge, u_yaw, u_z)
