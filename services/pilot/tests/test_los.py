@@ -115,11 +115,12 @@ def test_crab_angle_makes_the_ground_velocity_follow_the_course():
 
 
 @pytest.mark.parametrize("u, v, cn, ce", [(0.05, 0.0, 0.0, 0.1), (math.nan, 0.0, 0.0, 0.1),
-                                          (0.5, 0.0, math.nan, 0.0), (0.2, 0.0, 0.0, 5.0)])
+                                          (0.5, 0.0, math.nan, 0.0), (0.2, 0.0, 0.0, 5.0),
+                                          (-0.3, 0.0, 0.0, 0.1), (0.5, math.inf, 0.0, 0.1)])
 def test_crab_angle_is_bounded_and_zero_without_a_course(u, v, cn, ce):
     crab = crab_angle_rad(0.0, u, v, cn, ce)
     assert math.isfinite(crab) and abs(crab) <= math.asin(0.9) + 1e-12
-    if not (u >= 0.1):
+    if not (u >= 0.1 and math.isfinite(v) and math.isfinite(cn)):
         assert crab == 0.0
 
 

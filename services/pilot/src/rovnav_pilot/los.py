@@ -61,16 +61,17 @@ def crab_angle_rad(course_rad: float, u_m_s: float, v_m_s: float, current_n_m_s:
     Velocity over ground = R(psi) (u, v) + current. With the speed through the water
     U = |(u, v)| and its sideslip beta = atan2(v, u), the heading psi = chi - beta - asin(c / U)
     cancels the current's component c across the course (c > 0 pushes to starboard of it).
-    Zero below ``min_speed_m_s`` (turning on the spot: no course to hold); the current's share
-    is limited to asin(0.9) so a current near the vehicle's speed gives a steep crab, not NaN.
+    Zero below ``min_speed_m_s`` of surge (turning on the spot or going astern: no course to
+    hold through the bow) and for a non-finite input; the current's share is limited to
+    asin(0.9), so a current near the vehicle's speed gives a steep crab, not NaN.
     """
     speed = math.hypot(u_m_s, v_m_s)
-    if not speed >= min_speed_m_s:  # also catches NaN
+    if not (u_m_s >= min_speed_m_s and math.isfinite(speed)):  # also catches NaN; not astern
         return 0.0
     across = -current_n_m_s * math.sin(course_rad) + current_e_m_s * math.cos(course_rad)
-    ratio = max(-0.9, min(0.9, across / speed))
-    if not math.isfinite(ratio):
+    if not math.isfinite(across):  # before the clamp: min/max would turn NaN into a bound
         return 0.0
+    ratio = max(-0.9, min(0.9, across / speed))
     return -math.atan2(v_m_s, u_m_s) - math.asin(ratio)
 
 
