@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from dataclasses import replace
 
 import pytest
 
@@ -214,3 +215,23 @@ def test_line_laws_hold_the_yaw_integral_while_turning_on_the_spot(armed_pilot, 
     p.step(2.1)
     p.on_state(make_state(yaw_rad=math.radians(80.0)), 2.2)
     assert p.step(2.2)[1].yaw_integral > 0.0
+
+
+def test_pilot_gives_the_line_laws_the_filters_current(armed_pilot, make_mission, make_state):
+    """On the line of a northbound leg in a 0.1 m/s current towards the east, which the filter
+    has estimated: the bow points into it by asin(0.1 / 0.5); the thesis's law aims at the
+    waypoint and ignores it."""
+    setpoints = {}
+    for law in ("los", "thesis"):
+        p = armed_pilot()
+        p.set_gains({"guidance": law})
+        p.set_mission(make_mission((20.0, 0.0)))
+        p.on_state(make_state(), 0.0)
+        p.set_mode("auto", 0.0)
+        state = replace(make_state(x_m=5.0), u_water_m_s=0.5, current_east_m_s=0.1)
+        p.on_state(state, 0.05)
+        p.step(0.05)  # the surge gate opens (facing the leg)
+        p.on_state(replace(state, t=0.1), 0.1)
+        setpoints[law] = p.step(0.1)[1].yaw_setpoint_rad
+    assert setpoints["los"] == pytest.approx(-math.asin(0.2))
+    assert setpoints["thesis"] == pytest.approx(0.0)
