@@ -49,6 +49,9 @@ def test_verdict_equal_rows_missing_variants_and_missing_metrics_are_not_better(
     assert navcompare.verdict(rows) == (False, {"calm": ["NEES"]})
     rows[1]["nees_mean"] = 2.0
     assert navcompare.verdict(rows) == (True, {})
+    # a mission the new variant leaves unfinished counts against it, however small its errors
+    rows[1]["mission_complete"] = 0.4
+    assert navcompare.verdict(rows) == (False, {"calm": ["done"]})
 
 
 def test_conditions_are_navtables_as_simulator_settings_and_variants_spelled_out():

@@ -89,8 +89,10 @@ def main(argv: list[str] | None = None) -> int:
     mc = parser.add_argument_group("Monte-Carlo table")
     mc.add_argument("--mission", default=navcompare.DEFAULT_MISSION)
     mc.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
-    mc.add_argument("--duration", type=float, default=600.0, metavar="S",
-                    help="simulated seconds of AUTO per run (default 600)")
+    mc.add_argument("--duration", type=float, default=1200.0, metavar="S",
+                    help="at most this many simulated seconds of AUTO per run (default 1200: "
+                         "the line laws take about 750 s on the 40 x 30 m lawnmower); a run "
+                         "ends when its mission completes")
     mc.add_argument("--jobs", type=int, default=None,
                     help="worker processes (default: one per core)")
     mc.add_argument("--conditions", nargs="+", default=list(navcompare.CONDITIONS),

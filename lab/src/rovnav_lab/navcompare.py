@@ -54,6 +54,8 @@ def _nees_off(v: float) -> float:
 
 # column -> (header, format, badness: smaller is better); the verdict judges these
 JUDGED = {
+    # a mission left unfinished is worse than one completed, whatever the errors say
+    "mission_complete": ("done", "{:4.2f}", lambda v: -v),
     "final_error_pct_distance": ("final %dist", "{:11.2f}", lambda v: v),
     "position_rms_error_m": ("RMS m", "{:7.2f}", lambda v: v),
     "sigma_coverage_1": ("cov1", "{:5.2f}", _abs_off(COVERAGE_1)),
@@ -62,7 +64,7 @@ JUDGED = {
     "cross_track_rms_m": ("xtrack m", "{:8.2f}", lambda v: v),
     "yaw_rms_error_deg": ("yaw deg", "{:7.2f}", lambda v: v),
 }
-METRICS = ("mission_complete", *JUDGED)
+METRICS = tuple(JUDGED)
 
 
 def conditions(names: Sequence[str] = CONDITIONS) -> list[mc.Condition]:
@@ -80,7 +82,7 @@ def conditions(names: Sequence[str] = CONDITIONS) -> list[mc.Condition]:
 
 
 def run(mission_file: str = DEFAULT_MISSION, seeds: Sequence[int] = range(5),
-        duration_s: float = 600.0, workers: int | None = None,
+        duration_s: float = 1200.0, workers: int | None = None,
         condition_names: Sequence[str] = CONDITIONS, guidance: str = "ilos") -> list[dict]:
     """Every condition x variant x seed, in worker processes -> the summary rows."""
     variants = (THESIS, new_variant(guidance))
@@ -135,7 +137,7 @@ def verdict_line(summary: list[dict]) -> str:
 
 def table(summary: list[dict]) -> str:
     """Thesis and new side by side per condition; the new row names the columns where it is worse."""
-    head = f"{'condition':15s} {'variant':7s} {'runs':>4s} {'done':>4s} " + " ".join(
+    head = f"{'condition':15s} {'variant':7s} {'runs':>4s} " + " ".join(
         f"{h:>{len(fmt.format(0.0))}s}" for h, fmt, _ in JUDGED.values()) + "  worse than thesis"
     lines = [head, "-" * len(head)]
     by = {(r["condition"], r["variant"]): r for r in summary}
@@ -149,8 +151,7 @@ def table(summary: list[dict]) -> str:
             if variant == "new" and (cond, "thesis") in by:
                 worse, better = _worse(r, by[(cond, "thesis")])
                 note = "  " + (", ".join(worse) if worse else "-" if better else "(equal)")
-            lines.append(f"{cond:15s} {variant:7s} {r['runs']:4d} {r['mission_complete']:4.2f} "
-                         f"{cells}{note}")
+            lines.append(f"{cond:15s} {variant:7s} {r['runs']:4d} {cells}{note}")
     return "\n".join(lines)
 
 
@@ -159,6 +160,6 @@ def legend(guidance: str, seeds: Sequence[int], duration_s: float, mission_file:
             f"position model, guidance {guidance}\n"
             f"{mission_file}, seeds {','.join(map(str, seeds))}, {duration_s:.0f} s of AUTO per "
             "run; each variant flies its own runs; means over the seeds\n"
-            "done: share of runs that completed the mission (shown, not judged); judged: errors "
+            "done: share of runs that completed the mission (more is better); judged: errors "
             f"smaller, cov1/cov2 closer to {COVERAGE_1:.2f}/{COVERAGE_2:.2f}, NEES closer to 2 "
             "by ratio")
