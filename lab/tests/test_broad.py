@@ -55,3 +55,19 @@ def test_bench_table_prints_every_engine(tmp_path, capsys):
     assert "short" in out and "mean" in out
     for engine in broad.ENGINES:
         assert engine in out
+
+
+FAST_TRIAL = Path(broad.DEFAULT_DATA) / "07_undisturbed_fast_rotation_B.hdf5"
+
+
+@pytest.mark.skipif(not FAST_TRIAL.exists(), reason="BROAD data not available")
+def test_eskf_follows_fast_rotations_beyond_the_adis_range():
+    # 30 s at rest, then 30 s of fast rotations whose rates reach 25 rad/s (127 samples above
+    # the ADIS16354's 20 rad/s with margin). Measured: 1.85 deg with BROAD's IMU range, VQF 2.07;
+    # with the ADIS range those samples are refused and never integrated: 20.4 deg.
+    data = broad.load_trial(FAST_TRIAL)
+    fast = broad.slice_trial(data, 0, int(60 * data["rate_hz"]))
+    assert (abs(fast["gyr"]) > 20.0).any(axis=1).sum() > 100
+    r = broad.score(fast, broad.engine_quat(fast, "eskf"))
+    print(f"\neskf fast rotation: total {r['total_rmse_deg']:.2f} deg")
+    assert r["total_rmse_deg"] < 3.0

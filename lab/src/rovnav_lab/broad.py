@@ -122,12 +122,17 @@ def load_trial(path: str | Path) -> dict:
                 "rate_hz": float(f.attrs["sampling_rate"])}
 
 
+# BROAD's IMU reads up to 2000 deg/s and 16 g (trial 07 turns at 25 rad/s, trial 24's taps
+# reach 155 m/s^2): the estimator's default range is the ADIS16354's, which would refuse those
+# samples as impossible and leave the fastest turns unintegrated. Both filters get this range.
+BROAD_IMU = {"imu_gyro_range_rad_s": math.radians(2000.0), "imu_accel_range_m_s2": 16 * 9.81}
+
 # The ESKF's noise densities for BROAD's IMU (tuned on these trials, as VQF's defaults were
 # tuned on BROAD); everything else is the estimator's default.
 # BROAD's hand-held motions are violent (3-8 g, 25 rad/s): the specific force is averaged in the
 # T frame over 3 s before each accelerometer update, where the translations' accelerations
 # cancel (mean = change of velocity / 3 s), instead of the per-sample norm test the ROV uses.
-BROAD_ESKF = {"attitude": "eskf", "eskf_accel_noise_m_s2_sqrt_hz": 0.15,
+BROAD_ESKF = {**BROAD_IMU, "attitude": "eskf", "eskf_accel_noise_m_s2_sqrt_hz": 0.15,
               "eskf_accel_window_s": 3.0, "eskf_accel_dynamic_s": 0.0,
               "eskf_accel_reject_m_s2": 100.0, "eskf_heading_noise_rad_sqrt_hz": 0.02,
               "eskf_gyro_bias_walk_rad_s2_sqrt_hz": 5e-5, "eskf_rest_s": 1.5}
@@ -218,7 +223,7 @@ def engine_quat(data: dict, engine: str, stats: dict | None = None) -> np.ndarra
             stats["update_us"] = 1e6 * (time.process_time() - start) / max(1, len(q))
         return q
     if engine == "thesis":
-        return estimator_quat(data, EstimatorParams(), stats)
+        return estimator_quat(data, updated(EstimatorParams(), BROAD_IMU), stats)
     if engine == "eskf":
         return estimator_quat(data, updated(EstimatorParams(), BROAD_ESKF), stats)
     raise ValueError(f"engine must be one of {ENGINES}, got {engine!r}")
@@ -252,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         return 1
     totals = []
     for path in paths:
-        r = evaluate(path)
+        r = evaluate(path, updated(EstimatorParams(), BROAD_IMU))
         totals.append(r["total_rmse_deg"])
         if args.json:
             print(json.dumps(r))

@@ -48,6 +48,17 @@ def test_a_sample_the_module_cannot_produce_is_refused_and_counted(rest_samples)
     assert later[-1].yaw_rad == pytest.approx(math.radians(40.0), abs=math.radians(5.0))
 
 
+@pytest.mark.parametrize("gyro_range_rad_s, refused", [(20.0, 1), (35.0, 0)])
+def test_the_gyro_range_is_the_imus(rest_samples, gyro_range_rad_s, refused):
+    # 25 rad/s: beyond the ADIS16354 (the default range refuses it), within a 2000 deg/s IMU's
+    est = Estimator(EstimatorParams(align_window_s=0.2, imu_gyro_range_rad_s=gyro_range_rad_s))
+    samples = rest_samples(120, heading_deg=40.0)
+    for s in samples[:100]:
+        est.update(s)
+    est.update(dataclasses.replace(samples[100], gyro_body_rad_s=[0.0, 0.0, 25.0]))
+    assert est.dropped["out_of_range"] == refused
+
+
 @pytest.mark.filterwarnings("ignore::RuntimeWarning")  # numpy on the poisoned numbers
 @pytest.mark.parametrize("attitude", ["thesis", "eskf"])
 def test_a_poisoned_filter_re_aligns_instead_of_poisoning_every_later_state(rest_samples, attitude):

@@ -27,8 +27,7 @@ from rovnav.protocol.pressure import depth_m
 from rovnav_estimator.attitude import EskfAttitude, make_attitude
 from rovnav_estimator.calibration import Alignment, align, heading_usable, sample_is_finite
 from rovnav_estimator.deadreckoning import PositionTracker
-from rovnav_estimator.health import (MAX_ACCEL_M_S2, MAX_GYRO_RAD_S, MAX_YAW_RAD, sample_in_range,
-                                      unhealthy_reason)
+from rovnav_estimator.health import MAX_YAW_RAD, sample_in_range, unhealthy_reason
 from rovnav_estimator.navfilter.tracker import ModelPositionTracker
 from rovnav_estimator.rest import RestDetector
 from rovnav_estimator.thesis_filter import ThesisFilter, euler_rates, tangent_rates
@@ -113,14 +112,16 @@ class Estimator:
         # non-finite sum takes the element-wise checks, which tell the two apart.
         if len(accel) == 3 and len(gyro) == 3 and math.isfinite(
                 t + accel[0] + accel[1] + accel[2] + gyro[0] + gyro[1] + gyro[2]):
-            in_range = (abs(gyro[0]) <= MAX_GYRO_RAD_S and abs(gyro[1]) <= MAX_GYRO_RAD_S
-                        and abs(gyro[2]) <= MAX_GYRO_RAD_S and abs(accel[0]) <= MAX_ACCEL_M_S2
-                        and abs(accel[1]) <= MAX_ACCEL_M_S2 and abs(accel[2]) <= MAX_ACCEL_M_S2)
+            g_max, a_max = self.params.imu_gyro_range_rad_s, self.params.imu_accel_range_m_s2
+            in_range = (abs(gyro[0]) <= g_max and abs(gyro[1]) <= g_max and abs(gyro[2]) <= g_max
+                        and abs(accel[0]) <= a_max and abs(accel[1]) <= a_max
+                        and abs(accel[2]) <= a_max)
         elif not math.isfinite(t) or not sample_is_finite(sample):
             self.dropped["non_finite"] += 1
             return False
         else:
-            in_range = sample_in_range(gyro, accel)
+            in_range = sample_in_range(gyro, accel, self.params.imu_gyro_range_rad_s,
+                                       self.params.imu_accel_range_m_s2)
         if not in_range:
             self.dropped["out_of_range"] += 1
             return False

@@ -23,20 +23,18 @@ MAX_VARIANCE = 1e4
 MAX_GYRO_BIAS_RAD_S = 10.0
 MAX_POSITION_M = 1e6  # a dead reckoning this far out has diverged (the tether is 76 m)
 MAX_YAW_RAD = 1e6  # the yaw is continuous (unwrapped), but 160 000 turns is not a heading
-# What the navigation module can report at all, with margin: the ADIS16354 reads at most
-# 300 deg/s (5.2 rad/s) and 1.7 g (17 m/s^2). A sample beyond these was never a measurement.
-MAX_GYRO_RAD_S = 20.0
-MAX_ACCEL_M_S2 = 100.0
 
 
 def _all_finite(values: Iterable[float]) -> bool:
     return all(math.isfinite(v) for v in values)
 
 
-def sample_in_range(gyro_body_rad_s: Iterable[float], accel_body_m_s2: Iterable[float]) -> bool:
-    """The IMU values are ones the module can produce (finite ones are checked before)."""
-    return all(abs(v) <= MAX_GYRO_RAD_S for v in gyro_body_rad_s) \
-        and all(abs(v) <= MAX_ACCEL_M_S2 for v in accel_body_m_s2)
+def sample_in_range(gyro_body_rad_s: Iterable[float], accel_body_m_s2: Iterable[float],
+                    gyro_range_rad_s: float, accel_range_m_s2: float) -> bool:
+    """The IMU values are ones the IMU can produce (finite ones are checked before); the
+    ranges are the estimator's ``imu_gyro_range_rad_s`` and ``imu_accel_range_m_s2``."""
+    return all(abs(v) <= gyro_range_rad_s for v in gyro_body_rad_s) \
+        and all(abs(v) <= accel_range_m_s2 for v in accel_body_m_s2)
 
 
 def unhealthy_reason(state: EstimatorState) -> str:

@@ -168,6 +168,15 @@ class EstimatorParams(NavFilterParams, OriginParams):
         help="publish estimator/state at most this often (sample time); 0 = one state per "
              "navmodule sample. Every sample is integrated either way: a lower rate saves "
              "building, encoding and sending states the pilot (10 Hz) does not need")
+    # The ADIS16354 reads at most 300 deg/s (5.2 rad/s) and 1.7 g (17 m/s^2): with margin, a
+    # sample beyond these was never a measurement. Another IMU (BROAD's reads 2000 deg/s, 16 g)
+    # sets its own range, or its fastest motions are refused and never integrated.
+    imu_gyro_range_rad_s: float = param(
+        20.0, unit="rad/s", min=0.1, max=1e3,
+        help="refuse a sample whose gyro component exceeds this (out_of_range): the IMU's range")
+    imu_accel_range_m_s2: float = param(
+        100.0, unit="m/s^2", min=1.0, max=1e4,
+        help="refuse a sample whose specific-force component exceeds this (out_of_range)")
     calib_max_gyro_std_rad_s: float = param(
         0.05, unit="rad/s", min=0.0, max=1.0,
         help="calibration refuses if any gyro axis spreads more than this (vehicle moving)")
