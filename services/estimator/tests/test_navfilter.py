@@ -203,3 +203,47 @@ def test_switching_to_model_starts_where_the_dead_reckoning_is(rest_samples):
     est.set_params({"position": "model"})
     state = est.update(samples[200])  # the first state after the switch
     assert state.x_m == pytest.approx(before, abs=0.05)
+
+
+def _position_variance_after(f: NavFilter, seconds: float, port: float, at_rest: bool = False
+                             ) -> float:
+    t = f.t
+    for k in range(int(round(seconds / 0.02))):
+        f.predict(t + (k + 1) * 0.02, StepInputs(0.02, 0.0, 0.0, port, port, 3.0, at_rest))
+    return float(f.P[0, 0] + f.P[1, 1])
+
+
+def test_track_error_grows_the_sigma_with_distance_flown_not_with_time():
+    """Heading and speed-scale error displace a moving vehicle only: the position variance
+    grows at 2 tau (frac V)^2 per axis at cruise, not at all while it hovers (thrust neutral)
+    beyond the white q_position, and not at all at rest."""
+    n = NavNoise(q_position_m2_s=1e-5, q_surge_m2_s3=0.0, q_sway_m2_s3=0.0, q_current_m2_s3=0.0,
+                 current_sigma0_m_s=0.0, track_error_frac=0.005, track_error_time_s=10.0)
+    cruise = NavFilter(model_without_tether(), n)  # a steady speed: no tether paying out
+    _position_variance_after(cruise, 30.0, 0.5)  # up to the steady speed
+    speed = float(cruise.x[2])
+    before = float(cruise.P[0, 0] + cruise.P[1, 1])
+    grown = _position_variance_after(cruise, 100.0, 0.5) - before
+    expected = 2 * 100.0 * (1e-5 + 2 * 10.0 * (0.005 * speed) ** 2)  # two axes
+    assert speed > 0.5 and grown == pytest.approx(expected, rel=0.02)
+    hover = NavFilter(model_without_tether(), n)
+    before = _position_variance_after(hover, 30.0, 0.0)  # the initial speed doubt gone
+    grown = _position_variance_after(hover, 100.0, 0.0) - before
+    assert grown == pytest.approx(2 * 100.0 * 1e-5, rel=0.05)
+    rest = NavFilter(model_without_tether(), n)
+    assert _position_variance_after(rest, 100.0, 0.0, at_rest=True) == 0.0
+
+
+def test_acceleration_error_widens_the_speed_only_while_the_vehicle_accelerates():
+    """accel_error_frac: the inertia is fixed, not fitted, so a start is uncertain; a steady
+    cruise is not (its speed variance relaxes back to what q_surge alone holds)."""
+    quiet = NavNoise(q_position_m2_s=0.0, q_surge_m2_s3=1e-4, q_sway_m2_s3=1e-4,
+                     q_current_m2_s3=0.0, current_sigma0_m_s=0.0)
+    unsure = NavNoise(**{**quiet.__dict__, "accel_error_frac": 0.1})
+    f0, f1 = NavFilter(model_without_tether(), quiet), NavFilter(model_without_tether(), unsure)
+    _position_variance_after(f0, 0.2, 0.8)
+    _position_variance_after(f1, 0.2, 0.8)
+    assert f1.P[2, 2] > 30 * f0.P[2, 2]  # the first 0.2 s of a start: far wider
+    _position_variance_after(f0, 60.0, 0.8)
+    _position_variance_after(f1, 60.0, 0.8)
+    assert f1.P[2, 2] == pytest.approx(f0.P[2, 2], rel=0.01)  # cruising: the same again

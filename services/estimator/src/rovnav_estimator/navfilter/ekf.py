@@ -69,6 +69,9 @@ class NavNoise:
     q_sway_m2_s3: float
     q_current_m2_s3: float  # how fast the current may change
     current_sigma0_m_s: float  # prior on the current, per axis
+    track_error_frac: float = 0.0  # heading and speed-scale error, a fraction of the speed
+    track_error_time_s: float = 0.0  # how long such an error persists
+    accel_error_frac: float = 0.0  # model's acceleration (inertia, surge lag) wrong by this
     deploy_ne_m: tuple[float, float] = (0.0, 0.0)  # where the tether enters the water
 
 
@@ -162,9 +165,18 @@ class NavFilter:
         F[V, U], F[V, V] = a_vu * dt, 1.0 + a_vv * dt
         # Q = diag(q) dT (white-noise spectral densities)
         # (at rest nothing moves the vehicle but the water: no unmodelled position motion)
-        q_pos = 0.0 if inp.at_rest else n.q_position_m2_s
-        q = np.array([q_pos, q_pos, n.q_surge_m2_s3, n.q_sway_m2_s3,
-                      n.q_current_m2_s3, n.q_current_m2_s3]) * dt
+        # model error that scales with the motion (params.py, "noise"): heading and speed
+        # scale errors move the position by track_error_frac x the speed, persisting for
+        # track_error_time_s (a random walk of density 2 tau (frac speed)^2); an acceleration
+        # error of accel_error_frac x the modelled acceleration while the vehicle accelerates
+        # (white on u, v with q = (frac du)^2 / |a|: an error that lasts the damping's 1/|a|)
+        speed2 = u * u + v * v
+        q_pos = 0.0 if inp.at_rest else (
+            n.q_position_m2_s + 2.0 * n.track_error_time_s * n.track_error_frac ** 2 * speed2)
+        acc2 = n.accel_error_frac ** 2
+        q_u = n.q_surge_m2_s3 + acc2 * du * du / max(abs(a_uu), 1e-3)
+        q_v = n.q_sway_m2_s3 + acc2 * dv * dv / max(abs(a_vv), 1e-3)
+        q = np.array([q_pos, q_pos, q_u, q_v, n.q_current_m2_s3, n.q_current_m2_s3]) * dt
         # P = F P F' + Q
         P_new = F @ P @ F.T
         P_new.flat[::N_STATES + 1] += q  # the diagonal

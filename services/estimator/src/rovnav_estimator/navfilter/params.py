@@ -2,8 +2,9 @@
 
 The vehicle-model numbers are the fit of ``lab/src/rovnav_lab/calibrate_nav.py`` on the
 simulator (seed 0, tether slack); refit them for a real vehicle (docs/operator-guide.md,
-"Calibrating the navigation model"). The noise densities are tuned so that the position sigma
-is honest (NEES near 2 on seeded lawnmower runs: ``lab/src/rovnav_lab/nees.py``).
+"Calibrating the navigation model"). The noise terms are physical error sources (below), sized
+so that the position sigma is honest on seeded lawnmower runs (``lab/src/rovnav_lab/nees.py``,
+``lab/src/rovnav_lab/navtable.py``).
 """
 
 from __future__ import annotations
@@ -46,19 +47,56 @@ class NavFilterParams:
     nav_tether_diameter_m: float = param(0.0075, unit="m", min=0.001, max=0.05)
     nav_tether_normal_drag: float = param(1.2, min=0.0, max=3.0,
                                           help="tether normal drag coefficient C_n")
-    nav_q_position_m2_s: float = param(1e-4, unit="m^2/s", min=0.0, max=1000.0,
-                                       help="process noise on position (unmodelled motion)")
+    # --- noise (what the model does not know), each term a physical error source --------------
+    # The errors of a calibrated model are persistent, not white: a speed scale or heading
+    # offset moves the position by a fraction of the distance, a wrong inertia mis-times every
+    # acceleration, an unknown current moves it by c t. Each gets its own term, scaled by what
+    # excites it, so the sigma grows while the vehicle moves or accelerates and not while it
+    # hovers. Measured on the simulator (python -m rovnav_lab.navtable, calm and still-water
+    # prior, DVL, USBL): coverage within 1 / 2 sigma near the 2-D Gaussian's 39 % / 86 %.
+    nav_q_position_m2_s: float = param(
+        1e-5, unit="m^2/s", min=0.0, max=1000.0,
+        help="white position noise whatever the speed (waves, the tether's jerks); none at rest")
     nav_q_surge_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0, max=1000.0,
                                      help="process noise on surge (thrust/damping model error)")
     nav_q_sway_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0, max=1000.0,
                                     help="process noise on sway")
+    # Heading offset (the attitude filter's slow yaw error, radians) and speed scale error
+    # (the fit's, or the DVL's) both displace the vehicle by a fraction of its speed through the
+    # water, held for as long as the error persists: a random walk on position of density
+    # 2 tau (frac |V|)^2, growing with distance flown rather than with time. 0.005 over 10 s:
+    # 0.3 deg or 0.5 % that wanders on the time scale of a leg's heading corrections (on the
+    # simulator the along-track error is 0.35 % of the distance, calm and with a DVL). A real
+    # vehicle's fit is rarely better than a few percent: raise the fraction with the residuals
+    # of calibrate_nav (docs/operator-guide.md).
+    nav_track_error_frac: float = param(
+        0.005, min=0.0, max=1.0,
+        help="heading and speed-scale error as a fraction of the speed through the water")
+    nav_track_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
+                                          help="how long such a track error persists")
+    # The surge inertia m_u is fixed, not fitted, and the thrusters' own lag is not modelled:
+    # the transients after a thrust change (starts, stops, turns) are where the model is worst
+    # (on the simulator 5 % of the distance of a start, 0.2 m in its first 15 s, against
+    # 0.35 % along a leg). White noise on u, v of accel_error_frac x the modelled acceleration,
+    # lasting the damping's time constant, puts that into the sigma only while it happens.
+    nav_accel_error_frac: float = param(
+        0.1, min=0.0, max=1.0,
+        help="error of the modelled acceleration (inertia, surge lag), a fraction of it")
+    # Tides and eddies change a current over tens of minutes: 1e-6 m^2/s^3 lets it wander
+    # 0.025 m/s in 10 min (what keeps a DVL- or USBL-estimated current able to follow).
     nav_q_current_m2_s3: float = param(1e-6, unit="m^2/s^3", min=0.0, max=1000.0,
                                        help="random-walk density of the water current")
-    # Without a DVL or USBL nothing observes the current, so this prior *is* the position
-    # uncertainty after a few minutes. 0.1 m/s: an unknown site, rather too cautious than
-    # overconfident; 0 for a tank or still water (then the sigma is the model's alone).
+    # Without a DVL or USBL nothing observes the current (the IMU cannot tell water moving
+    # from still water), so this prior *is* the position uncertainty after a minute: sigma
+    # grows as sigma0 t. The current of a given site is one draw from it, so on one site the
+    # ratio error/sigma settles at |c| / sigma0 and stays: coverage there says how typical the
+    # site is, and only over many sites is it 39 % / 86 %. 0.15 m/s per axis (2-D RMS 0.21 m/s,
+    # median 0.18 m/s, 10 % of sites above 0.32 m/s): harbours, rivers and tidal coasts where a
+    # 1.3 m/s mini-ROV still makes way; at 0.1 m/s a 0.18 m/s current was a 1.8-sigma event
+    # and the sigma half the error. Tell the filter the site: 0 for a tank or still water (then
+    # the sigma is the model's alone), a measured current's size otherwise.
     nav_current_sigma0_m_s: float = param(
-        0.1, unit="m/s", min=0.0, max=2.0,
+        0.15, unit="m/s", min=0.0, max=2.0,
         help="prior 1-sigma of the current per axis (unobservable without aiding: say what "
              "the site may have)")
     nav_period_s: float = param(0.02, unit="s", min=0.0, max=0.2,
@@ -91,4 +129,7 @@ class NavFilterParams:
         return NavNoise(q_position_m2_s=self.nav_q_position_m2_s,
                         q_surge_m2_s3=self.nav_q_surge_m2_s3, q_sway_m2_s3=self.nav_q_sway_m2_s3,
                         q_current_m2_s3=self.nav_q_current_m2_s3,
-                        current_sigma0_m_s=self.nav_current_sigma0_m_s)
+                        current_sigma0_m_s=self.nav_current_sigma0_m_s,
+                        track_error_frac=self.nav_track_error_frac,
+                        track_error_time_s=self.nav_track_error_time_s,
+                        accel_error_frac=self.nav_accel_error_frac)
