@@ -100,3 +100,14 @@ def test_nees_of_seeded_calm_runs_is_in_the_chi_square_band():
     r = run_nees(str(MISSIONS / "lawnmower-40x30.toml"), [0, 1, 2, 3, 4], 120.0, "calm",
                  {"nav_current_sigma0_m_s": 0.0})
     assert r.band[0] <= r.nees_mean <= r.band[1], r
+
+
+@pytest.mark.slow
+def test_default_current_prior_is_not_overconfident_in_a_current():
+    """0.18 m/s current, 76 m of tether, the filter told nothing about the site: the default
+    current prior must cover it (with 0.1 m/s per axis the NEES was 5.9 and no sample lay
+    within 2 sigma). A constant current keeps error/sigma constant, so the 1-sigma coverage of
+    one site says how typical the site is; the NEES and the 2-sigma coverage are checked."""
+    r = run_nees(str(MISSIONS / "lawnmower-40x30.toml"), [0, 1, 2], 120.0, "current+tether")
+    assert r.band[0] <= r.nees_mean <= r.band[1], r
+    assert r.coverage_2 >= 0.8, r
