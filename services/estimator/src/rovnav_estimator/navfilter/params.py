@@ -52,8 +52,8 @@ class NavFilterParams:
     # offset moves the position by a fraction of the distance, a wrong inertia mis-times every
     # acceleration, an unknown current moves it by c t. Each gets its own term, scaled by what
     # excites it, so the sigma grows while the vehicle moves or accelerates and not while it
-    # hovers. Measured on the simulator (python -m rovnav_lab.navtable, calm and still-water
-    # prior, DVL, USBL): coverage within 1 / 2 sigma near the 2-D Gaussian's 39 % / 86 %.
+    # hovers. Checked on the simulator with python -m rovnav_lab.navtable (coverage within
+    # 1 / 2 sigma against the 2-D Gaussian's 39 % / 86 %; services/estimator/README.md).
     nav_q_position_m2_s: float = param(
         1e-5, unit="m^2/s", min=0.0, max=1000.0,
         help="white position noise whatever the speed (waves, the tether's jerks); none at rest")
@@ -64,13 +64,13 @@ class NavFilterParams:
     # Heading offset (the attitude filter's slow yaw error, radians) and speed scale error
     # (the fit's, or the DVL's) both displace the vehicle by a fraction of its speed through the
     # water, held for as long as the error persists: a random walk on position of density
-    # 2 tau (frac |V|)^2, growing with distance flown rather than with time. 0.003 over 10 s:
-    # 0.17 deg or 0.3 % that wanders on the time scale of a leg's heading corrections (on the
+    # 2 tau (frac |V|)^2, growing with distance flown rather than with time. 0.004 over 10 s:
+    # 0.23 deg or 0.4 % that wanders on the time scale of a leg's heading corrections (on the
     # simulator the along-track error is 0.35 % of the distance, calm and with a DVL). A real
     # vehicle's fit is rarely better than a few percent: raise the fraction with the residuals
     # of calibrate_nav (docs/operator-guide.md).
     nav_track_error_frac: float = param(
-        0.003, min=0.0, max=1.0,
+        0.004, min=0.0, max=1.0,
         help="heading and speed-scale error as a fraction of the speed through the water")
     nav_track_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
                                           help="how long such a track error persists")
