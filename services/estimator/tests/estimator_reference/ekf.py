@@ -160,9 +160,15 @@ class NavFilter:
         F[V, U], F[V, V] = a_vu * dt, 1.0 + a_vv * dt
         # Q = diag(q) dT (white-noise spectral densities)
         # (at rest nothing moves the vehicle but the water: no unmodelled position motion)
-        q_pos = 0.0 if inp.at_rest else n.q_position_m2_s
-        q = np.array([q_pos, q_pos, n.q_surge_m2_s3, n.q_sway_m2_s3,
-                      n.q_current_m2_s3, n.q_current_m2_s3]) * dt
+        # the motion-scaled model error (navfilter/params.py, "noise"); ``noise`` is the live
+        # NavNoise from params.nav_noise()
+        speed2 = u * u + v * v
+        q_pos = 0.0 if inp.at_rest else (
+            n.q_position_m2_s + 2.0 * n.track_error_time_s * n.track_error_frac ** 2 * speed2)
+        acc2 = n.accel_error_frac ** 2
+        q_u = n.q_surge_m2_s3 + acc2 * du * du / max(abs(a_uu), 1e-3)
+        q_v = n.q_sway_m2_s3 + acc2 * dv * dv / max(abs(a_vv), 1e-3)
+        q = np.array([q_pos, q_pos, q_u, q_v, n.q_current_m2_s3, n.q_current_m2_s3]) * dt
         # P = F P F' + Q
         P_new = F @ P @ F.T
         P_new[np.diag_indices(N_STATES)] += q
