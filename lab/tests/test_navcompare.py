@@ -49,6 +49,15 @@ def test_verdict_equal_rows_missing_variants_and_missing_metrics_are_not_better(
     assert navcompare.verdict(rows) == (False, {"calm": ["NEES"]})
     rows[1]["nees_mean"] = 2.0
     assert navcompare.verdict(rows) == (True, {})
+    # inside the goal band, coverages are equally honest; outside, the nearer one is better;
+    # what the table prints as equal is equal
+    rows[0]["sigma_coverage_1"], rows[1]["sigma_coverage_1"] = 0.38, 0.44
+    assert navcompare.verdict(rows) == (True, {})
+    rows[0]["sigma_coverage_2"], rows[1]["sigma_coverage_2"] = 0.9996, 0.9999
+    assert navcompare.verdict(rows) == (True, {})
+    rows[0]["sigma_coverage_2"], rows[1]["sigma_coverage_2"] = 0.95, 1.0
+    assert navcompare.verdict(rows) == (False, {"calm": ["cov2"]})
+    rows[1]["sigma_coverage_2"] = 0.86
     # a mission the new variant leaves unfinished counts against it, however small its errors
     rows[1]["mission_complete"] = 0.4
     assert navcompare.verdict(rows) == (False, {"calm": ["done"]})

@@ -43,8 +43,15 @@ COVERAGE_2 = 1.0 - math.exp(-2.0)
 NEES_HONEST = 2.0
 
 
-def _abs_off(target: float):
-    return lambda v: abs(v - target)
+# the issue's goal bands: a coverage inside its band is honest, and one honest coverage is not
+# better than another (nor than one a hair closer to the Gaussian's figure)
+COVERAGE_1_BAND = (0.30, 0.50)
+COVERAGE_2_BAND = (0.80, 0.92)
+
+
+def _outside(band: tuple[float, float]):
+    low, high = band
+    return lambda v: max(low - v, v - high, 0.0)
 
 
 def _nees_off(v: float) -> float:
@@ -52,14 +59,15 @@ def _nees_off(v: float) -> float:
     return abs(math.log(v / NEES_HONEST)) if v > 0 else math.inf
 
 
+PRINTED_DECIMALS = 2
 # column -> (header, format, badness: smaller is better); the verdict judges these
 JUDGED = {
     # a mission left unfinished is worse than one completed, whatever the errors say
     "mission_complete": ("done", "{:4.2f}", lambda v: -v),
     "final_error_pct_distance": ("final %dist", "{:11.2f}", lambda v: v),
     "position_rms_error_m": ("RMS m", "{:7.2f}", lambda v: v),
-    "sigma_coverage_1": ("cov1", "{:5.2f}", _abs_off(COVERAGE_1)),
-    "sigma_coverage_2": ("cov2", "{:5.2f}", _abs_off(COVERAGE_2)),
+    "sigma_coverage_1": ("cov1", "{:5.2f}", _outside(COVERAGE_1_BAND)),
+    "sigma_coverage_2": ("cov2", "{:5.2f}", _outside(COVERAGE_2_BAND)),
     "nees_mean": ("NEES", "{:8.2f}", _nees_off),
     "cross_track_rms_m": ("xtrack m", "{:8.2f}", lambda v: v),
     "yaw_rms_error_deg": ("yaw deg", "{:7.2f}", lambda v: v),
@@ -93,10 +101,12 @@ def run(mission_file: str = DEFAULT_MISSION, seeds: Sequence[int] = range(5),
 
 def _worse(new: dict, thesis: dict) -> tuple[list[str], bool]:
     """The judged columns where ``new`` is worse than ``thesis``, and whether any is better.
-    A metric missing (NaN) on one side only counts against that side; on both, it is not judged."""
+    A metric missing (NaN) on one side only counts against that side; on both, it is not judged.
+    Values are compared as the table prints them (two decimals): what the reader sees as equal
+    is equal."""
     worse, better = [], False
     for col, (header, _, badness) in JUDGED.items():
-        a, b = new.get(col, math.nan), thesis.get(col, math.nan)
+        a, b = (round(float(r.get(col, math.nan)), PRINTED_DECIMALS) for r in (new, thesis))
         if math.isnan(a) and math.isnan(b):
             continue
         bad_new = math.inf if math.isnan(a) else badness(a)
@@ -112,8 +122,9 @@ def verdict(summary: list[dict]) -> tuple[bool, dict[str, list[str]]]:
     """(new better on every row, {condition: the columns where it is not}).
 
     A row is a condition: new is better there when it is no worse than thesis on every judged
-    column (errors smaller; coverage closer to 39 % / 86 %; NEES closer to 2 by ratio) and
-    better on at least one. A condition that lacks either variant is not better."""
+    column (errors smaller; coverage inside the goal bands 30-50 % / 80-92 % or closer to them;
+    NEES closer to 2 by ratio) and better on at least one. A condition that lacks either
+    variant is not better."""
     by = {(r["condition"], r["variant"]): r for r in summary}
     failing: dict[str, list[str]] = {}
     for cond in dict.fromkeys(r["condition"] for r in summary):
@@ -160,6 +171,8 @@ def legend(guidance: str, seeds: Sequence[int], duration_s: float, mission_file:
             f"position model, guidance {guidance}\n"
             f"{mission_file}, seeds {','.join(map(str, seeds))}, {duration_s:.0f} s of AUTO per "
             "run; each variant flies its own runs; means over the seeds\n"
-            "done: share of runs that completed the mission (more is better); judged: errors "
-            f"smaller, cov1/cov2 closer to {COVERAGE_1:.2f}/{COVERAGE_2:.2f}, NEES closer to 2 "
-            "by ratio")
+            "done: share of runs that completed the mission (more is better); judged at the printed "
+            f"precision: errors smaller, cov1/cov2 inside {COVERAGE_1_BAND[0]:.2f}-"
+            f"{COVERAGE_1_BAND[1]:.2f} / {COVERAGE_2_BAND[0]:.2f}-{COVERAGE_2_BAND[1]:.2f} "
+            f"(Gaussian {COVERAGE_1:.2f} / {COVERAGE_2:.2f}) or closer to it, NEES closer to 2 by "
+            "ratio")
