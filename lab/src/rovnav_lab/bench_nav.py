@@ -9,8 +9,8 @@ new table is one more pair of functions and one line in :data:`TABLES`.
   flying its own lockstep runs per condition and seed, and the verdict line that decides the
   defaults ("new better on every row").
 
-Default Monte-Carlo: 5 seeds x 600 s x 4 conditions x 2 variants = 40 runs; with BROAD, 17 CPU
-minutes (about 10 min on an idle 2-core machine).
+Default Monte-Carlo: 5 seeds x up to 1200 s x 4 conditions x 2 variants = 40 runs; with BROAD,
+about 10 min on a 2-core machine.
 """
 
 from __future__ import annotations
