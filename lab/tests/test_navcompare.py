@@ -71,6 +71,8 @@ def test_conditions_are_navtables_as_simulator_settings_and_variants_spelled_out
         pytest.approx(0.18)
     with pytest.raises(ValueError, match="estimator"):
         navcompare.conditions(["calm-still-prior"])
+    with pytest.raises(ValueError, match="per seed"):
+        navcompare.conditions(["current-from-prior"])
     with pytest.raises(ValueError, match="guidance"):
         navcompare.new_variant("thesis")
     los = navcompare.new_variant("los")

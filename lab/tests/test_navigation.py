@@ -33,6 +33,19 @@ def test_nees_and_coverage_of_a_known_gaussian():
     assert np.isnan(position_nees(np.ones(1), np.ones(1), np.zeros(1), np.zeros(1), np.zeros(1))[0])
 
 
+def test_prior_sites_draw_their_current_from_the_filters_prior():
+    from rovnav_estimator.params import EstimatorParams
+    from rovnav_lab import navtable
+
+    draws = np.array([[c["current_north_m_s"], c["current_east_m_s"]]
+                      for c in (navtable.prior_current(s) for s in range(400))])
+    sigma0 = EstimatorParams().nav_current_sigma0_m_s
+    assert draws.std(axis=0) == pytest.approx([sigma0, sigma0], rel=0.1)
+    assert np.abs(draws.mean(axis=0)).max() < 3 * sigma0 / math.sqrt(400)
+    assert navtable.prior_current(7) == navtable.prior_current(7)  # a seed is a site
+    assert navtable.prior_current(7) != navtable.prior_current(8)
+
+
 def test_ensemble_nees_band_is_the_chi_square_one():
     rng = np.random.default_rng(1)
     honest = [rng.chisquare(2, 500) for _ in range(5)]

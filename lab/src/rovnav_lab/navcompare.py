@@ -84,6 +84,8 @@ def conditions(names: Sequence[str] = CONDITIONS) -> list[mc.Condition]:
         cond = navtable.CONDITIONS[name]
         if cond.get("estimator"):  # a site prior is an estimator setting, not the water's
             raise ValueError(f"condition {name!r} changes the estimator; not a thesis-vs-new row")
+        if cond.get("current_from_prior"):
+            raise ValueError(f"condition {name!r} draws its water per seed; run it with navtable")
         sim = {**cond.get("sim", {}), **{f"{k}_enabled": v for k, v in cond.get("aiding", {}).items()}}
         out.append(mc.Condition(name, sim))
     return out

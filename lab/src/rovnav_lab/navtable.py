@@ -5,7 +5,9 @@
 
 Conditions: calm; current 0.18 m/s (towards the north-east) with 76 m of tether paid out; DVL
 (calm); USBL (calm); and the calm and current runs again with the filter told the site's
-current prior (``*-prior``: 0 for still water, 0.15 m/s per axis for the current). With ``--out`` an
+current prior (``*-prior``: 0 for still water, 0.15 m/s per axis for the current); and
+``current-from-prior``, where each seed is another site whose current is drawn from the
+filter's default prior (coverage over many seeds is then the honest test of the sigma). With ``--out`` an
 interrupted table resumes: runs whose metrics are there are not run again.
 Filters: ``position = "thesis"`` (dead reckoning) and ``"model"`` (the navigation filter). One
 run per condition and seed: the pilot flies with ``--fly``'s estimate (default ``model``) and
@@ -28,6 +30,7 @@ import numpy as np
 
 from rovnav_lab.lockstep import RunOptions, run_mission, shadow_log
 from rovnav_lab.metrics import mission_metrics
+from rovnav_estimator.params import EstimatorParams
 from rovnav_pilot.mission import load_mission_file
 
 CURRENT_M_S = 0.18
@@ -43,10 +46,22 @@ CONDITIONS: dict[str, dict] = {
     "current-site-prior": {"sim": CURRENT_SIM, "estimator": CURRENT_SITE},
     "dvl": {"aiding": {"dvl": True}},
     "usbl": {"aiding": {"usbl": True}},
+    # each seed is another site: its current drawn from the filter's own default prior, the one
+    # test of the sigma that a single site cannot give (on one site error / sigma is |c| / sigma0)
+    "current-from-prior": {"current_from_prior": True},
 }
+PRIOR_DRAW_SEED = 90_000  # the sites' generator, apart from the simulator's seeds
 FILTERS: dict[str, dict] = {"thesis": {"position": "thesis"}, "model": {"position": "model"}}
 COLUMNS = ("final_error_pct_distance", "position_rms_error_m", "sigma_coverage_1",
            "sigma_coverage_2", "nees_mean", "cross_track_rms_m")
+
+
+def prior_current(seed: int) -> dict:
+    """Simulator current for seed ``seed``: north and east each N(0, sigma0^2), sigma0 the
+    navigation filter's default ``nav_current_sigma0_m_s``."""
+    sigma0 = EstimatorParams().nav_current_sigma0_m_s
+    north, east = np.random.default_rng(PRIOR_DRAW_SEED + seed).normal(0.0, sigma0, 2)
+    return {"current_north_m_s": float(north), "current_east_m_s": float(east)}
 
 
 def one_run(job: tuple[str, str, str, int, float, dict, str | None]) -> list[dict]:
@@ -57,7 +72,8 @@ def one_run(job: tuple[str, str, str, int, float, dict, str | None]) -> list[dic
     done = [Path(out, f"{condition}-{f}-{seed}.json") for f in FILTERS] if out else []
     if done and all(p.exists() for p in done):  # resume an interrupted table
         return [json.loads(p.read_text()) for p in done]
-    options = RunOptions(seed=seed, max_duration_s=duration_s, sim_overrides=cond.get("sim", {}),
+    sim = {**cond.get("sim", {}), **(prior_current(seed) if cond.get("current_from_prior") else {})}
+    options = RunOptions(seed=seed, max_duration_s=duration_s, sim_overrides=sim,
                          aiding=cond.get("aiding", {}),
                          estimator_overrides={**FILTERS[fly], **cond.get("estimator", {}),
                                               **extra_est},
