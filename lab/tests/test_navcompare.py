@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from rovnav_lab import bench_nav, navcompare
+from rovnav_lab import bench_nav, navcompare, navtable
 from rovnav_lab import montecarlo as mc
 
 REPO = Path(__file__).resolve().parents[2]
@@ -73,6 +73,11 @@ def test_conditions_are_navtables_as_simulator_settings_and_variants_spelled_out
         navcompare.conditions(["calm-still-prior"])
     with pytest.raises(ValueError, match="per seed"):
         navcompare.conditions(["current-from-prior"])
+    # each seed another site, its current the filter's default prior drawn for that seed
+    site3, site4 = (navcompare.condition("current-from-prior", s) for s in (3, 4))
+    assert site3.name == site4.name == "current-from-prior"
+    assert site3.sim == navtable.prior_current(3) and site3.sim != site4.sim
+    assert navcompare.per_site("current-from-prior") and not navcompare.per_site("calm")
     with pytest.raises(ValueError, match="guidance"):
         navcompare.new_variant("thesis")
     los = navcompare.new_variant("los")
@@ -92,7 +97,7 @@ def test_bench_nav_prints_the_tiny_table_and_its_verdict(capsys, monkeypatch):
 
     monkeypatch.setattr(navcompare, "run", keep)
     assert bench_nav.main(["--table", "montecarlo", "--mission", MISSION, "--seeds", "1",
-                           "--duration", "20", "--jobs", "2"]) == 0
+                           "--duration", "20", "--jobs", "2", "--sites", "1"]) == 0
     (summary,) = summaries
     assert [(r["condition"], r["variant"]) for r in summary] == [
         (c, v) for c in navcompare.CONDITIONS for v in ("thesis", "new")]

@@ -9,8 +9,8 @@ new table is one more pair of functions and one line in :data:`TABLES`.
   flying its own lockstep runs per condition and seed, and the verdict line that decides the
   defaults ("new better on every row").
 
-Default Monte-Carlo: 5 seeds x up to 1200 s x 4 conditions x 2 variants = 40 runs; with BROAD,
-about 10 min on a 2-core machine.
+Default Monte-Carlo: 5 seeds x up to 1200 s x 4 fixed-water conditions x 2 variants = 40 runs,
+plus 20 sites x 2 variants for current-from-prior; with BROAD, about 20 min on a 2-core machine.
 """
 
 from __future__ import annotations
@@ -65,14 +65,17 @@ def _broad(args: argparse.Namespace) -> None:
 
 
 def _montecarlo(args: argparse.Namespace) -> None:
-    seeds = list(range(args.seeds))
+    seeds, sites = list(range(args.seeds)), list(range(args.sites))
     started = time.monotonic()
     summary = navcompare.run(args.mission, seeds, args.duration, args.jobs, args.conditions,
-                             args.new_guidance)
-    print(f"Monte-Carlo: thesis vs new ({len(seeds) * len(args.conditions) * 2} lockstep runs in "
+                             args.new_guidance, sites)
+    runs = sum(len(sites if navcompare.per_site(c) else seeds) for c in args.conditions) * 2
+    print(f"Monte-Carlo: thesis vs new ({runs} lockstep runs in "
           f"{time.monotonic() - started:.0f} s)")
     print(navcompare.table(summary))
-    print(navcompare.legend(args.new_guidance, seeds, args.duration, args.mission))
+    with_sites = any(navcompare.per_site(c) for c in args.conditions)
+    print(navcompare.legend(args.new_guidance, seeds, args.duration, args.mission,
+                            sites if with_sites else ()))
     print(navcompare.verdict_line(summary))
 
 
@@ -89,6 +92,9 @@ def main(argv: list[str] | None = None) -> int:
     mc = parser.add_argument_group("Monte-Carlo table")
     mc.add_argument("--mission", default=navcompare.DEFAULT_MISSION)
     mc.add_argument("--seeds", type=int, default=5, help="seeds 0..N-1 (default 5)")
+    mc.add_argument("--sites", type=int, default=navcompare.SITES,
+                    help="current-from-prior: sites 0..N-1, each its current drawn from the "
+                         f"navigation filter's default prior (default {navcompare.SITES})")
     mc.add_argument("--duration", type=float, default=1200.0, metavar="S",
                     help="at most this many simulated seconds of AUTO per run (default 1200: "
                          "the line laws take about 750 s on the 40 x 30 m lawnmower); a run "
@@ -100,8 +106,8 @@ def main(argv: list[str] | None = None) -> int:
     mc.add_argument("--new-guidance", default="ilos", choices=navcompare.NEW_GUIDANCE,
                     help="the new variant's guidance law (default ilos)")
     args = parser.parse_args(argv)
-    if args.seeds < 1 or args.duration <= 0 or (args.jobs is not None and args.jobs < 1):
-        parser.error("--seeds and --jobs must be at least 1, --duration more than 0")
+    if args.seeds < 1 or args.sites < 1 or args.duration <= 0 or (args.jobs is not None and args.jobs < 1):
+        parser.error("--seeds, --sites and --jobs must be at least 1, --duration more than 0")
     for name in args.table or list(TABLES):
         TABLES[name](args)
         print()

@@ -8,8 +8,11 @@ seeds, same conditions, so differences are not luck of the draw):
 - ``new``: the ESKF attitude, the navigation filter (``position = "model"``) and line-of-sight
   guidance (ILOS by default, LOS on request).
 
-The conditions are :mod:`rovnav_lab.navtable`'s calm, current+tether, dvl and usbl. A row of the
-table is one condition and variant, means over the seeds. The issue's rule: the new variant
+The conditions are :mod:`rovnav_lab.navtable`'s calm, current+tether, dvl, usbl and
+current-from-prior. A row of the table is one condition and variant, means over the seeds. In
+current-from-prior each seed is another site, its current drawn from the navigation filter's
+default prior: at one site the error / sigma ratio is fixed by that site's current, so the sigma's
+honesty shows only over many sites (:data:`SITES`, 20 by default). The issue's rule: the new variant
 becomes the default only when it is better on every row; :func:`verdict` computes that from the
 numbers (see :data:`JUDGED`).
 """
@@ -24,7 +27,8 @@ from rovnav_lab import montecarlo as mc
 from rovnav_lab import navtable
 
 DEFAULT_MISSION = "examples/missions/lawnmower-40x30.toml"
-CONDITIONS = ("calm", "current+tether", "dvl", "usbl")
+CONDITIONS = ("calm", "current+tether", "dvl", "usbl", "current-from-prior")
+SITES = 20  # current-from-prior: sites (seeds) drawn from the prior
 THESIS = mc.BUILTIN_VARIANTS["thesis"]
 NEW_GUIDANCE = ("ilos", "los")
 
@@ -75,29 +79,42 @@ JUDGED = {
 METRICS = tuple(JUDGED)
 
 
-def conditions(names: Sequence[str] = CONDITIONS) -> list[mc.Condition]:
-    """navtable's conditions as simulator settings (aiding ``dvl`` -> ``dvl_enabled``)."""
-    out = []
-    for name in names:
-        if name not in navtable.CONDITIONS:
-            raise ValueError(f"unknown condition {name!r}; known: {', '.join(navtable.CONDITIONS)}")
-        cond = navtable.CONDITIONS[name]
-        if cond.get("estimator"):  # a site prior is an estimator setting, not the water's
-            raise ValueError(f"condition {name!r} changes the estimator; not a thesis-vs-new row")
-        if cond.get("current_from_prior"):
-            raise ValueError(f"condition {name!r} draws its water per seed; run it with navtable")
-        sim = {**cond.get("sim", {}), **{f"{k}_enabled": v for k, v in cond.get("aiding", {}).items()}}
-        out.append(mc.Condition(name, sim))
-    return out
+def per_site(name: str) -> bool:
+    """True for a condition whose water is drawn per seed (each seed another site)."""
+    return bool(navtable.CONDITIONS.get(name, {}).get("current_from_prior"))
+
+
+def condition(name: str, seed: int | None = None) -> mc.Condition:
+    """navtable's condition ``name`` as simulator settings (aiding ``dvl`` -> ``dvl_enabled``);
+    a per-site condition needs the ``seed`` that picks its site."""
+    if name not in navtable.CONDITIONS:
+        raise ValueError(f"unknown condition {name!r}; known: {', '.join(navtable.CONDITIONS)}")
+    cond = navtable.CONDITIONS[name]
+    if cond.get("estimator"):  # a site prior is an estimator setting, not the water's
+        raise ValueError(f"condition {name!r} changes the estimator; not a thesis-vs-new row")
+    sim = {**cond.get("sim", {}), **{f"{k}_enabled": v for k, v in cond.get("aiding", {}).items()}}
+    if per_site(name):
+        if seed is None:
+            raise ValueError(f"condition {name!r} draws its water per seed; give the seed")
+        sim.update(navtable.prior_current(seed))
+    return mc.Condition(name, sim)
+
+
+def conditions(names: Sequence[str] = CONDITIONS[:4]) -> list[mc.Condition]:
+    """The fixed-water conditions ``names`` (see :func:`condition`)."""
+    return [condition(name) for name in names]
 
 
 def run(mission_file: str = DEFAULT_MISSION, seeds: Sequence[int] = range(5),
         duration_s: float = 1200.0, workers: int | None = None,
-        condition_names: Sequence[str] = CONDITIONS, guidance: str = "ilos") -> list[dict]:
-    """Every condition x variant x seed, in worker processes -> the summary rows."""
+        condition_names: Sequence[str] = CONDITIONS, guidance: str = "ilos",
+        sites: Sequence[int] = range(SITES)) -> list[dict]:
+    """Every condition x variant x seed (``sites`` for a per-site condition), in worker
+    processes -> the summary rows."""
     variants = (THESIS, new_variant(guidance))
-    jobs = [mc.Job(mission_file, c, v, s, duration_s)
-            for c in conditions(condition_names) for v in variants for s in seeds]
+    jobs = [mc.Job(mission_file, condition(name, s), v, s, duration_s)
+            for name in condition_names for v in variants
+            for s in (sites if per_site(name) else seeds)]
     return mc.summarize(mc.run_all(jobs, workers), METRICS)
 
 
@@ -150,7 +167,7 @@ def verdict_line(summary: list[dict]) -> str:
 
 def table(summary: list[dict]) -> str:
     """Thesis and new side by side per condition; the new row names the columns where it is worse."""
-    head = f"{'condition':15s} {'variant':7s} {'runs':>4s} " + " ".join(
+    head = f"{'condition':18s} {'variant':7s} {'runs':>4s} " + " ".join(
         f"{h:>{len(fmt.format(0.0))}s}" for h, fmt, _ in JUDGED.values()) + "  worse than thesis"
     lines = [head, "-" * len(head)]
     by = {(r["condition"], r["variant"]): r for r in summary}
@@ -164,15 +181,24 @@ def table(summary: list[dict]) -> str:
             if variant == "new" and (cond, "thesis") in by:
                 worse, better = _worse(r, by[(cond, "thesis")])
                 note = "  " + (", ".join(worse) if worse else "-" if better else "(equal)")
-            lines.append(f"{cond:15s} {variant:7s} {r['runs']:4d} {cells}{note}")
+            lines.append(f"{cond:18s} {variant:7s} {r['runs']:4d} {cells}{note}")
     return "\n".join(lines)
 
 
-def legend(guidance: str, seeds: Sequence[int], duration_s: float, mission_file: str) -> str:
+def _span(seeds: Sequence[int]) -> str:
+    seeds = list(seeds)
+    consecutive = len(seeds) > 2 and seeds == list(range(seeds[0], seeds[0] + len(seeds)))
+    return f"{seeds[0]}-{seeds[-1]}" if consecutive else ",".join(map(str, seeds))
+
+
+def legend(guidance: str, seeds: Sequence[int], duration_s: float, mission_file: str,
+           sites: Sequence[int] = ()) -> str:
+    site_note = (f"; current-from-prior: sites {_span(sites)}, each its current drawn from the "
+                 "filter's default prior" if sites else "")
     return (f"thesis: attitude thesis, position thesis, guidance thesis; new: attitude eskf, "
             f"position model, guidance {guidance}\n"
-            f"{mission_file}, seeds {','.join(map(str, seeds))}, {duration_s:.0f} s of AUTO per "
-            "run; each variant flies its own runs; means over the seeds\n"
+            f"{mission_file}, seeds {_span(seeds)}{site_note}; {duration_s:.0f} s of AUTO at most "
+            "per run; each variant flies its own runs; means over the seeds\n"
             "done: share of runs that completed the mission (more is better); judged at the printed "
             f"precision: errors smaller, cov1/cov2 inside {COVERAGE_1_BAND[0]:.2f}-"
             f"{COVERAGE_1_BAND[1]:.2f} / {COVERAGE_2_BAND[0]:.2f}-{COVERAGE_2_BAND[1]:.2f} "
