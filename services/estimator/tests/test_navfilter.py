@@ -8,11 +8,13 @@ import math
 
 import numpy as np
 import pytest
+from rovnav.config import updated
 from rovnav.messages import DvlVelocity, UsblFix
 
 from rovnav_estimator import Estimator, EstimatorParams
 from rovnav_estimator.navfilter import NavFilter, StepInputs
 from rovnav_estimator.navfilter.ekf import NavNoise
+from rovnav_estimator.navfilter.tracker import ModelPositionTracker
 
 DT = 0.01
 PARAMS = EstimatorParams(position="model")
@@ -205,20 +207,26 @@ def test_switching_to_model_starts_where_the_dead_reckoning_is(rest_samples):
     assert state.x_m == pytest.approx(before, abs=0.05)
 
 
-def _position_variance_after(f: NavFilter, seconds: float, port: float, at_rest: bool = False
-                             ) -> float:
+def _position_variance_after(f: NavFilter, seconds: float, port: float, at_rest: bool = False,
+                             aided: bool = False) -> float:
     t = f.t
     for k in range(int(round(seconds / 0.02))):
-        f.predict(t + (k + 1) * 0.02, StepInputs(0.02, 0.0, 0.0, port, port, 3.0, at_rest))
+        f.predict(t + (k + 1) * 0.02,
+                  StepInputs(0.02, 0.0, 0.0, port, port, 3.0, at_rest, aided))
     return float(f.P[0, 0] + f.P[1, 1])
+
+
+def _track_noise(**kw: float) -> NavNoise:
+    return NavNoise(q_position_m2_s=1e-5, q_surge_m2_s3=0.0, q_sway_m2_s3=0.0, q_current_m2_s3=0.0,
+                    current_sigma0_m_s=0.0, **kw)
 
 
 def test_track_error_grows_the_sigma_with_distance_flown_not_with_time():
     """Heading and speed-scale error displace a moving vehicle only: the position variance
-    grows at 2 tau (frac V)^2 per axis at cruise, not at all while it hovers (thrust neutral)
-    beyond the white q_position, and not at all at rest."""
-    n = NavNoise(q_position_m2_s=1e-5, q_surge_m2_s3=0.0, q_sway_m2_s3=0.0, q_current_m2_s3=0.0,
-                 current_sigma0_m_s=0.0, track_error_frac=0.005, track_error_time_s=10.0)
+    grows at 2 tau (sigma V)^2 at cruise, not at all while it hovers (thrust neutral) beyond the
+    white q_position, and not at all at rest."""
+    n = _track_noise(heading_error_rad=0.005, heading_error_time_s=10.0,
+                     speed_scale_error_frac=0.005, speed_scale_error_time_s=10.0)
     cruise = NavFilter(model_without_tether(), n)  # a steady speed: no tether paying out
     _position_variance_after(cruise, 30.0, 0.5)  # up to the steady speed
     speed = float(cruise.x[2])
@@ -234,6 +242,42 @@ def test_track_error_grows_the_sigma_with_distance_flown_not_with_time():
     assert _position_variance_after(rest, 100.0, 0.0, at_rest=True) == 0.0
 
 
+def test_heading_error_widens_across_the_track_and_speed_scale_along_it():
+    """Flying north (yaw 0): a heading error moves the vehicle east (across), a speed-scale error
+    north (along); each term grows only its own axis, at 2 tau (sigma V)^2."""
+    for kw, along, across in (({"heading_error_rad": 0.01, "heading_error_time_s": 10.0}, 0, 1),
+                              ({"speed_scale_error_frac": 0.01,
+                                "speed_scale_error_time_s": 10.0}, 1, 0)):
+        f = NavFilter(model_without_tether(), _track_noise(**kw))
+        _position_variance_after(f, 30.0, 0.5)
+        speed = float(f.x[2])
+        p0 = f.P[:2, :2].copy()
+        _position_variance_after(f, 100.0, 0.5)
+        grown = f.P[:2, :2] - p0
+        moved = 100.0 * 2 * 10.0 * (0.01 * speed) ** 2
+        assert grown[0, 0] == pytest.approx(1e-3 + along * moved, rel=0.02)  # north
+        assert grown[1, 1] == pytest.approx(1e-3 + across * moved, rel=0.02)  # east
+        assert abs(grown[0, 1]) < 1e-9
+
+
+def test_speed_scale_error_is_left_out_while_a_dvl_aids_and_heading_error_is_not():
+    """velocity_aided (a DVL bottom track taken recently): the velocity over ground is measured,
+    so only the heading term (and q_position) widens the position."""
+    n = _track_noise(heading_error_rad=0.004, heading_error_time_s=10.0,
+                     speed_scale_error_frac=0.02, speed_scale_error_time_s=10.0)
+    free, aided = NavFilter(model_without_tether(), n), NavFilter(model_without_tether(), n)
+    _position_variance_after(free, 30.0, 0.5)
+    _position_variance_after(aided, 30.0, 0.5)
+    speed = float(free.x[2])
+    n0, e0 = float(aided.P[0, 0]), float(aided.P[1, 1])
+    _position_variance_after(free, 100.0, 0.5)
+    _position_variance_after(aided, 100.0, 0.5, aided=True)
+    assert aided.P[0, 0] - n0 == pytest.approx(100.0 * 1e-5, rel=0.02)  # along: white only
+    assert aided.P[1, 1] - e0 == pytest.approx(
+        100.0 * (1e-5 + 2 * 10.0 * (0.004 * speed) ** 2), rel=0.02)  # across: the heading
+    assert free.P[0, 0] - n0 > 20 * (aided.P[0, 0] - n0)  # the same start
+
+
 def test_acceleration_error_widens_the_speed_only_while_the_vehicle_accelerates():
     """accel_error_frac: the inertia is fixed, not fitted, so a start is uncertain; a steady
     cruise is not (its speed variance relaxes back to what q_surge alone holds)."""
@@ -247,3 +291,37 @@ def test_acceleration_error_widens_the_speed_only_while_the_vehicle_accelerates(
     _position_variance_after(f0, 60.0, 0.8)
     _position_variance_after(f1, 60.0, 0.8)
     assert f1.P[2, 2] == pytest.approx(f0.P[2, 2], rel=0.01)  # cruising: the same again
+
+
+def test_tracker_drops_the_speed_scale_term_while_dvl_fixes_are_taken_and_not_after():
+    """A DVL that stops returning fixes must not leave P small: nav_dvl_aid_timeout_s after the
+    last velocity taken the speed-scale error is back in the prediction; an invalid report
+    (no bottom lock) does not count as aiding."""
+    params = updated(EstimatorParams(), {"position": "model", "nav_tether_enabled": False,
+                                         "nav_speed_scale_error_frac": 0.05,
+                                         "nav_dvl_aid_timeout_s": 1.0,
+                                         # still water: the current's prior would dominate P
+                                         "nav_current_sigma0_m_s": 0.0,
+                                         "nav_q_current_m2_s3": 0.0})
+    tracker = ModelPositionTracker(params)
+    f = tracker.filter
+
+    def fly(seconds: float, dvl_valid: bool | None) -> float:
+        """Position variance grown per second over ``seconds`` at half thrust, north."""
+        p0, t0 = float(f.P[0, 0]), f.t
+        for k in range(int(round(seconds / 0.02))):
+            t = f.t + 0.02
+            tracker.step(t, 0.02, 0.0, 0.0, 0.5, 0.5, 3.0)
+            if dvl_valid is not None and k % 10 == 0:  # 5 Hz, over ground = through the water
+                tracker.on_dvl(DvlVelocity(t, k, float(f.x[2]), 0.0, 0.0, dvl_valid, 0.01, 5.0, t))
+        return (float(f.P[0, 0]) - p0) / (f.t - t0)
+
+    fly(30.0, None)
+    unaided = fly(10.0, None)
+    fly(5.0, True)
+    assert f._history[-1].inputs.velocity_aided
+    aided = fly(10.0, True)
+    assert aided < 0.1 * unaided
+    fly(1.5, False)  # lock lost: invalid reports past the timeout
+    assert not f._history[-1].inputs.velocity_aided
+    assert fly(10.0, False) > 0.5 * unaided

@@ -272,7 +272,10 @@ def test_eskf_equals_reference_directly() -> None:
 def test_navfilter_equals_reference_directly() -> None:
     """The navigation filter alone: predictions, delayed fixes re-run through the history,
     DVL, rest updates and the widening after persistent rejects."""
-    params = updated(EstimatorParams(), {"position": "model", "nav_tether_paid_out_m": 20.0})
+    # the heading and speed-scale terms unequal: across- and along-track noise differ
+    params = updated(EstimatorParams(), {"position": "model", "nav_tether_paid_out_m": 20.0,
+                                         "nav_heading_error_rad": 0.007,
+                                         "nav_speed_scale_error_frac": 0.02})
     new = NavFilter(params.vehicle_model(), params.nav_noise())
     ref = ref_ekf.NavFilter(params.vehicle_model(), params.nav_noise())
     rng = random.Random(2)
@@ -282,7 +285,8 @@ def test_navfilter_equals_reference_directly() -> None:
         yaw += rng.gauss(0.0, 0.02)
         rest = k % 700 > 600
         inputs = StepInputs(0.02, yaw, rng.gauss(0.0, 0.1), 0.0 if rest else rng.uniform(-1, 1),
-                            0.0 if rest else rng.uniform(-1, 1), 2.0, rest)
+                            0.0 if rest else rng.uniform(-1, 1), 2.0, rest,
+                            k % 1000 < 400)  # a DVL aiding, then not
         new.predict(t, inputs)
         ref.predict(t, ref_ekf.StepInputs(*[getattr(inputs, f.name) for f in fields(StepInputs)]))
         if rest:

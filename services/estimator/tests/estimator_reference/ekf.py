@@ -58,6 +58,7 @@ class StepInputs:
     starboard: float
     depth_m: float
     at_rest: bool = False  # neutral thrust, quiet IMU: no unmodelled motion (rest.py)
+    velocity_aided: bool = False  # DVL bottom track taken recently
 
 
 @dataclass(frozen=True)
@@ -161,17 +162,35 @@ class NavFilter:
         # Q = diag(q) dT (white-noise spectral densities)
         # (at rest nothing moves the vehicle but the water: no unmodelled position motion)
         # the motion-scaled model error (navfilter/params.py, "noise"); ``noise`` is the live
-        # NavNoise from params.nav_noise()
-        speed2 = u * u + v * v
-        q_pos = 0.0 if inp.at_rest else (
-            n.q_position_m2_s + 2.0 * n.track_error_time_s * n.track_error_frac ** 2 * speed2)
+        # NavNoise from params.nav_noise(). Position block of Q, written out:
+        #   Q_pos = q_position I + 2 tau_h (sigma_h |V_h|)^2 e_across e_across'
+        #                        + 2 tau_s (sigma_s |V_w|)^2 e_along e_along'
+        # V_w the velocity through the water (T frame), e_along its direction; V_h the velocity
+        # the heading error rotates: V_w, or the velocity over ground while a DVL aids; the
+        # speed-scale term is left out while a DVL aids.
+        Q = np.zeros((N_STATES, N_STATES))
+        if not inp.at_rest:
+            v_water = np.array([c * u - s * v, s * u + c * v])
+            v_head = v_water + np.array([cn, ce]) if inp.velocity_aided else v_water
+            Q_pos = n.q_position_m2_s * np.eye(2)
+            speed_h = float(np.hypot(*v_head))
+            if speed_h > 0.0:
+                e_across = np.array([-v_head[1], v_head[0]]) / speed_h
+                Q_pos += (2.0 * n.heading_error_time_s * (n.heading_error_rad * speed_h) ** 2
+                          * np.outer(e_across, e_across))
+            speed_w = float(np.hypot(*v_water))
+            if speed_w > 0.0 and not inp.velocity_aided:
+                e_along = v_water / speed_w
+                Q_pos += (2.0 * n.speed_scale_error_time_s
+                          * (n.speed_scale_error_frac * speed_w) ** 2
+                          * np.outer(e_along, e_along))
+            Q[PN:PE + 1, PN:PE + 1] = Q_pos
         acc2 = n.accel_error_frac ** 2
-        q_u = n.q_surge_m2_s3 + acc2 * du * du / max(abs(a_uu), 1e-3)
-        q_v = n.q_sway_m2_s3 + acc2 * dv * dv / max(abs(a_vv), 1e-3)
-        q = np.array([q_pos, q_pos, q_u, q_v, n.q_current_m2_s3, n.q_current_m2_s3]) * dt
+        Q[U, U] = n.q_surge_m2_s3 + acc2 * du * du / max(abs(a_uu), 1e-3)
+        Q[V, V] = n.q_sway_m2_s3 + acc2 * dv * dv / max(abs(a_vv), 1e-3)
+        Q[CN, CN] = Q[CE, CE] = n.q_current_m2_s3
         # P = F P F' + Q
-        P_new = F @ P @ F.T
-        P_new[np.diag_indices(N_STATES)] += q
+        P_new = F @ P @ F.T + Q * dt
         return x_new, P_new
 
     # --- measurements -----------------------------------------------------------------------

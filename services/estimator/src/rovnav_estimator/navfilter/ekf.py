@@ -58,6 +58,9 @@ class StepInputs:
     starboard: float
     depth_m: float
     at_rest: bool = False  # neutral thrust, quiet IMU: no unmodelled motion (rest.py)
+    # DVL bottom track taken recently (tracker.py, nav_dvl_aid_timeout_s): the velocity over
+    # ground is measured, so the model's speed-scale error no longer displaces the position
+    velocity_aided: bool = False
 
 
 @dataclass(frozen=True)
@@ -69,8 +72,10 @@ class NavNoise:
     q_sway_m2_s3: float
     q_current_m2_s3: float  # how fast the current may change
     current_sigma0_m_s: float  # prior on the current, per axis
-    track_error_frac: float = 0.0  # heading and speed-scale error, a fraction of the speed
-    track_error_time_s: float = 0.0  # how long such an error persists
+    heading_error_rad: float = 0.0  # slow heading error, 1-sigma: across-track displacement
+    heading_error_time_s: float = 0.0  # how long it persists
+    speed_scale_error_frac: float = 0.0  # thrust->speed model's scale error: along-track
+    speed_scale_error_time_s: float = 0.0  # how long it persists
     accel_error_frac: float = 0.0  # model's acceleration (inertia, surge lag) wrong by this
     deploy_ne_m: tuple[float, float] = (0.0, 0.0)  # where the tether enters the water
 
@@ -165,21 +170,39 @@ class NavFilter:
         F[V, U], F[V, V] = a_vu * dt, 1.0 + a_vv * dt
         # Q = diag(q) dT (white-noise spectral densities)
         # (at rest nothing moves the vehicle but the water: no unmodelled position motion)
-        # model error that scales with the motion (params.py, "noise"): heading and speed
-        # scale errors move the position by track_error_frac x the speed, persisting for
-        # track_error_time_s (a random walk of density 2 tau (frac speed)^2); an acceleration
-        # error of accel_error_frac x the modelled acceleration while the vehicle accelerates
-        # (white on u, v with q = (frac du)^2 / |a|: an error that lasts the damping's 1/|a|)
-        speed2 = u * u + v * v
-        q_pos = 0.0 if inp.at_rest else (
-            n.q_position_m2_s + 2.0 * n.track_error_time_s * n.track_error_frac ** 2 * speed2)
+        # model error that scales with the motion (params.py, "noise"), each a random walk on
+        # position of density 2 tau (sigma |V|)^2 (an error sigma held for tau): a heading error
+        # rotates the velocity it acts on (through the water; over ground when a DVL measures
+        # it) and displaces the vehicle across it; a speed-scale error of the model displaces
+        # it along the velocity through the water, and is measured away while a DVL aids.
+        # An acceleration error of accel_error_frac x the modelled acceleration while the
+        # vehicle accelerates (white on u, v with q = (frac du)^2 / |a|: an error that lasts
+        # the damping's 1/|a|)
+        if inp.at_rest:
+            q_pos = q_nn = q_ee = q_ne = 0.0
+        else:
+            q_pos = n.q_position_m2_s
+            wn, we = vn - cn, ve - ce  # velocity through the water, T frame
+            hn, he = (vn, ve) if inp.velocity_aided else (wn, we)
+            q_h = 2.0 * n.heading_error_time_s * n.heading_error_rad ** 2
+            q_s = 0.0 if inp.velocity_aided else (
+                2.0 * n.speed_scale_error_time_s * n.speed_scale_error_frac ** 2)
+            # across (-he, hn) (-he, hn)' q_h  +  along (wn, we) (wn, we)' q_s
+            q_nn = q_h * he * he + q_s * wn * wn
+            q_ee = q_h * hn * hn + q_s * we * we
+            q_ne = q_s * wn * we - q_h * hn * he
         acc2 = n.accel_error_frac ** 2
         q_u = n.q_surge_m2_s3 + acc2 * du * du / max(abs(a_uu), 1e-3)
         q_v = n.q_sway_m2_s3 + acc2 * dv * dv / max(abs(a_vv), 1e-3)
-        q = np.array([q_pos, q_pos, q_u, q_v, n.q_current_m2_s3, n.q_current_m2_s3]) * dt
+        q = np.array([q_pos + q_nn, q_pos + q_ee, q_u, q_v, n.q_current_m2_s3,
+                      n.q_current_m2_s3]) * dt
         # P = F P F' + Q
         P_new = F @ P @ F.T
         P_new.flat[::N_STATES + 1] += q  # the diagonal
+        if q_ne != 0.0:
+            q_ne *= dt
+            P_new[PN, PE] += q_ne
+            P_new[PE, PN] += q_ne
         return x_new, P_new
 
     # --- measurements -----------------------------------------------------------------------

@@ -61,19 +61,37 @@ class NavFilterParams:
                                      help="process noise on surge (thrust/damping model error)")
     nav_q_sway_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0, max=1000.0,
                                     help="process noise on sway")
-    # Heading offset (the attitude filter's slow yaw error, radians) and speed scale error
-    # (the fit's, or the DVL's) both displace the vehicle by a fraction of its speed through the
-    # water, held for as long as the error persists: a random walk on position of density
-    # 2 tau (frac |V|)^2, growing with distance flown rather than with time. 0.004 over 10 s:
-    # 0.23 deg or 0.4 % that wanders on the time scale of a leg's heading corrections (on the
-    # simulator the along-track error is 0.35 % of the distance, calm and with a DVL). A real
-    # vehicle's fit is rarely better than a few percent: raise the fraction with the residuals
-    # of calibrate_nav (docs/operator-guide.md).
-    nav_track_error_frac: float = param(
+    # Two persistent errors displace a moving vehicle by a fraction of the distance it flies,
+    # each held for as long as the error lasts: a random walk on position of density
+    # 2 tau (sigma |V|)^2 in its own direction, growing with distance flown rather than with
+    # time (nothing while hovering).
+    # - Heading: the attitude filter's slow yaw error (compass deviation, the ESKF's wander)
+    #   rotates the velocity and moves the vehicle *across* it. A DVL measures velocity in the
+    #   body frame, so it does not remove this one: it then acts on the velocity over ground.
+    # - Speed scale: "speed from thrust" (the vehicle model's fit) is wrong by a few tenths of a
+    #   percent on the simulator and rarely better than a few percent on a real vehicle: it
+    #   moves the vehicle *along* its velocity through the water. A DVL bottom track measures
+    #   the velocity over ground, so while its fixes are taken this term is left out (the
+    #   DVL's own noise is in its measurement); nav_dvl_aid_timeout_s after the last one it is
+    #   back, since the modelled speed then returns to the model's within the surge lag.
+    # 0.004 each over 10 s (0.23 deg, 0.4 %, wandering on the time scale of a leg's heading
+    # corrections) is what the calm still-water runs of navtable support; raise the scale
+    # error with the residuals of calibrate_nav on a real vehicle (docs/operator-guide.md).
+    nav_heading_error_rad: float = param(
+        0.004, unit="rad", min=0.0, max=0.5,
+        help="slow heading error, 1-sigma: moves the vehicle across its velocity")
+    nav_heading_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
+                                            help="how long the heading error persists")
+    nav_speed_scale_error_frac: float = param(
         0.004, min=0.0, max=1.0,
-        help="heading and speed-scale error as a fraction of the speed through the water")
-    nav_track_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
-                                          help="how long such a track error persists")
+        help="speed-from-thrust scale error, 1-sigma fraction: moves the vehicle along its "
+             "velocity through the water; left out while DVL bottom track aids")
+    nav_speed_scale_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
+                                                help="how long the speed-scale error persists")
+    nav_dvl_aid_timeout_s: float = param(
+        1.0, unit="s", min=0.0, max=60.0,
+        help="after the last DVL bottom-track velocity taken, the speed-scale error is back "
+             "in the process noise (a DVL that stops returning fixes does not leave P small)")
     # The surge inertia m_u is fixed, not fitted, and the thrusters' own lag is not modelled:
     # the transients after a thrust change (starts, stops, turns) are where the model is worst
     # (on the simulator 5 % of the distance of a start, 0.2 m in its first 15 s, against
@@ -130,6 +148,8 @@ class NavFilterParams:
                         q_surge_m2_s3=self.nav_q_surge_m2_s3, q_sway_m2_s3=self.nav_q_sway_m2_s3,
                         q_current_m2_s3=self.nav_q_current_m2_s3,
                         current_sigma0_m_s=self.nav_current_sigma0_m_s,
-                        track_error_frac=self.nav_track_error_frac,
-                        track_error_time_s=self.nav_track_error_time_s,
+                        heading_error_rad=self.nav_heading_error_rad,
+                        heading_error_time_s=self.nav_heading_error_time_s,
+                        speed_scale_error_frac=self.nav_speed_scale_error_frac,
+                        speed_scale_error_time_s=self.nav_speed_scale_error_time_s,
                         accel_error_frac=self.nav_accel_error_frac)

@@ -29,6 +29,7 @@ class ModelPositionTracker:
         self.configure(params)
         self.time_since_fix_s = 0.0
         self._pending_dt_s = 0.0
+        self._dvl_taken_t = -math.inf  # measured_t of the newest DVL velocity taken
         # state_fields' numbers for the filter's (x, P) objects they came from: the filter
         # replaces both arrays on every change (predict, update, reset) and a state is built
         # per sample, up to 18 times per prediction
@@ -43,6 +44,7 @@ class ModelPositionTracker:
         f.max_consecutive_rejects = params.nav_max_consecutive_rejects
         self.dvl_min_sigma_m_s = params.dvl_min_sigma_m_s
         self.period_s = params.nav_period_s
+        self.dvl_aid_timeout_s = params.nav_dvl_aid_timeout_s
 
     def reset(self, t: float, x_m: float, y_m: float, sigma_m: float) -> None:
         """Calibration (at rest) or a hard position reset."""
@@ -63,8 +65,9 @@ class ModelPositionTracker:
         if self._pending_dt_s < self.period_s:
             return
         rate = yaw_rate_rad_s if math.isfinite(yaw_rate_rad_s) else 0.0
+        aided = t - self._dvl_taken_t <= self.dvl_aid_timeout_s
         self.filter.predict(t, StepInputs(self._pending_dt_s, yaw_rad, rate, port, starboard,
-                                          depth_m, at_rest))
+                                          depth_m, at_rest, aided))
         self._pending_dt_s = 0.0
         if at_rest:
             self.filter.update_at_rest()
@@ -98,7 +101,10 @@ class ModelPositionTracker:
             self.dropped["dvl_malformed"] += 1
             return False
         sigma = max(abs(dvl.fom_m_s), self.dvl_min_sigma_m_s)
-        return self.filter.update_dvl(dvl.measured_t, dvl.vx_m_s, dvl.vy_m_s, sigma)
+        taken = self.filter.update_dvl(dvl.measured_t, dvl.vx_m_s, dvl.vy_m_s, sigma)
+        if taken:  # velocity over ground measured: the speed-scale error is not in P (params.py)
+            self._dvl_taken_t = max(self._dvl_taken_t, dvl.measured_t)
+        return taken
 
     # --- output -------------------------------------------------------------------------------
     def state_fields(self) -> dict:
