@@ -225,8 +225,9 @@ def test_track_error_grows_the_sigma_with_distance_flown_not_with_time():
     """Heading and speed-scale error displace a moving vehicle only: the position variance
     grows at 2 tau (sigma V)^2 at cruise, not at all while it hovers (thrust neutral) beyond the
     white q_position, and not at all at rest."""
-    n = _track_noise(heading_error_rad=0.005, heading_error_time_s=10.0,
-                     speed_scale_error_frac=0.005, speed_scale_error_time_s=10.0)
+    n = _track_noise(heading_error_rad=0.003, heading_error_time_s=10.0,
+                     speed_scale_error_frac=0.005, sideslip_error_frac=0.004,
+                     speed_error_time_s=10.0)  # across: 0.003^2 + 0.004^2 = 0.005^2
     cruise = NavFilter(model_without_tether(), n)  # a steady speed: no tether paying out
     _position_variance_after(cruise, 30.0, 0.5)  # up to the steady speed
     speed = float(cruise.x[2])
@@ -242,12 +243,13 @@ def test_track_error_grows_the_sigma_with_distance_flown_not_with_time():
     assert _position_variance_after(rest, 100.0, 0.0, at_rest=True) == 0.0
 
 
-def test_heading_error_widens_across_the_track_and_speed_scale_along_it():
-    """Flying north (yaw 0): a heading error moves the vehicle east (across), a speed-scale error
-    north (along); each term grows only its own axis, at 2 tau (sigma V)^2."""
+def test_heading_and_sideslip_widen_across_the_track_and_speed_scale_along_it():
+    """Flying north (yaw 0): a heading or sideslip error moves the vehicle east (across), a
+    speed-scale error north (along); each term grows only its own axis, at 2 tau (sigma V)^2."""
     for kw, along, across in (({"heading_error_rad": 0.01, "heading_error_time_s": 10.0}, 0, 1),
-                              ({"speed_scale_error_frac": 0.01,
-                                "speed_scale_error_time_s": 10.0}, 1, 0)):
+                              ({"sideslip_error_frac": 0.01, "speed_error_time_s": 10.0}, 0, 1),
+                              ({"speed_scale_error_frac": 0.01, "speed_error_time_s": 10.0},
+                               1, 0)):
         f = NavFilter(model_without_tether(), _track_noise(**kw))
         _position_variance_after(f, 30.0, 0.5)
         speed = float(f.x[2])
@@ -255,16 +257,18 @@ def test_heading_error_widens_across_the_track_and_speed_scale_along_it():
         _position_variance_after(f, 100.0, 0.5)
         grown = f.P[:2, :2] - p0
         moved = 100.0 * 2 * 10.0 * (0.01 * speed) ** 2
-        assert grown[0, 0] == pytest.approx(1e-3 + along * moved, rel=0.02)  # north
-        assert grown[1, 1] == pytest.approx(1e-3 + across * moved, rel=0.02)  # east
+        assert grown[0, 0] == pytest.approx(1e-3 + along * moved, rel=0.02), kw  # north
+        assert grown[1, 1] == pytest.approx(1e-3 + across * moved, rel=0.02), kw  # east
         assert abs(grown[0, 1]) < 1e-9
 
 
-def test_speed_scale_error_is_left_out_while_a_dvl_aids_and_heading_error_is_not():
+def test_speed_errors_are_left_out_while_a_dvl_aids_and_heading_error_is_not():
     """velocity_aided (a DVL bottom track taken recently): the velocity over ground is measured,
-    so only the heading term (and q_position) widens the position."""
+    so only the heading term (and q_position) widens the position, not the model's speed
+    errors (scale along, sideslip across)."""
     n = _track_noise(heading_error_rad=0.004, heading_error_time_s=10.0,
-                     speed_scale_error_frac=0.02, speed_scale_error_time_s=10.0)
+                     speed_scale_error_frac=0.02, sideslip_error_frac=0.02,
+                     speed_error_time_s=10.0)
     free, aided = NavFilter(model_without_tether(), n), NavFilter(model_without_tether(), n)
     _position_variance_after(free, 30.0, 0.5)
     _position_variance_after(aided, 30.0, 0.5)
@@ -276,6 +280,7 @@ def test_speed_scale_error_is_left_out_while_a_dvl_aids_and_heading_error_is_not
     assert aided.P[1, 1] - e0 == pytest.approx(
         100.0 * (1e-5 + 2 * 10.0 * (0.004 * speed) ** 2), rel=0.02)  # across: the heading
     assert free.P[0, 0] - n0 > 20 * (aided.P[0, 0] - n0)  # the same start
+    assert free.P[1, 1] - e0 > 10 * (aided.P[1, 1] - e0)
 
 
 def test_acceleration_error_widens_the_speed_only_while_the_vehicle_accelerates():
@@ -293,12 +298,13 @@ def test_acceleration_error_widens_the_speed_only_while_the_vehicle_accelerates(
     assert f1.P[2, 2] == pytest.approx(f0.P[2, 2], rel=0.01)  # cruising: the same again
 
 
-def test_tracker_drops_the_speed_scale_term_while_dvl_fixes_are_taken_and_not_after():
+def test_tracker_drops_the_speed_error_terms_while_dvl_fixes_are_taken_and_not_after():
     """A DVL that stops returning fixes must not leave P small: nav_dvl_aid_timeout_s after the
-    last velocity taken the speed-scale error is back in the prediction; an invalid report
+    last velocity taken the model's speed errors are back in the prediction; an invalid report
     (no bottom lock) does not count as aiding."""
     params = updated(EstimatorParams(), {"position": "model", "nav_tether_enabled": False,
                                          "nav_speed_scale_error_frac": 0.05,
+                                         "nav_sideslip_error_frac": 0.05,
                                          "nav_dvl_aid_timeout_s": 1.0,
                                          # still water: the current's prior would dominate P
                                          "nav_current_sigma0_m_s": 0.0,

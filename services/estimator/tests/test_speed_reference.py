@@ -275,7 +275,8 @@ def test_navfilter_equals_reference_directly() -> None:
     # the heading and speed-scale terms unequal: across- and along-track noise differ
     params = updated(EstimatorParams(), {"position": "model", "nav_tether_paid_out_m": 20.0,
                                          "nav_heading_error_rad": 0.007,
-                                         "nav_speed_scale_error_frac": 0.02})
+                                         "nav_speed_scale_error_frac": 0.02,
+                                         "nav_sideslip_error_frac": 0.011})
     new = NavFilter(params.vehicle_model(), params.nav_noise())
     ref = ref_ekf.NavFilter(params.vehicle_model(), params.nav_noise())
     rng = random.Random(2)

@@ -163,11 +163,13 @@ class NavFilter:
         # (at rest nothing moves the vehicle but the water: no unmodelled position motion)
         # the motion-scaled model error (navfilter/params.py, "noise"); ``noise`` is the live
         # NavNoise from params.nav_noise(). Position block of Q, written out:
-        #   Q_pos = q_position I + 2 tau_h (sigma_h |V_h|)^2 e_across e_across'
-        #                        + 2 tau_s (sigma_s |V_w|)^2 e_along e_along'
-        # V_w the velocity through the water (T frame), e_along its direction; V_h the velocity
-        # the heading error rotates: V_w, or the velocity over ground while a DVL aids; the
-        # speed-scale term is left out while a DVL aids.
+        #   Q_pos = q_position I + 2 tau_h (sigma_h |V_h|)^2 e_h e_h'          heading
+        #         + 2 tau_s (sigma_slip |V_w|)^2 e_across e_across'            sideslip
+        #         + 2 tau_s (sigma_scale |V_w|)^2 e_along e_along'             speed scale
+        # V_w the velocity through the water (T frame), e_along its direction, e_across
+        # perpendicular; V_h the velocity the heading error rotates: V_w, or the velocity over
+        # ground while a DVL aids, e_h perpendicular to it; the model's speed errors (sideslip,
+        # scale) are left out while a DVL aids.
         Q = np.zeros((N_STATES, N_STATES))
         if not inp.at_rest:
             v_water = np.array([c * u - s * v, s * u + c * v])
@@ -175,14 +177,16 @@ class NavFilter:
             Q_pos = n.q_position_m2_s * np.eye(2)
             speed_h = float(np.hypot(*v_head))
             if speed_h > 0.0:
-                e_across = np.array([-v_head[1], v_head[0]]) / speed_h
+                e_h = np.array([-v_head[1], v_head[0]]) / speed_h
                 Q_pos += (2.0 * n.heading_error_time_s * (n.heading_error_rad * speed_h) ** 2
-                          * np.outer(e_across, e_across))
+                          * np.outer(e_h, e_h))
             speed_w = float(np.hypot(*v_water))
             if speed_w > 0.0 and not inp.velocity_aided:
                 e_along = v_water / speed_w
-                Q_pos += (2.0 * n.speed_scale_error_time_s
-                          * (n.speed_scale_error_frac * speed_w) ** 2
+                e_across = np.array([-e_along[1], e_along[0]])
+                Q_pos += (2.0 * n.speed_error_time_s * (n.sideslip_error_frac * speed_w) ** 2
+                          * np.outer(e_across, e_across))
+                Q_pos += (2.0 * n.speed_error_time_s * (n.speed_scale_error_frac * speed_w) ** 2
                           * np.outer(e_along, e_along))
             Q[PN:PE + 1, PN:PE + 1] = Q_pos
         acc2 = n.accel_error_frac ** 2

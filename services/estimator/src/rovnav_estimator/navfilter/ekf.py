@@ -75,7 +75,8 @@ class NavNoise:
     heading_error_rad: float = 0.0  # slow heading error, 1-sigma: across-track displacement
     heading_error_time_s: float = 0.0  # how long it persists
     speed_scale_error_frac: float = 0.0  # thrust->speed model's scale error: along-track
-    speed_scale_error_time_s: float = 0.0  # how long it persists
+    sideslip_error_frac: float = 0.0  # the model's sway (crab) error: across-track
+    speed_error_time_s: float = 0.0  # how long the model's speed errors persist
     accel_error_frac: float = 0.0  # model's acceleration (inertia, surge lag) wrong by this
     deploy_ne_m: tuple[float, float] = (0.0, 0.0)  # where the tether enters the water
 
@@ -173,24 +174,27 @@ class NavFilter:
         # model error that scales with the motion (params.py, "noise"), each a random walk on
         # position of density 2 tau (sigma |V|)^2 (an error sigma held for tau): a heading error
         # rotates the velocity it acts on (through the water; over ground when a DVL measures
-        # it) and displaces the vehicle across it; a speed-scale error of the model displaces
-        # it along the velocity through the water, and is measured away while a DVL aids.
-        # An acceleration error of accel_error_frac x the modelled acceleration while the
-        # vehicle accelerates (white on u, v with q = (frac du)^2 / |a|: an error that lasts
-        # the damping's 1/|a|)
+        # it) and displaces the vehicle across it; the model's speed error displaces it along
+        # (scale) and across (sideslip) its velocity through the water, and is measured away
+        # while a DVL aids. An acceleration error of accel_error_frac x the modelled
+        # acceleration while the vehicle accelerates (white on u, v with q = (frac du)^2 / |a|:
+        # an error that lasts the damping's 1/|a|)
         if inp.at_rest:
             q_pos = q_nn = q_ee = q_ne = 0.0
         else:
             q_pos = n.q_position_m2_s
-            wn, we = vn - cn, ve - ce  # velocity through the water, T frame
-            hn, he = (vn, ve) if inp.velocity_aided else (wn, we)
-            q_h = 2.0 * n.heading_error_time_s * n.heading_error_rad ** 2
-            q_s = 0.0 if inp.velocity_aided else (
-                2.0 * n.speed_scale_error_time_s * n.speed_scale_error_frac ** 2)
-            # across (-he, hn) (-he, hn)' q_h  +  along (wn, we) (wn, we)' q_s
-            q_nn = q_h * he * he + q_s * wn * wn
-            q_ee = q_h * hn * hn + q_s * we * we
-            q_ne = q_s * wn * we - q_h * hn * he
+            q_across = 2.0 * n.heading_error_time_s * n.heading_error_rad ** 2
+            if inp.velocity_aided:
+                hn, he, q_along = vn, ve, 0.0  # the heading error acts on the DVL's velocity
+            else:  # through the water, where the sideslip error lies too
+                hn, he = vn - cn, ve - ce
+                tau2 = 2.0 * n.speed_error_time_s
+                q_across += tau2 * n.sideslip_error_frac ** 2
+                q_along = tau2 * n.speed_scale_error_frac ** 2
+            # across (-he, hn) (-he, hn)' q_across  +  along (hn, he) (hn, he)' q_along
+            q_nn = q_across * he * he + q_along * hn * hn
+            q_ee = q_across * hn * hn + q_along * he * he
+            q_ne = (q_along - q_across) * hn * he
         acc2 = n.accel_error_frac ** 2
         q_u = n.q_surge_m2_s3 + acc2 * du * du / max(abs(a_uu), 1e-3)
         q_v = n.q_sway_m2_s3 + acc2 * dv * dv / max(abs(a_vv), 1e-3)

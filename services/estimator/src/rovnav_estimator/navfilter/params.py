@@ -61,36 +61,44 @@ class NavFilterParams:
                                      help="process noise on surge (thrust/damping model error)")
     nav_q_sway_m2_s3: float = param(1e-4, unit="m^2/s^3", min=0.0, max=1000.0,
                                     help="process noise on sway")
-    # Two persistent errors displace a moving vehicle by a fraction of the distance it flies,
-    # each held for as long as the error lasts: a random walk on position of density
+    # Persistent errors displace a moving vehicle by a fraction of the distance it flies, each
+    # held for as long as the error lasts: a random walk on position of density
     # 2 tau (sigma |V|)^2 in its own direction, growing with distance flown rather than with
     # time (nothing while hovering).
     # - Heading: the attitude filter's slow yaw error (compass deviation, the ESKF's wander)
     #   rotates the velocity and moves the vehicle *across* it. A DVL measures velocity in the
     #   body frame, so it does not remove this one: it then acts on the velocity over ground.
-    # - Speed scale: "speed from thrust" (the vehicle model's fit) is wrong by a few tenths of a
-    #   percent on the simulator and rarely better than a few percent on a real vehicle: it
-    #   moves the vehicle *along* its velocity through the water. A DVL bottom track measures
-    #   the velocity over ground, so while its fixes are taken this term is left out (the
-    #   DVL's own noise is in its measurement); nav_dvl_aid_timeout_s after the last one it is
-    #   back, since the modelled speed then returns to the model's within the surge lag.
-    # 0.004 each over 10 s (0.23 deg, 0.4 %, wandering on the time scale of a leg's heading
-    # corrections) is what the calm still-water runs of navtable support; raise the scale
-    # error with the residuals of calibrate_nav on a real vehicle (docs/operator-guide.md).
+    # - Speed: "velocity from thrust" (the vehicle model's fit) is wrong in scale, moving the
+    #   vehicle *along* its velocity through the water, and in sway (the crab in turns and
+    #   with the tether), moving it *across*. A DVL bottom track measures the velocity over
+    #   ground, both axes, so while its fixes are taken these two are left out (the DVL's own
+    #   noise is in its measurement); nav_dvl_aid_timeout_s after the last one they are back.
+    # Sized on navtable's runs (seeds 0-2, 10 min of lawnmower, calm): without aiding the
+    # error across the track is 0.21 m RMS, with a DVL 0.10 m (the sway error gone, the
+    # heading's left), so about a fifth of the across variance is the heading's; along it
+    # 0.19 m, with a DVL 0.08 m. Heading and sideslip add up, across, to the 0.004 of one
+    # isotropic term that the calm still-water runs support (0.0018^2 + 0.00357^2 = 0.004^2).
+    # A real vehicle's fit is rarely better than a few percent and a real compass has a
+    # deviation: raise these with calibrate_nav's residuals (docs/operator-guide.md).
     nav_heading_error_rad: float = param(
-        0.004, unit="rad", min=0.0, max=0.5,
+        0.0018, unit="rad", min=0.0, max=0.5,
         help="slow heading error, 1-sigma: moves the vehicle across its velocity")
     nav_heading_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
                                             help="how long the heading error persists")
     nav_speed_scale_error_frac: float = param(
         0.004, min=0.0, max=1.0,
-        help="speed-from-thrust scale error, 1-sigma fraction: moves the vehicle along its "
+        help="velocity-from-thrust scale error, 1-sigma fraction: moves the vehicle along its "
              "velocity through the water; left out while DVL bottom track aids")
-    nav_speed_scale_error_time_s: float = param(10.0, unit="s", min=0.0, max=3600.0,
-                                                help="how long the speed-scale error persists")
+    nav_sideslip_error_frac: float = param(
+        0.00357, min=0.0, max=1.0,
+        help="the model's sway (crab) error, 1-sigma fraction of the speed: moves the vehicle "
+             "across its velocity through the water; left out while DVL bottom track aids")
+    nav_speed_error_time_s: float = param(
+        10.0, unit="s", min=0.0, max=3600.0,
+        help="how long the model's speed errors (scale, sideslip) persist")
     nav_dvl_aid_timeout_s: float = param(
         1.0, unit="s", min=0.0, max=60.0,
-        help="after the last DVL bottom-track velocity taken, the speed-scale error is back "
+        help="after the last DVL bottom-track velocity taken, the model's speed errors are back "
              "in the process noise (a DVL that stops returning fixes does not leave P small)")
     # The surge inertia m_u is fixed, not fitted, and the thrusters' own lag is not modelled:
     # the transients after a thrust change (starts, stops, turns) are where the model is worst
@@ -151,5 +159,6 @@ class NavFilterParams:
                         heading_error_rad=self.nav_heading_error_rad,
                         heading_error_time_s=self.nav_heading_error_time_s,
                         speed_scale_error_frac=self.nav_speed_scale_error_frac,
-                        speed_scale_error_time_s=self.nav_speed_scale_error_time_s,
+                        sideslip_error_frac=self.nav_sideslip_error_frac,
+                        speed_error_time_s=self.nav_speed_error_time_s,
                         accel_error_frac=self.nav_accel_error_frac)
