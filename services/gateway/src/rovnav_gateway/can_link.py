@@ -182,12 +182,18 @@ class CanLink:
             self._stop.wait(self.retry_s)
 
     def _receive(self, bus: can.BusABC) -> None:
-        feed, stop, clock = self.decoder.feed, self._stop, self.clock
+        stop = self._stop
+        # a bus that reads every pending frame at once (CountingSlcanBus) is drained per call
+        recv_many: Callable[[float], list[can.Message]] | None = getattr(bus, "recv_many", None)
         garbled_in_a_row = 0
         skipped_seen = 0  # lines the bus itself counted and skipped (CountingSlcanBus)
         while not stop.is_set():
             try:
-                msg = bus.recv(RECV_TIMEOUT_S)
+                if recv_many is not None:
+                    batch = recv_many(RECV_TIMEOUT_S)
+                else:
+                    msg = bus.recv(RECV_TIMEOUT_S)
+                    batch = [] if msg is None else [msg]
             except (ValueError, IndexError):
                 # python-can's slcan parser raises on a garbled line; the link itself is fine,
                 # so count it and read on (a link that yields nothing but garbage is reopened)
@@ -201,9 +207,13 @@ class CanLink:
             if skipped != skipped_seen:
                 self._count_garbled(skipped - skipped_seen)
                 skipped_seen = skipped
-            if msg is None:
-                continue
-            self.frames_received += 1
+            if batch:
+                self._handle(batch)
+
+    def _handle(self, batch: list[can.Message]) -> None:
+        feed, clock, on_sample, on_ack = self.decoder.feed, self.clock, self.on_sample, self.on_ack
+        self.frames_received += len(batch)
+        for msg in batch:
             if msg.is_error_frame or msg.is_remote_frame or msg.is_extended_id:
                 self.frames_ignored += 1
                 continue
@@ -214,9 +224,9 @@ class CanLink:
                 continue
             try:
                 if isinstance(out, NavModuleSample):
-                    self.on_sample(out)
+                    on_sample(out)
                 else:
-                    self.on_ack(out)
+                    on_ack(out)
             except Exception:  # noqa: BLE001 - a publish failure must not stop reception
                 self.log.exception("publishing a navmodule result failed")
 
