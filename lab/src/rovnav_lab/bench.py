@@ -3,11 +3,14 @@
 1. CAN: navigation-module triplets fed through the simulator's SLCAN device (TCP) into the
    sensor gateway (python-can ``slcan``), Zenoh, and the estimator, each service its own process
    as deployed. At 905/s (the 250 kbit/s bus limit) and 3 620/s (1 Mbit/s), alone and with two
-   busy processes beside the pipeline, then with ``state_rate_hz`` = 100, and at the highest
-   rate the pipeline sustains, each for ``--seconds``: states delivered, samples the estimator
-   did not integrate (its ``samples_taken``), the estimator's and the gateway's CPU share, and
-   latency p50/p99 from frame receipt at the gateway (the sample's ``t``) to
-   ``estimator/state`` arriving at a subscriber.
+   busy processes beside the pipeline, then with ``state_rate_hz`` = 100 (3 620/s also with the
+   busy processes), and at the highest rate the pipeline sustains, each for ``--seconds``:
+   states delivered, samples the estimator did not integrate (its ``samples_taken``), the
+   estimator's and the gateway's CPU share, and latency p50/p99 from frame receipt at the
+   gateway (the sample's ``t``) to ``estimator/state`` arriving at a subscriber. "lost" is
+   states that never arrived when there is a state per sample, and samples the estimator never
+   integrated under ``state_rate_hz`` (fewer states is the point there). Last, every row
+   against issue 8's goal: which meet it and how the others miss.
 2. RS-232: the gateway's exchange rate against the simulated ICB (9600 baud timing), against
    the 64/s limit.
 3. Console: state updates delivered to 5 concurrent browsers (WebSocket clients), added latency.
@@ -54,6 +57,9 @@ from rovnav_sim.slcan_server import SlcanServer
 
 BUSY_PROCESSES = 2  # spinning processes beside the pipeline in the loaded runs
 STATE_RATE_HZ = 100.0  # the estimator's state rate in the decimated runs
+# issue 8's goal for the CAN rows: nothing lost, frame->state p99, the estimator's share at 905/s
+GOAL_P99_MS = 5.0
+GOAL_ESTIMATOR_CPU_PCT_905 = 25.0
 
 
 def _triplet(i: int) -> list[tuple[int, bytes]]:
@@ -132,17 +138,34 @@ class Pipeline:
         self.session = session
         self._sub = session.declare_subscriber("rov/videoray/gateway/icb", self._on_icb)
         self._last_state_at = time.monotonic()
+        self._states = 0
         self._state_sub = session.declare_subscriber("rov/videoray/estimator/state", self._on_state)
 
     def _on_state(self, sample) -> None:
         self._last_state_at = time.monotonic()
         self._last_payload = sample.payload.to_bytes()  # decoded only when asked (taken())
+        self._states += 1
 
     def taken(self) -> int:
         """The latest state's ``samples_taken`` (-1: none, or an estimator without it)."""
         raw = getattr(self, "_last_payload", None)
         value = -1 if raw is None else msgpack.unpackb(raw, raw=False).get("samples_taken", -1)
         return value if isinstance(value, int) else -1
+
+    def integrated_count(self, timeout_s: float = 10.0) -> int:
+        """Every sample the estimator has integrated so far, by its own ``samples_taken``
+        (-1: unknown). With ``state_rate_hz`` a state carries the samples since the previous one,
+        so the latest state may not count the last few; but after a pause longer than the state
+        period the next sample's state is published at once (the estimator restarts its grid).
+        So: let the pipeline fall quiet, send one marker triplet, and read its state's count
+        (the marker included)."""
+        self.drain(quiet_s=0.3)
+        states = self._states
+        for fid, data in _triplet(0):
+            self.slcan.send_frame(fid, data)
+        if not wait_for(lambda: self._states > states, timeout_s):
+            return -1
+        return self.taken()
 
     def drain(self, quiet_s: float = 1.0, timeout_s: float = 60.0) -> None:
         """Wait until no state has arrived for ``quiet_s``: a run that overloaded the pipeline
@@ -176,13 +199,12 @@ class Pipeline:
         warm = Feeder(self.slcan, min(rate_hz, 200.0), 1.5)
         warm.start()
         warm.join()
-        self.drain(quiet_s=0.3)
+        taken_before = self.integrated_count()  # (its marker sample comes before the probe's)
         probe = subprocess.Popen([sys.executable, "-m", "rovnav_lab.probe", self.endpoint,
                                   str(seconds + 1.5)], stdout=subprocess.PIPE, text=True)
         probe_out = cast(IO[str], probe.stdout)  # stdout=PIPE
         probe_out.readline()  # {"ready": true}
         time.sleep(0.5)
-        taken_before = self.taken()
         feeder = Feeder(self.slcan, rate_hz, seconds)
         cpu0, wall0 = self._cpu_s(), time.monotonic()
         feeder.start()
@@ -191,24 +213,24 @@ class Pipeline:
         cpu1, wall1 = self._cpu_s(), time.monotonic()
         probe.wait(10)
         state = stats["state"]
-        # samples the estimator integrated in the run, by its own count (with state_rate_hz the
-        # first and last states are up to one state period inside the run: a few samples less)
-        first, last = state.get("samples_taken_first", -1), state.get("samples_taken_last", -1)
-        taken = last - first + 1 if first >= 0 else -1  # -1: an estimator without the count
+        # samples the estimator integrated while the probe listened, by its own count (with
+        # state_rate_hz the last state is up to one state period before the run's end, so up to
+        # offered/state_rate_hz samples integrated in time are not counted in it yet)
+        last = state.get("samples_taken_last", -1)
+        taken = last - taken_before if last >= 0 and taken_before >= 0 else -1
         share = {f"{k}_cpu_pct": 100.0 * (cpu1[k] - cpu0[k]) / (wall1 - wall0) for k in cpu0}
         # late is not lost: once the backlog has drained, what did the estimator integrate?
         self.drain(quiet_s=1.0)
-        pushed = 0
-        if self.state_rate_hz > 0.0:  # push out the state that carries the run's last samples
-            push = Feeder(self.slcan, 100.0, 0.1)
-            push.start()
-            push.join()
-            pushed = push.sent
-            self.drain(quiet_s=0.5)
-        taken_after = self.taken() - pushed
-        never = feeder.sent - (taken_after - taken_before) if taken_before >= 0 else -1
+        taken_after = self.integrated_count() - 1  # (its own marker is not the run's)
+        never = feeder.sent - (taken_after - taken_before) \
+            if taken_before >= 0 and taken_after >= 0 else -1
+        decimated = self.state_rate_hz > 0.0
+        # a state per sample: a sample is lost when its state never arrived; with state_rate_hz
+        # fewer states are the point, and a sample is lost when the estimator never integrated it
+        lost = never if decimated else max(0, feeder.sent - state["n"])
         return {"offered_hz": rate_hz, "sent": feeder.sent, "delivered": state["n"],
-                "received_hz": state["n"] / seconds, "lost": max(0, feeder.sent - state["n"]),
+                "state_rate_hz": self.state_rate_hz,
+                "received_hz": state["n"] / seconds, "lost": lost,
                 "integrated": taken,
                 "not_integrated": max(0, feeder.sent - taken) if taken >= 0 else -1,
                 "never_integrated": never, **share,
@@ -254,9 +276,11 @@ def find_max_rate(pipe: Pipeline, probe_s: float) -> tuple[float, list[dict]]:
 
 
 def fmt_can(r: dict) -> str:
+    # with state_rate_hz, "lost" is samples never integrated: fewer states are by design
+    lost_what = "never integrated" if r.get("state_rate_hz", 0.0) > 0.0 else "states"
     return (f"offered {r['offered_hz']:5.0f}/s states {r['received_hz']:7.1f}/s "
-            f"lost {r['lost']:5d} of {r['sent']:6d}, not integrated in time {r['not_integrated']:5d}, "
-            f"never {r['never_integrated']:5d} | "
+            f"lost {r['lost']:5d} of {r['sent']:6d} ({lost_what}), "
+            f"not integrated in time {r['not_integrated']:5d}, never {r['never_integrated']:5d} | "
             f"CPU estimator {r['estimator_cpu_pct']:4.1f} %, gateway {r['gateway_cpu_pct']:4.1f} %, "
             f"router {r['router_cpu_pct']:4.1f} % of a core | frame->state p50 {r['latency_p50_ms']:5.2f} "
             f"p99 {r['latency_p99_ms']:6.2f} max {r['latency_max_ms']:6.1f} ms | p99 inside "
@@ -265,23 +289,55 @@ def fmt_can(r: dict) -> str:
             f"{r['timer_jitter_p99_ms']:.2f}, max {r['timer_jitter_max_ms']:.1f} ms")
 
 
+def goal_misses(r: dict) -> list[str]:
+    """How one CAN row misses issue 8's goal (empty: it meets it): 0 lost, frame->state p99
+    under 5 ms, and at 905/s the estimator under 25 % of a core."""
+    misses = []
+    if r["lost"] != 0:
+        misses.append("lost unknown" if r["lost"] < 0 else f"lost {r['lost']}")
+    if not r["latency_p99_ms"] < GOAL_P99_MS:  # (NaN: no state arrived, a miss)
+        misses.append(f"p99 {r['latency_p99_ms']:.2f} ms >= {GOAL_P99_MS:.0f}")
+    if r["offered_hz"] <= 905.0 and not r["estimator_cpu_pct"] < GOAL_ESTIMATOR_CPU_PCT_905:
+        misses.append(f"estimator {r['estimator_cpu_pct']:.1f} % >= {GOAL_ESTIMATOR_CPU_PCT_905:.0f} %")
+    return misses
+
+
+def print_goal_summary(rows: list[tuple[str, dict]]) -> None:
+    print(f"CAN against the goal (0 lost, frame->state p99 < {GOAL_P99_MS:.0f} ms, estimator < "
+          f"{GOAL_ESTIMATOR_CPU_PCT_905:.0f} % of a core at 905/s):", flush=True)
+    for name, r in rows:
+        misses = goal_misses(r)
+        verdict = "meets" if not misses else "misses: " + ", ".join(misses)
+        print(f"  {name:<44} {verdict}", flush=True)
+    met = sum(not goal_misses(r) for _, r in rows)
+    print(f"  {met} of {len(rows)} rows meet the goal", flush=True)
+
+
 def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
     pipe = Pipeline(logdir)
     out: dict = {}
     try:
         pipe.start()
+        rows: list[tuple[str, dict]] = []
+
+        def row(key: str, name: str, rate: float) -> None:
+            r = out[key] = pipe.run_can(rate, seconds)
+            rows.append((name, r))
+            print(f"{name}, {seconds:.0f} s: {fmt_can(r)}", flush=True)
+
         for rate in (905.0, 3620.0):  # the 250 kbit/s bus limit and 1 Mbit/s CAN
-            r = out[f"can_{rate:.0f}"] = pipe.run_can(rate, seconds)
-            print(f"CAN {rate:.0f}/s, {seconds:.0f} s: {fmt_can(r)}", flush=True)
+            row(f"can_{rate:.0f}", f"CAN {rate:.0f}/s", rate)
         with busy_processes(BUSY_PROCESSES):
             for rate in (905.0, 3620.0):
-                r = out[f"can_{rate:.0f}_busy"] = pipe.run_can(rate, seconds)
-                print(f"CAN {rate:.0f}/s, {seconds:.0f} s, {BUSY_PROCESSES} busy processes beside: "
-                      f"{fmt_can(r)}", flush=True)
-        for rate in (905.0, 3620.0) if pipe.set_state_rate(STATE_RATE_HZ) else ():
-            r = out[f"can_{rate:.0f}_states_{STATE_RATE_HZ:.0f}hz"] = pipe.run_can(rate, seconds)
-            print(f"CAN {rate:.0f}/s, {seconds:.0f} s, state_rate_hz {STATE_RATE_HZ:.0f}: "
-                  f"{fmt_can(r)}", flush=True)
+                row(f"can_{rate:.0f}_busy", f"CAN {rate:.0f}/s, {BUSY_PROCESSES} busy processes beside",
+                    rate)
+        if pipe.set_state_rate(STATE_RATE_HZ):
+            hz = f"state_rate_hz {STATE_RATE_HZ:.0f}"
+            for rate in (905.0, 3620.0):
+                row(f"can_{rate:.0f}_states_{STATE_RATE_HZ:.0f}hz", f"CAN {rate:.0f}/s, {hz}", rate)
+            with busy_processes(BUSY_PROCESSES):
+                row(f"can_3620_states_{STATE_RATE_HZ:.0f}hz_busy",
+                    f"CAN 3620/s, {hz}, {BUSY_PROCESSES} busy beside", 3620.0)
         pipe.set_state_rate(0.0)
         max_rate, trials = find_max_rate(pipe, probe_s)
         for t in trials:
@@ -289,6 +345,7 @@ def bench_can_and_icb(seconds: float, probe_s: float, logdir: Path) -> dict:
         rmax = pipe.run_can(max_rate, seconds)
         print(f"CAN max {max_rate:.0f}/s, {seconds:.0f} s: {fmt_can(rmax)}", flush=True)
         out["can_max"] = rmax
+        print_goal_summary(rows)
         wait_for(lambda: pipe.icb_status is not None, 5)
         icb = pipe.icb_status
         rate = icb.exchange_rate_hz if icb else math.nan
