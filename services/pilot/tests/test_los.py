@@ -8,7 +8,8 @@ from dataclasses import replace
 import pytest
 
 from rovnav_pilot.guidance import Guidance, leg_position
-from rovnav_pilot.los import LosGuidance, crab_angle_rad
+from rovnav_pilot.los import (LosGuidance, crab_angle_rad, lead_distance_m, surge_scale,
+                              turn_angle_rad)
 from rovnav_pilot.mission import Mission, Waypoint
 
 GATE = math.radians(45.0)
@@ -193,14 +194,14 @@ def test_pilot_flies_the_chosen_law_and_reports_cross_track(armed_pilot, make_mi
 
 def test_line_laws_hold_the_yaw_integral_while_turning_on_the_spot(armed_pilot, make_mission,
                                                                   make_state):
-    """A 90 deg turn on the spot is not a steady yaw bias: the line laws do not wind the yaw
-    integral up during it (it would hold the heading off the next leg for tens of seconds); the
-    thesis's law integrates as the thesis wrote it."""
+    """A turn on the spot is not a steady yaw bias: the line laws do not wind the yaw integral up
+    during it (it would hold the heading off the next leg for tens of seconds); the thesis's law
+    integrates as the thesis wrote it."""
     integrals = {}
     for law in ("thesis", "ilos"):
         p = armed_pilot()
         p.set_gains({"guidance": law})
-        p.set_mission(make_mission((0.0, 20.0)))  # due east; the vehicle faces north
+        p.set_mission(make_mission((-20.0, 0.0)))  # due south; the vehicle faces north
         p.on_state(make_state(), 0.0)
         p.set_mode("auto", 0.0)
         for i in range(1, 41):  # 2 s of turning, the surge gate closed
@@ -211,10 +212,59 @@ def test_line_laws_hold_the_yaw_integral_while_turning_on_the_spot(armed_pilot, 
     assert integrals["thesis"] > 0.05
     assert integrals["ilos"] == 0.0
     # once the surge gate is open the integral works again (a tether's pull is a steady bias)
-    p.on_state(make_state(yaw_rad=math.radians(80.0)), 2.1)
+    p.on_state(make_state(yaw_rad=math.radians(100.0)), 2.1)
     p.step(2.1)
-    p.on_state(make_state(yaw_rad=math.radians(80.0)), 2.2)
+    p.on_state(make_state(yaw_rad=math.radians(100.0)), 2.2)
     assert p.step(2.2)[1].yaw_integral > 0.0
+
+
+def test_line_laws_slow_for_a_turn_rather_than_stop(armed_pilot, make_mission, make_state):
+    """80 deg off the leg: the thesis's law waits for 45 deg with surge zero; a line law already
+    moves, at (90 - 80) / 45 of the surge gain, and at full surge once within 45 deg."""
+    surges = {}
+    for law in ("thesis", "los"):
+        p = armed_pilot()
+        p.set_gains({"guidance": law})
+        p.set_mission(make_mission((0.0, 20.0)))  # due east, the vehicle facing 10 deg east of north
+        p.on_state(make_state(yaw_rad=math.radians(10.0)), 0.0)
+        p.set_mode("auto", 0.0)
+        surges[law] = p.step(0.05)[1].surge
+        p.on_state(make_state(yaw_rad=math.radians(60.0)), 0.1)
+        assert p.step(0.1)[1].surge == pytest.approx(p.gains.surge)
+    assert surges["thesis"] == 0.0
+    assert surges["los"] == pytest.approx(0.4 * 10.0 / 45.0)
+
+
+def test_surge_scale_and_lead_distance():
+    gate = math.radians(45.0)
+    assert surge_scale(math.radians(30.0), gate) == 1.0
+    assert surge_scale(math.radians(-67.5), gate) == pytest.approx(0.5)
+    assert surge_scale(math.radians(95.0), gate) == 0.0
+    # a wide gate: surge reaches zero at 180 deg, never beyond
+    assert surge_scale(math.radians(170.0), math.radians(120.0)) == pytest.approx(10.0 / 60.0)
+    assert turn_angle_rad((0.0, 0.0), (10.0, 0.0), (10.0, 5.0)) == pytest.approx(math.pi / 2)
+    assert turn_angle_rad((0.0, 0.0), (10.0, 0.0), (0.0, 0.0)) == pytest.approx(math.pi)
+    assert turn_angle_rad((0.0, 0.0), (0.0, 0.0), (1.0, 0.0)) == math.pi  # no leg: no direction
+    assert lead_distance_m(math.pi / 2, 1.0, 35.0) == pytest.approx(1.0)
+    assert lead_distance_m(math.radians(60.0), 2.0, 35.0) == pytest.approx(2.0 * math.tan(math.radians(30.0)))
+    assert lead_distance_m(math.pi / 2, 1.0, 1.0) == pytest.approx(0.5)  # at most half the leg
+    assert lead_distance_m(math.radians(150.0), 1.0, 35.0) == 0.0  # too sharp: flown to the end
+
+
+def test_a_corner_is_led_by_the_turn_radius():
+    """A 90 deg corner with a 1.5 m turn radius: the switch to the next leg comes 1.5 m before the
+    waypoint, on the line (outside its 1 m acceptance radius); a 180 deg turn is not led."""
+    corner = Mission("corner", (Waypoint(20.0, 0.0, 1.0, 1.0), Waypoint(20.0, 5.0, 1.0, 1.0)))
+    g = LosGuidance(corner, lookahead_m=3.0, turn_radius_m=1.5)
+    assert g.step(18.4, 0.0, 0.0, GATE, 0.05).switched is False
+    out = g.step(18.6, 0.0, 0.0, GATE, 0.05)
+    assert out.switched and g.index == 1
+    back = Mission("back", (Waypoint(20.0, 0.0, 1.0, 1.0), Waypoint(0.0, 0.0, 1.0, 1.0)))
+    g = LosGuidance(back, lookahead_m=3.0, turn_radius_m=1.5)
+    assert g.step(18.6, 0.0, 0.0, GATE, 0.05).switched is False
+    assert g.step(19.1, 0.0, 0.0, GATE, 0.05).switched  # its acceptance radius, as before
+    with pytest.raises(ValueError):
+        LosGuidance(corner, turn_radius_m=-1.0)
 
 
 def test_pilot_gives_the_line_laws_the_filters_current(armed_pilot, make_mission, make_state):

@@ -42,7 +42,8 @@ class Gains:
     surge: float = param(0.4, unit="normalized", min=0.0, max=0.9,
                          help="forward thrust in AUTO (Kpx); < 1 leaves headroom for yaw")
     yaw_gate_deg: float = param(45.0, unit="deg", min=1.0, max=180.0,
-                                help="surge is zero after a waypoint switch until |yaw error| < this")
+                                help="surge is zero after a waypoint switch until |yaw error| < this "
+                                     "(line laws: full below this, falling to zero at twice it)")
     # The thesis's tether offset needed a stationary differential of about 0.2; 0.3 covers it.
     integral_limit: float = param(0.3, unit="normalized", min=0.0, max=1.0,
                                   help="clamp on each integrator's contribution (anti-windup)")
@@ -54,6 +55,11 @@ class Gains:
     los_lookahead_m: float = param(3.0, unit="m", min=0.5, max=50.0, help="LOS lookahead distance Delta")
     ilos_kappa: float = param(0.5, unit="", min=0.0, max=5.0,
                               help="integral LOS gain kappa (Borhaug, Pavlov, Pettersen 2008)")
+    # About the turn the VideoRay makes under way at the default surge (0.3 m/s, 90 deg in ~5 s):
+    # 1 m keeps a 90 deg corner's arc within 0.3 m of the legs; 0 switches at the waypoint.
+    los_turn_radius_m: float = param(1.0, unit="m", min=0.0, max=10.0,
+                                     help="line laws: corners up to 120 deg are led by "
+                                          "R tan(turn/2) (turn anticipation); 0 = none")
 
 
 def clamp(value: float, low: float, high: float) -> float:

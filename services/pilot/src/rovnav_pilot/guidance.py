@@ -67,6 +67,7 @@ class GuidanceOutput:
     switched: bool
     cross_track_m: float = 0.0  # from the current leg's line, + = starboard of it
     along_track_remaining_m: float = 0.0  # to the leg's end, along it
+    surge_scale: float = 1.0  # fraction of the surge gain to use while surge is allowed
 
 
 class Guidance:

@@ -25,6 +25,17 @@ along-track switching, and ArduPilot's "passed the finish line" (AP_Mission / L1
 waypoint missed by a few decimetres (the thesis's rule) flies a loop off the path whose cross-track
 error the next leg pays for.
 
+Turns (what ArduPilot's waypoint navigation and Fossen's turn anticipation do, rather than the
+thesis's stop-and-turn): a corner of up to ``LEAD_MAX_TURN_RAD`` is led, the switch to the next
+leg coming ``turn_radius_m * tan(turn / 2)`` before the waypoint (where a circle of that radius
+tangent to both legs leaves the first), at most half the leg; and the vehicle slows for a turn
+rather than stopping: surge is full while |yaw error| < the gate, falls linearly to zero at twice
+the gate, and is zero beyond (a turn on the spot, the surge gate closed: a lawnmower's 180 deg
+turn is two 90 deg corners 5 m apart, each begun with surge near zero). With quadratic
+propellers a turn under way is also quicker than one on the spot (the forward thruster's thrust
+outweighs the weak reverse one). Measured on the simulator (pilot README) this takes 2-22 % off
+every example mission against the stop-and-turn.
+
 Course, not heading: given the navigation filter's surge speed and water current, psi_d above is
 taken as the desired *course* and the heading is offset by the crab angle that makes the velocity
 over ground point along it (:func:`crab_angle_rad`; Fossen's chi_d = psi_d + beta). Without an
@@ -45,13 +56,51 @@ from rovnav_pilot.mission import Mission
 Y_INT_LIMIT_M = 50.0
 # Below this speed through the water there is no course to correct the heading for.
 MIN_CRAB_SPEED_M_S = 0.1
+# Sharper corners are flown to the waypoint (radius or finish line) and turned mostly on the
+# spot: leading a 150 deg turn by R tan(75 deg) = 3.7 R would leave the line for metres.
+LEAD_MAX_TURN_RAD = math.radians(120.0)
 
 
-def _check_tuning(lookahead_m: float, kappa: float) -> None:
+def _check_tuning(lookahead_m: float, kappa: float, turn_radius_m: float) -> None:
     if not (isinstance(lookahead_m, (int, float)) and math.isfinite(lookahead_m) and lookahead_m > 0.0):
         raise ValueError(f"lookahead_m must be a finite number > 0, got {lookahead_m!r}")
     if not (isinstance(kappa, (int, float)) and math.isfinite(kappa) and kappa >= 0.0):
         raise ValueError(f"kappa must be a finite number >= 0, got {kappa!r}")
+    if not (isinstance(turn_radius_m, (int, float)) and math.isfinite(turn_radius_m)
+            and turn_radius_m >= 0.0):
+        raise ValueError(f"turn_radius_m must be a finite number >= 0, got {turn_radius_m!r}")
+
+
+def turn_angle_rad(a_xy_m: tuple[float, float], b_xy_m: tuple[float, float],
+                   c_xy_m: tuple[float, float]) -> float:
+    """|heading change| in [0, pi] at ``b`` from the leg a->b to the leg b->c (pi if either
+    leg has no length: no direction to carry on in)."""
+    ab = (b_xy_m[0] - a_xy_m[0], b_xy_m[1] - a_xy_m[1])
+    bc = (c_xy_m[0] - b_xy_m[0], c_xy_m[1] - b_xy_m[1])
+    if math.hypot(*ab) < 1e-9 or math.hypot(*bc) < 1e-9:
+        return math.pi
+    return abs(wrap_pi(math.atan2(bc[1], bc[0]) - math.atan2(ab[1], ab[0])))
+
+
+def lead_distance_m(turn_rad: float, turn_radius_m: float, leg_length_m: float) -> float:
+    """How far before the waypoint to switch to the next leg: where a circle of
+    ``turn_radius_m`` tangent to both legs leaves this one, R tan(turn / 2), at most half the
+    leg; none for a turn sharper than ``LEAD_MAX_TURN_RAD``."""
+    if turn_rad > LEAD_MAX_TURN_RAD:
+        return 0.0
+    return min(turn_radius_m * math.tan(turn_rad / 2.0), leg_length_m / 2.0)
+
+
+def surge_scale(yaw_error_rad: float, gate_rad: float) -> float:
+    """Slow for a turn rather than stop: 1 while |error| <= gate, falling linearly to 0 at
+    twice the gate (at most pi), 0 beyond."""
+    zero = min(2.0 * gate_rad, math.pi)
+    e = abs(yaw_error_rad)
+    if e <= gate_rad:
+        return 1.0
+    if e >= zero:
+        return 0.0
+    return (zero - e) / (zero - gate_rad)
 
 
 def crab_angle_rad(course_rad: float, u_m_s: float, v_m_s: float, current_n_m_s: float,
@@ -78,19 +127,22 @@ def crab_angle_rad(course_rad: float, u_m_s: float, v_m_s: float, current_n_m_s:
 class LosGuidance(Guidance):
     """LOS/ILOS: the waypoint bookkeeping of :class:`Guidance`, a different heading law.
 
-    ``lookahead_m`` is Delta; ``kappa`` the integral gain (0 gives plain LOS).
+    ``lookahead_m`` is Delta; ``kappa`` the integral gain (0 gives plain LOS);
+    ``turn_radius_m`` the radius corners are led by (0: switch at the waypoint).
     """
 
     def __init__(self, mission: Mission, lookahead_m: float = 3.0, kappa: float = 0.0,
-                 start_xy_m: tuple[float, float] = (0.0, 0.0)):
-        _check_tuning(lookahead_m, kappa)
+                 start_xy_m: tuple[float, float] = (0.0, 0.0), turn_radius_m: float = 0.0):
+        _check_tuning(lookahead_m, kappa, turn_radius_m)
         super().__init__(mission, start_xy_m)
         self.lookahead_m, self.kappa = float(lookahead_m), float(kappa)
+        self.turn_radius_m = float(turn_radius_m)
         self.y_int_m = 0.0
 
-    def tune(self, lookahead_m: float, kappa: float) -> None:
-        _check_tuning(lookahead_m, kappa)
+    def tune(self, lookahead_m: float, kappa: float, turn_radius_m: float = 0.0) -> None:
+        _check_tuning(lookahead_m, kappa, turn_radius_m)
         self.lookahead_m, self.kappa = float(lookahead_m), float(kappa)
+        self.turn_radius_m = float(turn_radius_m)
 
     def regate(self, start_xy_m: tuple[float, float] | None = None) -> None:
         super().regate(start_xy_m)
@@ -98,14 +150,20 @@ class LosGuidance(Guidance):
 
     def advance(self, x_m: float, y_m: float) -> bool:
         """Move past every waypoint whose acceptance radius contains (x, y), or whose leg the
-        vehicle has run past the end of; True if any."""
+        vehicle has run past the end of, or whose corner it is to turn now (the lead
+        distance); True if any."""
         switched = super().advance(x_m, y_m)
         wps = self.mission.waypoints
         while self.index < len(wps):
             wp = wps[self.index]
             leg = leg_position(self.leg_start_xy_m, (wp.x_m, wp.y_m), x_m, y_m)
+            lead_m = 0.0
+            if self.turn_radius_m > 0.0 and self.index + 1 < len(wps):
+                nxt = wps[self.index + 1]
+                turn = turn_angle_rad(self.leg_start_xy_m, (wp.x_m, wp.y_m), (nxt.x_m, nxt.y_m))
+                lead_m = lead_distance_m(turn, self.turn_radius_m, leg.length_m)
             # a leg of no length (a repeated waypoint) ends where it starts: passed with it
-            if leg.length_m > 0.0 and leg.remaining_m > 0.0:
+            if leg.length_m > 0.0 and leg.remaining_m > lead_m:
                 break
             self.leg_start_xy_m = (wp.x_m, wp.y_m)
             self.index += 1
@@ -114,6 +172,13 @@ class LosGuidance(Guidance):
         if switched:
             self.y_int_m = 0.0  # a new leg has its own offset
         return switched
+
+    def gate(self, error_rad: float, gate_rad: float) -> bool:
+        """The surge gate opens once surge would be more than zero (|error| < twice the gate):
+        the line laws slow for a turn (:func:`surge_scale`) rather than wait for it."""
+        if self.gated and surge_scale(error_rad, gate_rad) > 0.0:
+            self.gated = False
+        return not self.gated
 
     def step(self, x_m: float, y_m: float, yaw_rad: float, gate_rad: float,
              dt_s: float = 0.0, velocity: tuple[float, float, float, float] | None = None
@@ -144,4 +209,5 @@ class LosGuidance(Guidance):
             yaw_setpoint_rad=yaw_rad + error, yaw_error_rad=error, depth_setpoint_m=wp.z_m,
             distance_m=math.hypot(wp.x_m - x_m, wp.y_m - y_m), surge_allowed=self.gate(error, gate_rad),
             switched=switched, cross_track_m=leg.cross_track_m, along_track_remaining_m=leg.remaining_m,
+            surge_scale=surge_scale(error, gate_rad),
         )

@@ -89,7 +89,8 @@ class Pilot:
         if g.guidance == "thesis":
             return Guidance(mission)
         kappa = g.ilos_kappa if g.guidance == "ilos" else 0.0
-        return LosGuidance(mission, lookahead_m=g.los_lookahead_m, kappa=kappa)
+        return LosGuidance(mission, lookahead_m=g.los_lookahead_m, kappa=kappa,
+                           turn_radius_m=g.los_turn_radius_m)
 
     def _switch_guidance(self) -> None:
         """After a gains change: the law (or its tuning) changes, the progress stays."""
@@ -183,8 +184,9 @@ class Pilot:
             raise ConfigError(f"gains must be a map, got {type(changes).__name__}")
         old = self.gains
         self.gains = config.updated(self.gains, dict(changes))
-        if (old.guidance, old.los_lookahead_m, old.ilos_kappa) != (
-                self.gains.guidance, self.gains.los_lookahead_m, self.gains.ilos_kappa):
+        new = self.gains
+        if (old.guidance, old.los_lookahead_m, old.ilos_kappa, old.los_turn_radius_m) != (
+                new.guidance, new.los_lookahead_m, new.ilos_kappa, new.los_turn_radius_m):
             self._switch_guidance()
         limit = self.gains.integral_limit
         for pi in (self._yaw_pi, self._depth_pi):
@@ -325,7 +327,8 @@ class Pilot:
             thrust = self._hold_step(dt_s, report)
             report["reason"] = "mission complete: holding depth and heading"
             return thrust
-        surge = g.surge if out.surge_allowed else 0.0
+        # the line laws slow for a turn (surge_scale < 1); the thesis's gate is on or off
+        surge = g.surge * out.surge_scale if out.surge_allowed else 0.0
         report.update(yaw_setpoint_rad=out.yaw_setpoint_rad, yaw_error_rad=out.yaw_error_rad,
                       depth_setpoint_m=out.depth_setpoint_m, distance_to_waypoint_m=out.distance_m,
                       cross_track_error_m=out.cross_track_m, surge=surge)
