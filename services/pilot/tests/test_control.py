@@ -3,7 +3,7 @@ import math
 import pytest
 
 from rovnav.errors import ConfigError
-from rovnav_pilot.control import PI, Gains, mix, yaw_headroom
+from rovnav_pilot.control import PI, Gains, mix, speed_floor_surge, yaw_headroom
 
 
 def test_default_gains_are_the_thesis_ones():
@@ -108,3 +108,12 @@ def test_set_gains_is_all_or_nothing_and_refuses_nan(armed_pilot):
         with pytest.raises(ConfigError):
             p.set_gains(bad)
         assert p.gains.yaw_kp == 0.5 and p.gains.depth_kp == 2.0
+
+
+def test_speed_floor_raises_surge_below_the_floor_only():
+    assert speed_floor_surge(0.4, 0.44, 0.3, 0.6) == 0.4  # open water: above the floor
+    assert speed_floor_surge(0.4, 0.25, 0.3, 0.6) == pytest.approx(0.5)  # 2 per m/s below it
+    assert speed_floor_surge(0.4, 0.05, 0.3, 0.6) == 0.6  # at most surge_max
+    assert speed_floor_surge(0.4, 0.05, 0.0, 0.6) == 0.4  # floor off
+    assert speed_floor_surge(0.4, math.nan, 0.3, 0.6) == 0.4
+    assert speed_floor_surge(0.7, 0.0, 0.3, 0.6) == 0.7  # never below the surge gain

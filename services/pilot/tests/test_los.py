@@ -285,3 +285,21 @@ def test_pilot_gives_the_line_laws_the_filters_current(armed_pilot, make_mission
         setpoints[law] = p.step(0.1)[1].yaw_setpoint_rad
     assert setpoints["los"] == pytest.approx(-math.asin(0.2))
     assert setpoints["thesis"] == pytest.approx(0.0)
+
+
+def test_line_laws_keep_the_speed_floor_with_the_filters_speed(armed_pilot, make_mission, make_state):
+    """On the leg at 0.2 m/s through the water (the tether's drag): a line law with the
+    navigation filter's speed asks 0.4 + 2 x (0.3 - 0.2) of surge; without a filter speed (dead
+    reckoning publishes none) and with the thesis's law, the surge gain as it is."""
+    surges = {}
+    for law, sigma in (("ilos", 0.05), ("ilos", 0.0), ("thesis", 0.05)):
+        p = armed_pilot()
+        p.set_gains({"guidance": law})
+        p.set_mission(make_mission((20.0, 0.0)))
+        p.on_state(make_state(), 0.0)
+        p.set_mode("auto", 0.0)
+        p.on_state(replace(make_state(x_m=5.0), u_water_m_s=0.2, u_water_sigma_m_s=sigma), 0.05)
+        surges[(law, sigma)] = p.step(0.05)[1].surge
+    assert surges[("ilos", 0.05)] == pytest.approx(0.6)
+    assert surges[("ilos", 0.0)] == pytest.approx(0.4)
+    assert surges[("thesis", 0.05)] == pytest.approx(0.4)

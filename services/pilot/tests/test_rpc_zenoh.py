@@ -99,7 +99,8 @@ def test_gains_rpc_all_or_nothing(client):
     assert reply["ok"] and reply["gains"]["yaw_kp"] == 0.30
     assert set(reply["gains"]) == {"yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge",
                                    "yaw_gate_deg", "integral_limit", "guidance", "los_lookahead_m",
-                                   "ilos_kappa", "los_turn_radius_m"}
+                                   "ilos_kappa", "los_turn_radius_m", "los_min_speed_m_s",
+                                   "los_surge_max"}
     reply = call(client, "gains", {"yaw_kp": 0.5, "depth_kp": 2.0})
     assert reply["ok"] and reply["gains"]["yaw_kp"] == 0.5 and reply["gains"]["depth_kp"] == 2.0
     reply = call(client, "gains", {"guidance": "ilos"})

@@ -99,7 +99,7 @@ RPCS: tuple[Rpc, ...] = (
     Rpc(PILOT, "disarm", (), ("armed", "reason")),
     Rpc(PILOT, "gains", ("yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_deg",
                          "integral_limit", "guidance", "los_lookahead_m", "ilos_kappa",
-                         "los_turn_radius_m"),
+                         "los_turn_radius_m", "los_min_speed_m_s", "los_surge_max"),
         ("gains",), read=True),
     Rpc(PILOT, "manual", ("surge", "yaw", "heave", "lights"), ()),
     Rpc(PILOT, "motor_test", ("thruster", "thrust", "seconds"),

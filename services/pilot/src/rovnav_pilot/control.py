@@ -17,6 +17,7 @@ the gateway maps force to bits through the vehicle file (``vehicles/*.toml``, po
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 from rovnav.config import param
@@ -60,6 +61,16 @@ class Gains:
     los_turn_radius_m: float = param(1.0, unit="m", min=0.0, max=10.0,
                                      help="line laws: corners up to 120 deg are led by "
                                           "R tan(turn/2) (turn anticipation); 0 = none")
+    # The default surge makes 0.44 m/s in open water; on the 40 x 30 m lawnmower's far legs the
+    # tether's drag slows it to 0.21 m/s. Holding the line the vehicle cannot slide towards the
+    # deployment point as the thesis's law does, so it needs thrust to keep going.
+    los_min_speed_m_s: float = param(0.3, unit="m/s", min=0.0, max=1.0,
+                                     help="line laws, with the navigation filter's surge speed: "
+                                          "surge rises (up to los_surge_max) while it is below this; "
+                                          "0 = constant surge")
+    # 0.6 leaves 0.4 of headroom for yaw, about twice what the tether's yaw moment takes.
+    los_surge_max: float = param(0.6, unit="normalized", min=0.0, max=0.9,
+                                 help="the most forward thrust the speed floor may ask for")
 
 
 def clamp(value: float, low: float, high: float) -> float:
@@ -97,6 +108,22 @@ def mix(surge: float, u_yaw: float, u_vertical: float) -> tuple[float, float, fl
     """(port, starboard, vertical), each saturated to [-1, 1]."""
     return (clamp(surge + u_yaw, -1.0, 1.0), clamp(surge - u_yaw, -1.0, 1.0),
             clamp(u_vertical, -1.0, 1.0))
+
+
+# Extra surge thrust per m/s below the speed floor: du/d(thrust) of the vehicle near 0.25 m/s
+# against the tether is about 0.5 m/s per unit, so the loop gain is ~1, well damped through the
+# filter's 2 s surge lag, and it halves a speed deficit (proportional: no windup to unwind).
+SPEED_FLOOR_GAIN = 2.0
+
+
+def speed_floor_surge(surge: float, u_m_s: float, min_speed_m_s: float, surge_max: float) -> float:
+    """``surge`` raised by ``SPEED_FLOOR_GAIN`` per m/s that the surge speed ``u_m_s`` is below
+    ``min_speed_m_s``, at most to ``surge_max`` (never below ``surge``); ``surge`` itself when
+    the floor is 0 or the speed not finite."""
+    if min_speed_m_s <= 0.0 or not math.isfinite(u_m_s):
+        return surge
+    boost = SPEED_FLOOR_GAIN * max(0.0, min_speed_m_s - u_m_s)
+    return max(surge, min(surge + boost, surge_max))
 
 
 def yaw_headroom(surge: float) -> float:

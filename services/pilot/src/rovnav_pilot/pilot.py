@@ -29,7 +29,7 @@ from rovnav.errors import ConfigError, RequestError
 from rovnav.messages import MODES, EstimatorState, PilotStatus, ThrusterDemand
 from rovnav.mission.geodetic import Origin, origin_or_none
 from rovnav_pilot.arming import Arming
-from rovnav_pilot.control import PI, Gains, clamp, mix, yaw_headroom
+from rovnav_pilot.control import PI, Gains, clamp, mix, speed_floor_surge, yaw_headroom
 from rovnav_pilot.guidance import Guidance, wrap_pi
 from rovnav_pilot.los import LosGuidance
 from rovnav_pilot.mission import Mission
@@ -329,6 +329,12 @@ class Pilot:
             return thrust
         # the line laws slow for a turn (surge_scale < 1); the thesis's gate is on or off
         surge = g.surge * out.surge_scale if out.surge_allowed else 0.0
+        if (isinstance(self._guidance, LosGuidance) and out.surge_allowed and out.surge_scale >= 1.0
+                and state.u_water_sigma_m_s > 0.0):
+            # On the leg, with the navigation filter's surge speed (dead reckoning has none): keep
+            # the survey moving where the tether's drag slows it (holding the line, the vehicle
+            # cannot yield to the pull as the thesis's law does).
+            surge = speed_floor_surge(surge, state.u_water_m_s, g.los_min_speed_m_s, g.los_surge_max)
         report.update(yaw_setpoint_rad=out.yaw_setpoint_rad, yaw_error_rad=out.yaw_error_rad,
                       depth_setpoint_m=out.depth_setpoint_m, distance_to_waypoint_m=out.distance_m,
                       cross_track_error_m=out.cross_track_m, surge=surge)
