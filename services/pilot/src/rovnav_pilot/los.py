@@ -33,7 +33,7 @@ rather than stopping: surge is full while |yaw error| < the gate, falls linearly
 the gate, and is zero beyond (a turn on the spot, the surge gate closed: a lawnmower's 180 deg
 turn is two 90 deg corners 5 m apart, each begun with surge near zero). With quadratic
 propellers a turn under way is also quicker than one on the spot (the forward thruster's thrust
-outweighs the weak reverse one). Measured on the simulator (pilot README) this takes 2-22 % off
+outweighs the weak reverse one). Measured on the simulator (pilot README) this takes 1-28 % off
 every example mission against the stop-and-turn.
 
 Course, not heading: given the navigation filter's surge speed and water current, psi_d above is
