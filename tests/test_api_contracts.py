@@ -222,3 +222,19 @@ def test_rpc_request_fields_follow_the_code():
     assert request("sim", "reset") == set(RESET_FIELDS)
     assert request("sim", "fault") == set(FAULT_FIELDS)
     assert request("video", "settings") == set(RUNTIME_SETTINGS)
+
+
+def test_the_console_gains_form_has_every_pilot_gain():
+    """Each of the pilot's gains has a field in the console's form and in the list forms.js
+    sends: a gain added to the pilot but not the page could only be set through the RPC."""
+    import dataclasses
+
+    from rovnav_pilot.control import Gains
+
+    static = Path(__file__).resolve().parents[1] / "services/console/src/rovnav_console/static"
+    page_ids = set(re.findall(r'id="g-(\w+)"', (static / "index.html").read_text()))
+    forms = (static / "forms.js").read_text()
+    sent = set(re.findall(r'"(\w+)"', re.search(r"const GAINS = \[(.*?)\];", forms, re.S).group(1)))
+    sent |= set(re.findall(r'"(\w+)"', re.search(r"const GAIN_CHOICES = \[(.*?)\];", forms).group(1)))
+    gains = {f.name for f in dataclasses.fields(Gains)}
+    assert page_ids == gains and sent == gains

@@ -31,7 +31,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 PASSWORD = "test-operator-pw"
 GAIN_LIMITS = {"yaw_kp": (0, 10), "yaw_ki": (0, 5), "depth_kp": (0, 10), "depth_ki": (0, 5),
                "surge": (0, 1), "yaw_gate_deg": (0, 180), "integral_limit": (0, 1),
-               "los_lookahead_m": (0.5, 50), "ilos_kappa": (0, 5)}
+               "los_lookahead_m": (0.5, 50), "ilos_kappa": (0, 5), "los_turn_radius_m": (0, 10),
+               "los_min_speed_m_s": (0, 1), "los_surge_max": (0, 0.9)}
 GUIDANCE_LAWS = ("thesis", "los", "ilos")
 
 
@@ -49,7 +50,8 @@ class FakeVehicle:
         self.mode = "idle"
         self.gains = {"yaw_kp": 0.8, "yaw_ki": 0.05, "depth_kp": 1.2, "depth_ki": 0.1, "surge": 0.5,
                       "yaw_gate_deg": 45.0, "integral_limit": 0.3, "guidance": "thesis",
-                      "los_lookahead_m": 3.0, "ilos_kappa": 0.5}
+                      "los_lookahead_m": 3.0, "ilos_kappa": 0.5, "los_turn_radius_m": 1.0,
+                      "los_min_speed_m_s": 0.3, "los_surge_max": 0.6}
         self.params = {"q_diag": [1e-4, 1e-8, 1e-4, 1e-8, 1e-4, 1e-8], "r_diag": [0.01, 0.01, 0.02],
                        "bias_time_constant_s": 300.0, "surge_speed_m_s": 0.8, "position_sigma_growth": 0.1}
         self.motor_tests: list[dict] = []

@@ -153,6 +153,12 @@ def test_gains_round_trip_and_error_shown_verbatim(page, fake_vehicle):
     page.select_option("#g-guidance", "")
     page.click("#btn-gains-read")
     page.wait_for_function("document.getElementById('g-guidance').value === 'ilos'")
+    # the line laws' speed floor can be turned off from the form
+    page.wait_for_function("document.getElementById('g-los_min_speed_m_s').value === '0.3'")
+    page.fill("#g-los_min_speed_m_s", "0")
+    page.click("#gains-form button[type=submit]")
+    page.wait_for_function("document.getElementById('notice').textContent.includes('\"los_min_speed_m_s\":0')")
+    assert fake_vehicle.gains["los_min_speed_m_s"] == 0.0
 
 
 def test_pattern_preview_then_mode_and_manual(page, fake_vehicle):

@@ -5,7 +5,7 @@ import { notice, number, numbers, rpc } from "./api.js";
 
 const $ = (id) => document.getElementById(id);
 const GAINS = ["yaw_kp", "yaw_ki", "depth_kp", "depth_ki", "surge", "yaw_gate_deg", "integral_limit",
-  "los_lookahead_m", "ilos_kappa"];
+  "los_lookahead_m", "ilos_kappa", "los_turn_radius_m", "los_min_speed_m_s", "los_surge_max"];
 const GAIN_CHOICES = ["guidance"]; // <select>s: sent as their string value
 const PARAMS = ["q_diag", "r_diag", "bias_time_constant_s", "surge_speed_m_s", "position_sigma_growth"];
 // allowed lengths (the estimator's params.py); every list field must be here, or it is read back
